@@ -1,0 +1,1 @@
+"""ABS ECU: ROS-free fuzzy brake modulator and brake distributor (core) plus thin nodes."""

@@ -1,0 +1,24 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>iesp_abs</name>
+  <version>0.1.0</version>
+  <description>ABS ECU of the IESP project: fuzzy brake modulator and brake distributor (eq. 4-8).</description>
+  <maintainer email="iesp-maintainers@example.com">IESP maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>iesp_common</exec_depend>
+  <exec_depend>iesp_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- scikit-fuzzy, mcap and rosbags come from PyPI (requirements/base.txt): no rosdep keys -->
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

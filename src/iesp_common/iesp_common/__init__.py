@@ -1,0 +1,1 @@
+"""Shared ROS-free pieces of the IESP project: wheel order, fuzzy compiler, load transfer."""

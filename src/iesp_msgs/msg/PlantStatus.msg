@@ -1,0 +1,23 @@
+# The plant's lockstep bookkeeping, on /vehicle/status: one per control period.
+
+uint8 MODE_LOCKSTEP=0
+uint8 MODE_REALTIME=1
+
+uint8 FAILSAFE_NONE=0
+# a command did not arrive in time: the last one is held
+uint8 FAILSAFE_HOLD=1
+# a command has been missing for longer than the hold time: brakes released, throttle zero
+uint8 FAILSAFE_RELEASE=2
+
+# stamp = sample time t_k
+std_msgs/Header header
+# control periods completed since the start
+uint64 step
+# MODE_*
+uint8 mode
+# FAILSAFE_*
+uint8 failsafe
+# names of the inputs (topics) that were missing at the last timeout, empty when none
+string[] missing
+# number of control periods so far that hit the timeout
+uint32 timeouts

@@ -1,0 +1,71 @@
+"""The graph supervisor's pieces that need no DDS: domain leases and node resolution."""
+
+import pytest
+
+from iesp_common.launch import DomainLease, LaunchError, find_executable, graph_env, parse_node
+
+
+def test_leases_on_one_machine_never_share_a_domain(tmp_path):
+    leases = [DomainLease(lock_dir=tmp_path) for _ in range(10)]
+    ids = [l.domain_id for l in leases]
+    assert len(set(ids)) == 10 and all(1 <= d <= 101 for d in ids)
+    with pytest.raises(LaunchError, match=f"ROS_DOMAIN_ID {ids[0]} is held"):
+        DomainLease(ids[0], lock_dir=tmp_path)
+    leases[0].release()
+    again = DomainLease(ids[0], lock_dir=tmp_path)  # free once released
+    assert again.domain_id == ids[0]
+    for l in leases[1:] + [again]:
+        l.release()
+
+
+def test_graph_env_is_private_and_local():
+    env = graph_env(42, base={"PATH": "/bin", "ROS_DOMAIN_ID": "0"})
+    assert env["ROS_DOMAIN_ID"] == "42"
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+
+
+def _prefix(tmp_path, pkg, exe=None):
+    (tmp_path / "share/ament_index/resource_index/packages").mkdir(parents=True, exist_ok=True)
+    (tmp_path / "share/ament_index/resource_index/packages" / pkg).touch()
+    if exe:
+        path = tmp_path / "lib" / pkg / exe
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("#!/bin/sh\n")
+        path.chmod(0o755)
+        return path
+
+
+def test_node_resolves_to_the_installed_executable_without_ros2(tmp_path):
+    path = _prefix(tmp_path, "pkg_a", "node_a")
+    env = {"AMENT_PREFIX_PATH": str(tmp_path), "PATH": str(tmp_path / "nothing")}
+    assert find_executable("pkg_a", "node_a", env) == path
+    spec = parse_node("pkg_a node_a --ros-args -p x:=1", env)
+    assert spec.argv == [str(path), "--ros-args", "-p", "x:=1"] and spec.name == "node_a"
+
+
+def test_node_goes_through_ros2_run_where_ros2_exists(tmp_path):
+    _prefix(tmp_path, "pkg_a", "node_a")
+    bindir = tmp_path / "bin"
+    bindir.mkdir()
+    (bindir / "ros2").write_text("#!/bin/sh\n")
+    (bindir / "ros2").chmod(0o755)
+    spec = parse_node("pkg_a node_a", {"AMENT_PREFIX_PATH": str(tmp_path), "PATH": str(bindir)})
+    assert spec.argv == [str(bindir / "ros2"), "run", "pkg_a", "node_a"]
+
+
+def test_unknown_package_and_executable_are_named(tmp_path):
+    _prefix(tmp_path, "pkg_a", "node_a")
+    env = {"AMENT_PREFIX_PATH": str(tmp_path), "PATH": ""}
+    with pytest.raises(LaunchError, match="package 'pkg_b' not found"):
+        parse_node("pkg_b node_a", env)
+    with pytest.raises(LaunchError, match="package 'pkg_a' has no executable 'node_x'"):
+        parse_node("pkg_a node_x", env)
+    with pytest.raises(LaunchError, match="expected 'PKG EXE"):
+        parse_node("pkg_a", env)
+
+
+def test_cmd_specs_take_a_label():
+    assert parse_node("cmd(ctl): ./my_ctl --fast").name == "ctl"
+    assert parse_node("cmd: /usr/bin/env true").argv == ["/usr/bin/env", "true"]
+    with pytest.raises(LaunchError, match="empty command"):
+        parse_node("cmd:   ")
