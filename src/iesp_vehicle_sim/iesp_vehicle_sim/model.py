@@ -1,0 +1,445 @@
+"""Car plant: rigid 6-DOF body on four massless wheels (spin + vertical travel), 14 DOF.
+
+Paper section 2, completed with standard vehicle dynamics where the paper is silent. See
+README_core.md for the equations, parameters, assumptions and references. Scalar ``math`` code on
+Python floats (deterministic: same inputs -> bit-identical states). No ROS.
+
+Frames (ISO 8855 / REP-103): world x/y (ENU-like), z up; body x forward, y left, z up; yaw psi
+positive counter-clockwise, roll phi positive right side down, pitch theta positive nose down.
+Planar velocities (u, v) and yaw rate r are expressed in the yaw frame (heading-aligned,
+horizontal); roll and pitch are small angles of the body about its GC.
+"""
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from iesp_common.constants import G
+from iesp_common.wheels import FL, FR, RL, RR, N_WHEELS, wheel_index
+
+from .params import ROAD_CONDITIONS, ParameterError
+from .tyre import MagicCurve, deflated_mu, inflated_mu, lateral_load_factor, slips
+
+MAX_BURST_MU = 1.2  # upper bound accepted for the burst tyre's mu_long / mu_trasv
+
+STATE_NAMES = (
+    ("x", "y", "psi", "u", "v", "r", "z", "w", "phi", "p", "theta", "q")
+    + tuple(f"omega_{n}" for n in ("FL", "FR", "RL", "RR"))
+    + tuple(f"zw_{n}" for n in ("FL", "FR", "RL", "RR"))
+    + tuple(f"brake_{n}" for n in ("FL", "FR", "RL", "RR"))
+)
+
+
+@dataclass
+class Inputs:
+    """Plant inputs held over one ``step``: the driver's and the ECUs' commands."""
+    road_wheel_angle: float = 0.0      # rad, both front wheels, + = left
+    throttle: float = 0.0              # [0, 1], already reduced by any ESP torque cut
+    clutch: float = 0.0                # 0 = pedal released (engaged), 1 = pressed (disengaged)
+    brake_torque: tuple = (0.0, 0.0, 0.0, 0.0)  # N m requested per wheel (FL, FR, RL, RR)
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """What the ESP sensor cluster measures (ideal, noise-free; the node adds noise and bias)."""
+    t: float
+    yaw_rate: float          # rad/s, body z component of the angular velocity
+    roll_rate: float         # rad/s, body x
+    pitch_rate: float        # rad/s, body y
+    ax: float                # m/s^2, specific force along body x (accelerometer: includes gravity on a pitched body)
+    ay: float                # m/s^2, specific force along body y (includes g sin(roll))
+    az: float                # m/s^2, specific force along body z (about +g at rest)
+    wheel_speeds: tuple      # rad/s, (FL, FR, RL, RR)
+    road_wheel_angle: float  # rad
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    t: float
+    x: float
+    y: float
+    z: float                 # GC height change from static (m)
+    roll: float
+    pitch: float
+    yaw: float
+    vx: float                # m/s, yaw frame (heading-aligned, horizontal)
+    vy: float
+    vz: float
+    yaw_rate: float
+    roll_rate: float
+    pitch_rate: float
+    beta: float              # atan2(vy, vx), rad
+    speed: float             # horizontal speed, m/s
+    ax: float                # m/s^2, GC acceleration in the yaw frame (dv/dt - v r, ...), no gravity
+    ay: float
+    road_wheel_angle: float  # rad, applied to both front wheels
+    slip_ratio: tuple        # per wheel, regularised sigma in [-1, 1]
+    slip_angle: tuple        # per wheel, rad (ISO: + for a contact sliding to the left)
+    normal_force: tuple      # per wheel, N
+    long_force: tuple        # per wheel, N, in the wheel frame
+    lat_force: tuple         # per wheel, N, in the wheel frame
+    inflation: tuple         # per wheel, 1 inflated ... 0 fully deflated
+    wheel_speed: tuple       # per wheel, rad/s
+    brake_torque: tuple      # per wheel, N m, actual (after the hydraulic lag)
+    drive_torque: tuple      # per wheel, N m, from the differential
+    engine_torque: float     # N m at the crank
+    suspension_travel: tuple  # per wheel, m from static equilibrium, + = compression
+
+
+class _Forces(NamedTuple):
+    """Everything ``Vehicle._forces`` computes at one instant (yaw-frame body forces, per-wheel lists)."""
+    fx: float            # N, tyre forces + aero drag, yaw frame
+    fy: float
+    fz: float            # N, sum of the vertical tyre loads
+    mx: float            # N m, about the GC
+    my: float
+    mz: float
+    zw_rate: list        # m/s, wheel vertical travel rates
+    normal_force: list
+    long_force: list     # N, wheel frame
+    lat_force: list
+    slip_ratio: list
+    slip_angle: list
+    drive_torque: list
+    road_wheel_angle: float
+
+
+class Vehicle:
+    """The plant. ``step(inputs, duration)`` integrates fixed substeps of ``dt``.
+
+    road: one of ``params.ROAD_CONDITIONS``; road_mu: if given, both peaks of the undamaged
+    tyre's curves are scaled to it (the paper uses 0.9), else the road's own peaks are used.
+    """
+
+    def __init__(self, params, road_mu=0.9, road="dry", dt=1e-3):
+        if road not in ROAD_CONDITIONS:
+            raise ValueError(f"road must be one of {', '.join(ROAD_CONDITIONS)}, got {road!r}")
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0.0 < dt <= 0.01):
+            raise ValueError(f"dt must be in (0, 0.01] s, got {dt!r}")
+        if road_mu is not None and not (math.isfinite(road_mu) and road_mu > 0.0):
+            raise ValueError(f"road_mu must be > 0, got {road_mu!r}")
+        P = self.params = params
+        self.dt = float(dt)
+        self.road = road
+        rc = P.roads[road]
+        curve_x = MagicCurve(rc.mu_peak_long, rc.sigma_peak, rc.mu_slide_long, 1.0)
+        curve_y = MagicCurve(rc.mu_peak_trasv, rc.alpha_peak, rc.mu_slide_trasv, 0.5 * math.pi)
+        if road_mu is not None:
+            curve_x = curve_x.scaled(road_mu / rc.mu_peak_long)
+            curve_y = curve_y.scaled(road_mu / rc.mu_peak_trasv)
+        self.curve_long, self.curve_trasv = curve_x, curve_y
+        self.road_mu = curve_x.mu_peak
+        k_max = max(curve_x.stiffness, curve_y.stiffness * lateral_load_factor(0.0, 1.0, P.lateral_stiffness_load_sensitivity))
+        self._check_regularisation("tyre.low_speed_velocity", P.low_speed_velocity, k_max)
+        self._v_defl = P.deflated_sliding_velocity
+        self._check_regularisation("tyre.deflated_sliding_velocity", self._v_defl, MAX_BURST_MU)
+        self._x = (P.lf, P.lf, -P.lr, -P.lr)
+        self._y = (0.5 * P.track_front, -0.5 * P.track_front, 0.5 * P.track_rear, -0.5 * P.track_rear)
+        l = P.lf + P.lr
+        ff = P.mass * G * P.lr / (2.0 * l)
+        fr = P.mass * G * P.lf / (2.0 * l)
+        self.static_loads = (ff, ff, fr, fr)
+        self._ks = (P.spring_front, P.spring_front, P.spring_rear, P.spring_rear)
+        self._cs = (P.damper_front, P.damper_front, P.damper_rear, P.damper_rear)
+        self._karb = (P.antiroll_front, P.antiroll_front, P.antiroll_rear, P.antiroll_rear)
+        self._tb_max = (P.brake_max_torque_front,) * 2 + (P.brake_max_torque_rear,) * 2
+        self._tb_rate = (P.brake_max_rate_front,) * 2 + (P.brake_max_rate_rear,) * 2
+        if P.driven_axle == "FWD":
+            self._drive_share = (0.5, 0.5, 0.0, 0.0)
+        elif P.driven_axle == "RWD":
+            self._drive_share = (0.0, 0.0, 0.5, 0.5)
+        else:
+            f = P.awd_front_share
+            self._drive_share = (0.5 * f, 0.5 * f, 0.5 * (1.0 - f), 0.5 * (1.0 - f))
+        self.reset()
+
+    def _check_regularisation(self, field_name, v_reg, k_max):
+        """Stability of the explicit body step against a viscous low-speed tyre force of gradient
+        k_max*N/v_reg per unit load: needs dt*k_max*g/v_reg <= 0.5 (burst mu is at most MAX_BURST_MU)."""
+        ratio = self.dt * k_max * G / v_reg
+        if ratio > 0.5:
+            raise ParameterError(
+                f"{self.params.source}: field '{field_name}' = {v_reg} m/s is too low for dt = {self.dt} s "
+                f"(dt*K*g/v = {ratio:.2f} > 0.5; need >= {2.0 * self.dt * k_max * G:.3f} m/s)")
+
+    # ------------------------------------------------------------------ state
+    def reset(self, x=0.0, y=0.0, psi=0.0, speed=0.0):
+        """Straight-line steady state: body level at static equilibrium, wheels rolling at ``speed``."""
+        self.t = 0.0
+        self._k = 0  # substep counter: t = k dt exactly
+        self.X, self.Y, self.psi = float(x), float(y), float(psi)
+        self.u, self.v, self.r = float(speed), 0.0, 0.0
+        self.z = self.w = self.phi = self.p = self.theta = self.q = 0.0
+        r0 = self.params.wheel_radius
+        self.omega = [float(speed) / r0] * N_WHEELS
+        self.zw = [0.0] * N_WHEELS
+        self.tb = [0.0] * N_WHEELS
+        self._bursts = [None] * N_WHEELS  # (t_start, duration, mu_long, mu_trasv)
+        self.inflation = [1.0] * N_WHEELS
+        self._delta = 0.0
+        self._engine_torque = 0.0
+        self._evaluate(Inputs())
+
+    @property
+    def state(self):
+        """Copy of the state vector, ordered as ``STATE_NAMES`` (tuple of floats)."""
+        return (self.X, self.Y, self.psi, self.u, self.v, self.r, self.z, self.w, self.phi, self.p,
+                self.theta, self.q, *self.omega, *self.zw, *self.tb)
+
+    def start_burst(self, wheel, t_start=None, deflation_duration=None, mu_long_burst=0.05, mu_trasv_burst=0.05):
+        """Schedule a tyre burst: inflation falls linearly from 1 at ``t_start`` (default: now) to 0
+        after ``deflation_duration`` (default: the parameter file's, 3 s in the paper)."""
+        i = wheel_index(wheel) if isinstance(wheel, str) else int(wheel)
+        if not 0 <= i < N_WHEELS:
+            raise ValueError(f"wheel index must be 0..3, got {wheel!r}")
+        t0 = self.t if t_start is None else float(t_start)
+        dur = self.params.deflation_duration if deflation_duration is None else float(deflation_duration)
+        for name, val in (("t_start", t0), ("deflation_duration", dur)):
+            if not (math.isfinite(val) and val >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {val!r}")
+        for name, val in (("mu_long_burst", mu_long_burst), ("mu_trasv_burst", mu_trasv_burst)):
+            if not (math.isfinite(val) and 0.0 < val <= MAX_BURST_MU):
+                raise ValueError(f"{name} must be in (0, {MAX_BURST_MU}], got {val!r}")
+        self._bursts[i] = (t0, dur, float(mu_long_burst), float(mu_trasv_burst))
+
+    # ------------------------------------------------------------------ integration
+    def step(self, inputs, duration=None):
+        """Hold ``inputs`` and integrate ``round(duration/dt)`` substeps (default one substep)."""
+        n = 1 if duration is None else int(round(duration / self.dt))
+        if duration is not None and (n < 1 or abs(n * self.dt - duration) > 1e-9 * max(1.0, duration)):
+            raise ValueError(f"duration {duration!r} s is not a whole number of dt = {self.dt} s steps")
+        vals = (inputs.road_wheel_angle, inputs.throttle, inputs.clutch, *inputs.brake_torque)
+        if len(vals) != 7 or not all(math.isfinite(v) for v in vals):
+            raise ValueError(f"inputs must be finite with four brake torques, got {inputs!r}")
+        for _ in range(n):
+            self._substep(inputs)
+        self._evaluate(inputs)
+
+    def _update_inflation(self):
+        t = self.t
+        for i, b in enumerate(self._bursts):
+            if b is not None:
+                t0, dur, _, _ = b
+                if t <= t0:
+                    self.inflation[i] = 1.0
+                elif dur <= 0.0 or t >= t0 + dur:
+                    self.inflation[i] = 0.0
+                else:
+                    self.inflation[i] = 1.0 - (t - t0) / dur
+
+    def _forces(self, inputs, implicit_dt):
+        """All forces at the current state; with implicit_dt > 0 also advances wheel spin and brakes.
+
+        The one place where the physics lives (``_substep`` integrates, ``_evaluate`` reports).
+        """
+        P = self.params
+        self._update_inflation()
+        infl = self.inflation
+        bursts = self._bursts
+        delta = inputs.road_wheel_angle
+        cd, sd = math.cos(delta), math.sin(delta)
+        u, v, r = self.u, self.v, self.r
+        z, phi, theta = self.z, self.phi, self.theta
+        w, p, q = self.w, self.p, self.q
+        xs, ys = self._x, self._y
+        kt = P.tyre_vertical_stiffness
+        r0 = P.wheel_radius
+        dr = P.deflated_radius_drop
+        J = P.wheel_inertia
+        vmin = P.low_speed_velocity
+        v_defl = self._v_defl
+        cx, cy = self.curve_long, self.curve_trasv
+        cx_mu, cx_t, cx_C, sig_p = cx.mu_peak, cx.t, cx.C, cx.x_peak
+        cy_mu, cy_t, cy_C, alp_p = cy.mu_peak, cy.t, cy.C, cy.x_peak
+        pky2, fz_nom = P.lateral_stiffness_load_sensitivity, P.nominal_load
+        ks, cs, karb, fz0 = self._ks, self._cs, self._karb, self.static_loads
+        omega, zw, tb = self.omega, self.zw, self.tb
+
+        # --- suspension and vertical loads (massless wheel: tyre force = strut force)
+        s = [0.0] * 4
+        zcd = [0.0] * 4
+        fz = [0.0] * 4
+        for i in range(4):
+            zc = z + ys[i] * phi - xs[i] * theta
+            zcd[i] = w + ys[i] * p - xs[i] * q
+            s[i] = zw[i] - zc
+            d = fz0[i] / kt - zw[i] - dr * (1.0 - infl[i])
+            fz[i] = kt * d if d > 0.0 else 0.0
+        farb_f = karb[0] * (s[0] - s[1])
+        farb_r = karb[2] * (s[2] - s[3])
+        farb = (farb_f, -farb_f, farb_r, -farb_r)
+        zwd = [zcd[i] + (fz[i] - fz0[i] - ks[i] * s[i] - farb[i]) / cs[i] for i in range(4)]
+
+        # --- powertrain: throttle -> engine torque (ideal gearbox, torque and power limits) -> open diff
+        share = self._drive_share
+        thr = min(max(inputs.throttle, 0.0), 1.0) * (1.0 - min(max(inputs.clutch, 0.0), 1.0))
+        # power-weighted driven-wheel speed: sum(T_i omega_i) = t_axle * w_axle (shares sum to 1)
+        w_axle = sum(share[i] * omega[i] for i in range(4)) if thr > 0.0 else 0.0
+        t_avail = P.max_overall_ratio * P.max_engine_torque
+        if w_axle > 1.0 and P.max_power < t_avail * w_axle:
+            t_avail = P.max_power / w_axle
+        t_axle = thr * t_avail * P.driveline_efficiency
+        self._engine_torque = thr * P.max_engine_torque
+
+        # --- per wheel: brakes, tyre forces, wheel spin
+        breq = inputs.brake_torque
+        fxw = [0.0] * 4
+        fyw = [0.0] * 4
+        sig = [0.0] * 4
+        alp = [0.0] * 4
+        tdrive = [0.0] * 4
+        fx_sum = fy_sum = mz = mx = my = 0.0
+        h = P.cg_height + z
+        for i in range(4):
+            if implicit_dt > 0.0:
+                # hydraulic brake: first-order lag with rate limit, request saturated to [0, max]
+                req = min(max(breq[i], 0.0), self._tb_max[i])
+                rate = (req - tb[i]) / P.brake_time_constant
+                lim = self._tb_rate[i]
+                rate = lim if rate > lim else (-lim if rate < -lim else rate)
+                tb_new = tb[i] + rate * implicit_dt
+                tb[i] = req if (rate > 0.0 and tb_new > req) or (rate < 0.0 and tb_new < req) else tb_new
+            vx = u - r * ys[i]
+            vy = v + r * xs[i]
+            if i < 2:
+                vx, vy = vx * cd + vy * sd, -vx * sd + vy * cd
+            n = fz[i]
+            iota = infl[i]
+            rad = r0 - dr * (1.0 - iota)
+            sg, al, den = slips(vx, vy, omega[i], rad, vmin)
+            sig[i], alp[i] = sg, al
+            fx = fy = kx = 0.0
+            if iota > 0.0:
+                a_p = alp_p / lateral_load_factor(n, fz_nom, pky2)
+                mux, muy, gx = inflated_mu(sg, al, cx_mu, cx_t, cx_C, sig_p, cy_mu, cy_t, cy_C, a_p)
+                fx = iota * mux * n
+                fy = iota * muy * n
+                kx = iota * n * gx * rad / (sig_p * den)
+            if iota < 1.0:
+                b = bursts[i]
+                dmx, dmy, k = deflated_mu(vx - omega[i] * rad, vy, b[2], b[3], v_defl)
+                c = (1.0 - iota) * n
+                fx += c * dmx
+                fy += c * dmy
+                kx += c * k * rad
+            rr = P.rolling_resistance * (1.0 + (P.deflated_rolling_resistance_factor - 1.0) * (1.0 - iota))
+            td = share[i] * t_axle
+            tdrive[i] = td
+            if implicit_dt > 0.0:
+                # linearly implicit spin update with Coulomb brake + rolling-resistance torque (stick/slip)
+                a = J / implicit_dt + rad * kx
+                t_fric = tb[i] + rr * n * rad
+                om_free = omega[i] + (td - rad * fx) / a
+                lim = t_fric / a
+                if om_free > lim:
+                    om_new = om_free - lim
+                elif om_free < -lim:
+                    om_new = om_free + lim
+                else:
+                    om_new = 0.0
+                fx += kx * (om_new - omega[i])
+                omega[i] = om_new
+            fxw[i], fyw[i] = fx, fy
+            if i < 2:
+                fx, fy = fx * cd - fy * sd, fx * sd + fy * cd
+            fx_sum += fx
+            fy_sum += fy
+            mz += xs[i] * fy - ys[i] * fx
+            mx += ys[i] * n
+            my -= xs[i] * n
+        mx += h * fy_sum
+        my -= h * fx_sum
+        vh = math.sqrt(u * u + v * v)
+        kd = 0.5 * P.air_density * P.drag_area * vh
+        fx_body = fx_sum - kd * u
+        fy_body = fy_sum - kd * v
+        fz_sum = fz[0] + fz[1] + fz[2] + fz[3]
+        return _Forces(fx_body, fy_body, fz_sum, mx, my, mz, zwd, fz, fxw, fyw, sig, alp, tdrive, delta)
+
+    def _substep(self, inputs):
+        P = self.params
+        dt = self.dt
+        fx, fy, fzs, mx, my, mz, zwd, _, _, _, _, _, _, _ = self._forces(inputs, dt)
+        m = P.mass
+        u, v, r = self.u, self.v, self.r
+        # semi-implicit (symplectic) Euler: velocities first, then positions with the new velocities
+        self.u = u + (fx / m + v * r) * dt
+        self.v = v + (fy / m - u * r) * dt
+        self.r = r + mz / P.inertia_yaw * dt
+        self.w += (fzs / m - G) * dt
+        self.p += mx / P.inertia_roll * dt
+        self.q += my / P.inertia_pitch * dt
+        c, s_ = math.cos(self.psi), math.sin(self.psi)
+        self.X += (self.u * c - self.v * s_) * dt
+        self.Y += (self.u * s_ + self.v * c) * dt
+        self.psi += self.r * dt
+        self.z += self.w * dt
+        self.phi += self.p * dt
+        self.theta += self.q * dt
+        zw = self.zw
+        for i in range(4):
+            zw[i] += zwd[i] * dt
+        self._k += 1
+        self.t = self._k * dt
+
+    def _evaluate(self, inputs):
+        self._out = self._forces(inputs, 0.0)
+
+    # ------------------------------------------------------------------ outputs
+    def _specific_force(self):
+        out, m = self._out, self.params.mass
+        return out.fx / m, out.fy / m, out.fz / m
+
+    def sensors(self):
+        """Ideal IMU + wheel speeds + steering at the current time.
+
+        The accelerometer reads the specific force (non-gravitational force / m) rotated into the
+        rolled and pitched body frame: f_b = Rx(phi)^T Ry(theta)^T f_yawframe, so a rolled body at rest
+        reads ay = g sin(phi) (sign per ISO roll), az = g cos. Gyro: body rates from the Euler rates.
+        """
+        fx, fy, fz = self._specific_force()
+        cph, sph = math.cos(self.phi), math.sin(self.phi)
+        cth, sth = math.cos(self.theta), math.sin(self.theta)
+        f1 = cth * fx - sth * fz
+        f3 = sth * fx + cth * fz
+        return Sensors(
+            t=self.t,
+            yaw_rate=-self.q * sph + self.r * cth * cph,
+            roll_rate=self.p - self.r * sth,
+            pitch_rate=self.q * cph + self.r * cth * sph,
+            ax=f1, ay=cph * fy + sph * f3, az=-sph * fy + cph * f3,
+            wheel_speeds=tuple(self.omega), road_wheel_angle=self._out.road_wheel_angle)
+
+    def ground_truth(self):
+        out = self._out
+        fx, fy, _ = self._specific_force()
+        return GroundTruth(
+            t=self.t, x=self.X, y=self.Y, z=self.z, roll=self.phi, pitch=self.theta, yaw=self.psi,
+            vx=self.u, vy=self.v, vz=self.w, yaw_rate=self.r, roll_rate=self.p, pitch_rate=self.q,
+            beta=math.atan2(self.v, self.u), speed=math.hypot(self.u, self.v),
+            ax=fx, ay=fy, road_wheel_angle=out.road_wheel_angle,
+            slip_ratio=tuple(out.slip_ratio), slip_angle=tuple(out.slip_angle), normal_force=tuple(out.normal_force),
+            long_force=tuple(out.long_force), lat_force=tuple(out.lat_force), inflation=tuple(self.inflation),
+            wheel_speed=tuple(self.omega), brake_torque=tuple(self.tb), drive_torque=tuple(out.drive_torque),
+            engine_torque=self._engine_torque, suspension_travel=self.suspension_travel())
+
+    def suspension_travel(self):
+        """Per-wheel travel from static equilibrium (m, + = compression): wheel minus body corner."""
+        return tuple(self.zw[i] - (self.z + self._y[i] * self.phi - self._x[i] * self.theta) for i in range(N_WHEELS))
+
+    def energy(self):
+        """Mechanical energy (J): kinetic (body, wheel spin) + gravity + springs (suspension, anti-roll, tyre)."""
+        P = self.params
+        e = 0.5 * P.mass * (self.u ** 2 + self.v ** 2 + self.w ** 2)
+        e += 0.5 * (P.inertia_roll * self.p ** 2 + P.inertia_pitch * self.q ** 2 + P.inertia_yaw * self.r ** 2)
+        e += 0.5 * P.wheel_inertia * sum(om * om for om in self.omega)
+        e += P.mass * G * self.z
+        kt = P.tyre_vertical_stiffness
+        s = self.suspension_travel()
+        for i in range(4):
+            s0 = self.static_loads[i] / self._ks[i]
+            e += 0.5 * self._ks[i] * (s[i] + s0) ** 2
+            d = self.static_loads[i] / kt - self.zw[i] - P.deflated_radius_drop * (1.0 - self.inflation[i])
+            if d > 0.0:
+                e += 0.5 * kt * d * d
+        e += 0.5 * self._karb[0] * (s[0] - s[1]) ** 2 + 0.5 * self._karb[2] * (s[2] - s[3]) ** 2
+        return e
