@@ -1,0 +1,53 @@
+"""Vertical wheel loads from the measured accelerations: the paper's eq. 4-8.
+
+Axes ISO 8855 (x forward, y left): ``ax`` > 0 accelerating, ``ay`` > 0 in a left bend.
+Read physically (the paper's eq. 4-5 leave the sign convention of a_long/a_trasv and the
+per-axle/per-wheel split implicit):
+
+* eq. 5, longitudinal transfer of the *axle*: dFv = m * ax * h_G / l, taken off the front
+  axle and put on the rear (braking, ax < 0, loads the front); each wheel takes dFv / 2, so
+  that the axle loads change by m*ax*h_G/l and the total stays m*g;
+* eq. 6, total lateral transfer: dFroll = m * h_G * ay / c (c = track), split between the
+  axles by the roll stiffness ratio (eq. 7-8): dFroll_R = dFroll / (1 + K_rollF/K_rollR),
+  dFroll_F = dFroll - dFroll_R; in a left bend (ay > 0) the right wheels gain dFroll_axle
+  and the left wheels lose it (eq. 4);
+* a negative load (wheel lift) is clipped to 0 (then the sum is no longer m*g).
+"""
+from dataclasses import dataclass
+
+from .constants import G
+from .wheels import FL, FR, RL, RR, N_WHEELS
+
+
+@dataclass(frozen=True)
+class LoadParams:
+    mass: float            # kg
+    h_g: float             # m, CG height
+    lf: float              # m, CG to front axle
+    lr: float              # m, CG to rear axle
+    track: float           # m, c of eq. 6
+    k_roll_ratio: float    # K_rollF / K_rollR (eq. 7)
+
+    @classmethod
+    def from_vehicle(cls, v):
+        """From a ``vehicle:`` YAML block (track = mean of front and rear)."""
+        return cls(mass=float(v["mass"]), h_g=float(v["h_g"]), lf=float(v["lf"]),
+                   lr=float(v["lr"]), track=0.5 * (float(v["track_front"]) + float(v["track_rear"])),
+                   k_roll_ratio=float(v["k_roll_ratio"]))
+
+
+def wheel_loads(ax, ay, p):
+    """Vertical loads [FL, FR, RL, RR] in N (eq. 4-8) for accelerations ax, ay in m/s^2."""
+    l = p.lf + p.lr
+    fz_f = p.mass * G * p.lr / l          # static axle loads F_vF(s), F_vR(s)
+    fz_r = p.mass * G * p.lf / l
+    d_long = p.mass * ax * p.h_g / l        # eq. 5 (axle)
+    d_roll = p.mass / p.track * p.h_g * ay  # eq. 6
+    d_roll_r = d_roll / (1.0 + p.k_roll_ratio)   # eq. 7
+    d_roll_f = d_roll - d_roll_r                 # eq. 8
+    fz = [0.0] * N_WHEELS
+    fz[FL] = 0.5 * (fz_f - d_long) - d_roll_f
+    fz[FR] = 0.5 * (fz_f - d_long) + d_roll_f
+    fz[RL] = 0.5 * (fz_r + d_long) - d_roll_r
+    fz[RR] = 0.5 * (fz_r + d_long) + d_roll_r
+    return [f if f > 0.0 else 0.0 for f in fz]

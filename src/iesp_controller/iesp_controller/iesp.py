@@ -1,0 +1,158 @@
+"""Stability-controller cores behind one ``step(sensors, driver, dt)`` interface.
+
+``StabilityController`` is the shared pipeline of every swap-in controller (paper Figure 10):
+input checks -> speed estimate -> reference (eq. 9-14) -> slip-angle estimate -> errors
+(eq. 15-17) -> ``_control`` (the only part a controller changes) -> saturation -> dispenser
+(eq. 18-22). ``Iesp`` (fuzzy, the paper's), ``NoControl`` and ``linear_esc.LinearEsc`` differ
+only in ``_control``.
+
+Never raises in ``step``: NaN/inf sensor values are replaced (yaw rate, a_y -> the command is
+zeroed: no corrective brake and no torque cut from an invalid input), NaN steering falls back
+to the measured road-wheel angle then 0, an invalid dt to the nominal period; every
+substitution is named in ``diagnostics.flags``.
+"""
+import math
+
+import yaml
+
+from iesp_common import fuzzy
+from iesp_common.config import config_file
+from iesp_common.loads import LoadParams, wheel_loads
+from iesp_common.signals import EspCommand, EspDiagnostics, ZERO4
+from iesp_common.speed import SpeedEstimator
+from iesp_common.validate import finite_or
+
+from .dispenser import dispense
+from .estimator import EstimatorParams, SlipAngleEstimator
+from .reference import ReferenceParams, reference
+
+DEFAULT_CONFIG = config_file("iesp_controller", "iesp.yaml")
+
+
+def load_config(path=DEFAULT_CONFIG):
+    with open(path) as f:
+        return yaml.safe_load(f)
+
+
+class StabilityController:
+    """Shared pipeline; subclasses implement ``_control``."""
+    name = "base"
+
+    def __init__(self, cfg=None):
+        cfg = load_config() if cfg is None else cfg
+        self.cfg = cfg
+        veh = cfg["vehicle"]
+        self.track_front = float(veh["track_front"])
+        self.track_rear = float(veh["track_rear"])
+        self.wheel_radius = float(veh["wheel_radius"])
+        self.dt_nominal = float(cfg.get("control", {}).get("dt_nominal", 0.005))
+        self.dm_max = float(cfg.get("control", {}).get("delta_m_yaw_max", 5000.0))
+        self.ref_params = ReferenceParams.from_config(cfg)
+        self.load_params = LoadParams.from_vehicle(veh)
+        e = cfg["estimator"]
+        self.speed = SpeedEstimator(self.wheel_radius, self.track_front, self.track_rear,
+                                    e["accel_tolerance"], e["accel_select"])
+        self.beta_est = SlipAngleEstimator(EstimatorParams.from_config(cfg))
+
+    @classmethod
+    def from_yaml(cls, path=DEFAULT_CONFIG, **kw):
+        return cls(load_config(path), **kw)
+
+    def reset(self):
+        self.speed.reset()
+        self.beta_est.reset()
+
+    def _control(self, e_beta, e_psi_dot, limit, dt, flags):
+        """Corrective yaw moment (N m, CCW +) and engine torque cut (%)."""
+        raise NotImplementedError
+
+    def step(self, sensors, driver, dt):
+        """One control period: ``(EspCommand, EspDiagnostics)``; never raises."""
+        flags = []
+        dt = finite_or(dt, self.dt_nominal, "dt", flags)
+        if dt <= 0.0:
+            flags.append("dt_nonpositive")
+            dt = self.dt_nominal
+        yaw = finite_or(sensors.yaw_rate, math.nan, "yaw_rate", flags)
+        ay = finite_or(sensors.ay, math.nan, "ay", flags)
+        ax = finite_or(sensors.ax, 0.0, "ax", flags)
+        steer_meas = finite_or(sensors.road_wheel_angle, 0.0, "road_wheel_angle_meas", flags)
+        steer = finite_or(driver.road_wheel_angle, steer_meas, "road_wheel_angle_cmd", flags)
+        try:
+            wheels = [float(w) for w in sensors.wheel_speeds]
+            if len(wheels) != 4:
+                raise ValueError
+        except (TypeError, ValueError):
+            flags.append("wheel_speeds_invalid")
+            wheels = [math.nan] * 4
+        if math.isnan(yaw) or math.isnan(ay):
+            # no meaningful estimate or error: hold the estimators, command nothing
+            return EspCommand(), EspDiagnostics(v_est=self.speed.v or 0.0,
+                                                beta_est=self.beta_est.beta,
+                                                flags=tuple(flags) + ("command_zeroed",))
+        v = self.speed.update(wheels, yaw, ax, steer_meas, dt, flags)
+        ref = reference(steer, v, self.ref_params)
+        beta = self.beta_est.update(v, yaw, ax, ay, dt, flags)
+        e_beta = beta - ref.beta_ref                    # eq. 15
+        e_psi = yaw - ref.psi_dot_target                # eq. 16
+        if v < self.ref_params.v_min:
+            if "low_speed" not in flags:
+                flags.append("low_speed")
+            dm, cut = 0.0, 0.0
+        else:
+            dm, cut = self._control(e_beta, e_psi, ref.limit, dt, flags)
+        if abs(dm) > self.dm_max:
+            flags.append("delta_m_yaw_saturated")
+            dm = math.copysign(self.dm_max, dm)
+        cut = min(max(cut, 0.0), 100.0)
+        if dm:
+            brake = dispense(dm, wheel_loads(ax, ay, self.load_params),
+                             self.track_front, self.track_rear, self.wheel_radius)
+        else:
+            brake = ZERO4
+        cmd = EspCommand(brake_delta=tuple(brake), engine_torque_cut=cut, delta_m_yaw=dm)
+        diag = EspDiagnostics(beta_est=beta, beta_ref=ref.beta_ref, psi_dot_ref=ref.psi_dot_ref,
+                              psi_dot_limit=ref.psi_dot_limit, psi_dot_target=ref.psi_dot_target,
+                              e_beta=e_beta, e_psi_dot=e_psi, limit=ref.limit, v_est=v,
+                              delta_m_yaw=dm, engine_torque_cut=cut, flags=tuple(flags))
+        return cmd, diag
+
+
+class Iesp(StabilityController):
+    """The paper's IESP: fuzzy DeltaMyaw (BetaErr, PsidotErr) and Sugeno engine torque cut."""
+    name = "iesp"
+
+    def __init__(self, cfg=None):
+        super().__init__(cfg)
+        defs = self.cfg["fuzzy"]
+        self.fis_dm = fuzzy.compile_fis(defs["delta_m_yaw"])
+        self.fis_cut = fuzzy.compile_fis(defs["engine_torque_cut"])
+
+    def _control(self, e_beta, e_psi_dot, limit, dt, flags):
+        dm, f1 = self.fis_dm.evaluate(e_beta, e_psi_dot)
+        cut, f2 = self.fis_cut.evaluate(limit)
+        if f1:
+            flags.extend("delta_m_yaw_fis_" + n for n in fuzzy.flag_names(f1))
+        if f2:
+            flags.extend("torque_cut_fis_" + n for n in fuzzy.flag_names(f2))
+        return dm, cut
+
+
+class NoControl(StabilityController):
+    """No stability control: zero corrective brake, zero torque cut (diagnostics still filled)."""
+    name = "none"
+
+    def _control(self, e_beta, e_psi_dot, limit, dt, flags):
+        return 0.0, 0.0
+
+
+def make_controller(kind, cfg=None, linear_cfg=None):
+    """``'iesp'``, ``'none'`` or ``'linear'`` controller sharing the IESP calibration ``cfg``."""
+    if kind == "iesp":
+        return Iesp(cfg)
+    if kind == "none":
+        return NoControl(cfg)
+    if kind == "linear":
+        from .linear_esc import LinearEsc
+        return LinearEsc(cfg, linear_cfg)
+    raise ValueError(f"unknown controller {kind!r}: iesp, none, linear")
