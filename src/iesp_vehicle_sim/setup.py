@@ -21,6 +21,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "plant = iesp_vehicle_sim.plant_node:main",
         ],
     },
 )

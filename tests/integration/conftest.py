@@ -45,11 +45,19 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
-    def spin_until(self, predicate, what: str, timeout: float = DISCOVERY_TIMEOUT):
+    def spin_until(self, predicate, what: str, timeout: float = DISCOVERY_TIMEOUT, graph: Graph | None = None):
+        """Spin the probe until predicate() holds; fail at the timeout, or at once if a process
+        of ``graph`` has failed meanwhile (exited with a non-zero code; its output is shown)."""
         deadline = time.monotonic() + timeout
         while not predicate():
             if time.monotonic() > deadline:
                 raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
+            if graph is not None:
+                gone = [p for p in graph.procs if p.popen.poll() not in (None, 0)]
+                if gone:
+                    p = gone[0]
+                    raise AssertionError(f"{p.spec.name} exited with code {p.popen.returncode} while waiting for {what}:\n"
+                                         + "\n".join(p.lines[-40:]))
             self.executor.spin_once(timeout_sec=0.02)
 
     def wait_for_publishers(self, topic: str, n: int = 1, timeout: float = DISCOVERY_TIMEOUT):

@@ -1,0 +1,328 @@
+"""ROS 2 node ``plant``: the vehicle core behind the lockstep protocol (see ``lockstep.py``).
+
+Only maps parameters and messages to the ROS-free cores (``model.Vehicle``, ``sensors.SensorModel``,
+``lockstep.LockstepGate``); no physics here.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import rclpy
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Quaternion
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
+
+from iesp_common.config import config_file
+from iesp_msgs.msg import ActuatorCommand, BurstEvent, DriverCommand, PlantStatus, Steering, VehicleState, WheelSpeeds
+
+from .lockstep import FAILSAFE_NONE, LockstepGate
+from .model import Inputs, Vehicle
+from .params import ParameterError, load_vehicle_params
+from .sensors import SensorModel, SensorNoise
+
+#: the lockstep chain: reliable, nothing dropped, no history kept for late joiners
+CHAIN_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_ALL, reliability=QoSReliabilityPolicy.RELIABLE,
+                       durability=QoSDurabilityPolicy.VOLATILE)
+#: scenario events: a late subscriber still gets them
+LATCHED_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
+                         durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
+
+SENSOR_TOPICS = ("/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering", "/vehicle/ground_truth")
+MAX_ROAD_WHEEL_ANGLE = 0.8  # rad: beyond any car's steering lock; a larger command is refused
+
+
+class CommandError(ValueError):
+    """A command message holds a NaN or out-of-range value (names topic, field and value)."""
+
+
+def stamp_of(t: float) -> Time:
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def seconds_of(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _check(topic, name, value, lo, hi):
+    value = float(value)
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise CommandError(f"{topic}: field '{name}' = {value!r} is outside [{lo}, {hi}]")
+    return value
+
+
+def driver_command(msg: DriverCommand) -> dict:
+    t = "/driver/command"
+    return {"road_wheel_angle": _check(t, "road_wheel_angle", msg.road_wheel_angle, -MAX_ROAD_WHEEL_ANGLE, MAX_ROAD_WHEEL_ANGLE),
+            "throttle": _check(t, "throttle", msg.throttle, 0.0, 1.0),
+            "brake_pedal": _check(t, "brake_pedal", msg.brake_pedal, 0.0, 1.0),
+            "clutch": _check(t, "clutch", msg.clutch, 0.0, 1.0)}
+
+
+def actuator_command(msg: ActuatorCommand) -> dict:
+    t = "/abs/actuators"
+    return {"brake_torque": tuple(_check(t, f"brake_torque[{i}]", v, 0.0, math.inf) for i, v in enumerate(msg.brake_torque)),
+            "throttle": _check(t, "throttle", msg.throttle, 0.0, 1.0)}
+
+
+def quaternion(roll, pitch, yaw) -> Quaternion:
+    """z-y-x Euler angles to a unit quaternion."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return Quaternion(w=cr * cp * cy + sr * sp * sy, x=sr * cp * cy - cr * sp * sy,
+                      y=cr * sp * cy + sr * cp * sy, z=cr * cp * sy - sr * sp * cy)
+
+
+class PlantNode(Node):
+    def __init__(self):
+        super().__init__("plant")
+        p = self._read_parameters()
+        self.T = p["control_period"]
+        self.vehicle = Vehicle(p["vehicle"], road_mu=p["road_mu"], road=p["road"], dt=p["integration_step"])
+        self.vehicle.reset(x=p["initial_x"], y=p["initial_y"], psi=p["initial_yaw"], speed=p["initial_speed"])
+        self.sensor_model = SensorModel(p["noise"], seed=p["noise_seed"])
+        self.max_sim_time = p["max_sim_time"]
+        self.realtime = p["mode"] == "realtime"
+        self.expected = p["expected_subscribers"]
+        self.steering_ratio = p["steering_ratio"]
+        self.gate = LockstepGate(timeout=p["command_timeout"],
+                                 release_after=math.ceil(p["failsafe_release_after"] / self.T - 1e-9),
+                                 initial={"driver": {"road_wheel_angle": 0.0, "throttle": 0.0, "brake_pedal": 0.0, "clutch": 0.0},
+                                          "actuators": {"brake_torque": (0.0,) * 4, "throttle": 0.0}})
+        self.k = 0
+        self.status = PlantStatus(mode=PlantStatus.MODE_REALTIME if self.realtime else PlantStatus.MODE_LOCKSTEP)
+        self.latest = dict(self.gate.initial)  # realtime mode: the newest command of each input
+        self.invalid_commands = 0
+
+        self.pub_clock = self.create_publisher(Clock, "/clock", CHAIN_QOS)
+        self.pub_imu = self.create_publisher(Imu, "/vehicle/imu", CHAIN_QOS)
+        self.pub_wheels = self.create_publisher(WheelSpeeds, "/vehicle/wheel_speeds", CHAIN_QOS)
+        self.pub_steer = self.create_publisher(Steering, "/vehicle/steering", CHAIN_QOS)
+        self.pub_truth = self.create_publisher(VehicleState, "/vehicle/ground_truth", CHAIN_QOS)
+        self.pub_status = self.create_publisher(PlantStatus, "/vehicle/status", CHAIN_QOS)
+        self.sub_driver = self.create_subscription(DriverCommand, "/driver/command",
+                                                   lambda m: self._on_command("driver", driver_command, m), CHAIN_QOS)
+        self.sub_act = self.create_subscription(ActuatorCommand, "/abs/actuators",
+                                                lambda m: self._on_command("actuators", actuator_command, m), CHAIN_QOS)
+        self.create_subscription(BurstEvent, "/scenario/burst", self._on_burst, LATCHED_QOS)
+        self.started = False
+        self.timer = self.create_timer(self.T if self.realtime else 0.002, self._tick)
+        self.get_logger().info(
+            f"{'real-time' if self.realtime else 'lockstep'} plant: {p['vehicle'].name}, road {p['road']} mu {p['road_mu']}, "
+            f"period {self.T * 1e3:g} ms, step {p['integration_step'] * 1e3:g} ms, v0 {p['initial_speed']:g} m/s")
+
+    # -- parameters -----------------------------------------------------------------------------
+    def _param(self, name, default, description, unit=""):
+        desc = ParameterDescriptor(description=description + (f" [{unit}]" if unit else ""))
+        return self.declare_parameter(name, default, desc).value
+
+    def _read_parameters(self) -> dict:
+        default_car = str(config_file("iesp_vehicle_sim", "saloon.yaml"))
+        d = self._param
+        p = {
+            "vehicle_params_file": d("vehicle_params_file", default_car, "car parameter YAML (see config/saloon.yaml)"),
+            "road": d("road", "dry", "road condition of the undamaged tyres' curves: dry, wet, snow, ice"),
+            "road_mu": d("road_mu", 0.9, "peak friction of the undamaged tyres (the paper: 0.9)", "1"),
+            "integration_step": d("integration_step", 0.001, "fixed integration step of the car model", "s"),
+            "control_period": d("control_period", 0.005, "lockstep period T: sensors out, commands in, every T", "s"),
+            "mode": d("mode", "lockstep", "'lockstep' (deterministic, waits for the ECUs) or 'realtime' (paced to the wall clock)"),
+            "initial_speed": d("initial_speed", 0.0, "initial forward speed, straight-line steady state", "m/s"),
+            "initial_x": d("initial_x", 0.0, "initial GC position x in the map frame", "m"),
+            "initial_y": d("initial_y", 0.0, "initial GC position y in the map frame", "m"),
+            "initial_yaw": d("initial_yaw", 0.0, "initial heading in the map frame", "rad"),
+            "steering_ratio": d("steering_ratio", 16.0, "hand-wheel angle / road-wheel angle, for /vehicle/steering", "1"),
+            "command_timeout": d("command_timeout", 2.0, "lockstep: wall time to wait for a period's commands before the fail-safe", "s"),
+            "failsafe_release_after": d("failsafe_release_after", 0.5, "simulated time a missing command is held before brakes and throttle are released", "s"),
+            "max_sim_time": d("max_sim_time", 0.0, "stop and exit after this simulated time (0: run until shut down)", "s"),
+            "expected_subscribers": d("expected_subscribers", ["/vehicle/imu=1", "/vehicle/wheel_speeds=1", "/vehicle/steering=1"],
+                                      "lockstep start: wait until each topic has this many matched subscribers ('topic=count')"),
+            "noise_seed": d("noise_seed", 0, "seed of the sensor noise"),
+        }
+        noise = {f: d(f"noise.{f}", 0.0, f"sensor noise/bias {f}", "SI") for f in SensorNoise.__dataclass_fields__}
+
+        def bad(name, why):
+            return ParameterError(f"parameter '{name}' = {p.get(name, noise.get(name))!r}: {why}")
+
+        for name, lo, hi in (("road_mu", 0.05, 1.5), ("integration_step", 1e-5, 0.01), ("control_period", 1e-4, 0.1),
+                             ("initial_speed", 0.0, 120.0), ("steering_ratio", 1.0, 40.0), ("command_timeout", 1e-3, 600.0),
+                             ("failsafe_release_after", 0.0, 60.0), ("max_sim_time", 0.0, 1e6)):
+            if not (isinstance(p[name], (int, float)) and math.isfinite(p[name]) and lo <= p[name] <= hi):
+                raise bad(name, f"must be a number in [{lo}, {hi}]")
+            p[name] = float(p[name])
+        if p["mode"] not in ("lockstep", "realtime"):
+            raise bad("mode", "must be 'lockstep' or 'realtime'")
+        n = p["control_period"] / p["integration_step"]
+        if abs(n - round(n)) > 1e-9:
+            raise bad("control_period", f"must be a whole multiple of integration_step = {p['integration_step']}")
+        for name in ("initial_x", "initial_y", "initial_yaw"):
+            if not math.isfinite(float(p[name])):
+                raise bad(name, "must be finite")
+            p[name] = float(p[name])
+        expected = {}
+        for item in p["expected_subscribers"]:
+            topic, _, count = item.partition("=")
+            if topic not in SENSOR_TOPICS or not count.isdigit():
+                raise bad("expected_subscribers", f"item {item!r}: expected 'TOPIC=COUNT' with TOPIC one of {', '.join(SENSOR_TOPICS)}")
+            expected[topic] = int(count)
+        p["expected_subscribers"] = expected
+        try:
+            p["noise"] = SensorNoise(**{k: float(v) for k, v in noise.items()})
+        except (TypeError, ValueError) as e:
+            raise ParameterError(f"parameter 'noise.*': {e}") from None
+        p["vehicle"] = load_vehicle_params(p["vehicle_params_file"])  # raises ParameterError naming file and field
+        return p
+
+    # -- inputs ---------------------------------------------------------------------------------
+    def _on_command(self, name, parse, msg):
+        try:
+            command = parse(msg)
+        except CommandError as e:
+            self.invalid_commands += 1
+            self.get_logger().error(f"refused: {e} (treated as missing: fail-safe applies)", throttle_duration_sec=1.0)
+            return
+        if self.realtime:
+            self.latest[name] = command
+            return
+        k = int(round(seconds_of(msg.header.stamp) / self.T))
+        if self.gate.offer(name, k, command) and self.gate.ready():
+            self._advance(self.gate.poll(time.monotonic()))
+
+    def _on_burst(self, msg: BurstEvent):
+        t0 = seconds_of(msg.start_time)
+        try:
+            if msg.wheel > 3:
+                raise ValueError(f"field 'wheel' = {msg.wheel}: must be 0..3 (FL, FR, RL, RR)")
+            for f in ("mu_long_burst", "mu_trasv_burst"):
+                v = getattr(msg, f)
+                if not (math.isfinite(v) and 0.0 < v <= 1.5):
+                    raise ValueError(f"field '{f}' = {v!r}: must be in (0, 1.5]")
+            if not (math.isfinite(msg.deflation_duration) and 0.0 <= msg.deflation_duration <= 600.0):
+                raise ValueError(f"field 'deflation_duration' = {msg.deflation_duration!r}: must be in [0, 600] s")
+            self.vehicle.start_burst(msg.wheel, t_start=t0, deflation_duration=msg.deflation_duration,
+                                     mu_long_burst=msg.mu_long_burst, mu_trasv_burst=msg.mu_trasv_burst)
+        except ValueError as e:
+            self.get_logger().error(f"/scenario/burst refused: {e}")
+            return
+        late = self.vehicle.t - t0
+        self.get_logger().info(f"burst of wheel {'FL FR RL RR'.split()[msg.wheel]} at t = {t0:g} s, deflation "
+                               f"{msg.deflation_duration:g} s, mu {msg.mu_long_burst:g}/{msg.mu_trasv_burst:g}"
+                               + (f" (received {late:.3f} s late)" if late > 0 else ""))
+
+    # -- time -----------------------------------------------------------------------------------
+    def _tick(self):
+        if not self.started:
+            if self.realtime or self._graph_ready():
+                self.started = True
+                self._publish_sample()
+            return
+        if self.realtime:
+            self._advance_with(self.latest, FAILSAFE_NONE, ())
+            return
+        decision = self.gate.poll(time.monotonic())
+        if decision is not None:
+            if decision.missing:
+                self.get_logger().warning(f"t = {self.vehicle.t:.3f} s: no {', '.join(decision.missing)} command within "
+                                          f"{self.gate.timeout:g} s: fail-safe {'hold' if decision.failsafe == 1 else 'release'}",
+                                          throttle_duration_sec=1.0)
+            self._advance(decision)
+
+    def _graph_ready(self) -> bool:
+        pubs = {"/vehicle/imu": self.pub_imu, "/vehicle/wheel_speeds": self.pub_wheels,
+                "/vehicle/steering": self.pub_steer, "/vehicle/ground_truth": self.pub_truth}
+        return (self.sub_driver.get_publisher_count() >= 1 and self.sub_act.get_publisher_count() >= 1
+                and all(pubs[t].get_subscription_count() >= n for t, n in self.expected.items()))
+
+    def _advance(self, decision):
+        self._advance_with(decision.commands, decision.failsafe, decision.missing)
+
+    def _advance_with(self, commands, failsafe, missing):
+        drv, act = commands["driver"], commands["actuators"]
+        inputs = Inputs(road_wheel_angle=drv["road_wheel_angle"], throttle=act["throttle"], clutch=drv["clutch"],
+                        brake_torque=tuple(act["brake_torque"]))
+        self.vehicle.step(inputs, self.T)
+        self.k += 1
+        self.status.failsafe = failsafe
+        self.status.missing = list(missing)
+        self.status.timeouts = self.gate.timeouts
+        self._publish_sample()
+        if self.max_sim_time and self.vehicle.t >= self.max_sim_time - 1e-12:
+            self.get_logger().info(f"max_sim_time {self.max_sim_time:g} s reached after {self.k} periods; exiting")
+            raise SystemExit(0)
+
+    # -- outputs --------------------------------------------------------------------------------
+    def _publish_sample(self):
+        t = self.k * self.T
+        stamp = stamp_of(t)
+        s = self.sensor_model.measure(self.vehicle.sensors())
+        gt = self.vehicle.ground_truth()
+        self.pub_clock.publish(Clock(clock=stamp))
+        self.pub_truth.publish(self._truth(gt, stamp))
+        imu = Imu()
+        imu.header.stamp, imu.header.frame_id = stamp, "base_link"
+        imu.orientation_covariance[0] = -1.0  # no orientation estimate
+        imu.angular_velocity.x, imu.angular_velocity.y, imu.angular_velocity.z = s.roll_rate, s.pitch_rate, s.yaw_rate
+        imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z = s.ax, s.ay, s.az
+        self.pub_imu.publish(imu)
+        ws = WheelSpeeds(omega=list(s.wheel_speeds))
+        ws.header.stamp, ws.header.frame_id = stamp, "base_link"
+        self.pub_wheels.publish(ws)
+        st = Steering(road_wheel_angle=s.road_wheel_angle, steering_wheel_angle=s.road_wheel_angle * self.steering_ratio)
+        st.header.stamp, st.header.frame_id = stamp, "base_link"
+        self.pub_steer.publish(st)
+        self.status.header.stamp = stamp
+        self.status.step = self.k
+        self.pub_status.publish(self.status)
+        if not self.realtime:
+            self.gate.begin(self.k, time.monotonic())
+
+    @staticmethod
+    def _truth(gt, stamp) -> VehicleState:
+        m = VehicleState()
+        m.header.stamp, m.header.frame_id = stamp, "map"
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = gt.x, gt.y, gt.z
+        m.pose.orientation = quaternion(gt.roll, gt.pitch, gt.yaw)
+        m.twist.linear.x, m.twist.linear.y, m.twist.linear.z = gt.vx, gt.vy, gt.vz
+        m.twist.angular.x, m.twist.angular.y, m.twist.angular.z = gt.roll_rate, gt.pitch_rate, gt.yaw_rate
+        m.accel.x, m.accel.y = gt.ax, gt.ay
+        m.roll, m.pitch, m.yaw = gt.roll, gt.pitch, gt.yaw
+        m.speed, m.beta, m.yaw_rate = gt.speed, gt.beta, gt.yaw_rate
+        m.road_wheel_angle = gt.road_wheel_angle
+        m.wheel_speed, m.slip_ratio, m.slip_angle = list(gt.wheel_speed), list(gt.slip_ratio), list(gt.slip_angle)
+        m.normal_force, m.inflation, m.brake_torque = list(gt.normal_force), list(gt.inflation), list(gt.brake_torque)
+        m.tyre_force_x, m.tyre_force_y = list(gt.long_force), list(gt.lat_force)
+        m.suspension_travel = list(gt.suspension_travel)
+        m.engine_torque = gt.engine_torque
+        return m
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = PlantNode()
+    except ValueError as e:  # ParameterError included: a bad parameter or parameter file
+        print(f"plant: refusing to start: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    code = 0
+    try:
+        rclpy.spin(node)
+    except SystemExit as e:  # max_sim_time reached
+        code = int(e.code or 0)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

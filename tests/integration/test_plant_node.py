@@ -1,0 +1,107 @@
+"""The plant node over DDS: lockstep determinism, fail-safe on missing / invalid commands, bad parameters."""
+import math
+
+import pytest
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import Imu
+
+from conftest import RELIABLE
+from iesp_msgs.msg import ActuatorCommand, DriverCommand, PlantStatus, Steering, VehicleState, WheelSpeeds
+
+T = 0.005
+
+
+#: the fake ECUs answer on ground truth: the plant must not start before that subscription matched
+EXPECTED = "expected_subscribers:=[/vehicle/imu=1,/vehicle/wheel_speeds=1,/vehicle/steering=1,/vehicle/ground_truth=1]"
+
+
+def plant(*params):
+    return "iesp_vehicle_sim plant --ros-args " + " ".join(f"-p {p}" for p in (EXPECTED, *params))
+
+
+class FakeEcus:
+    """The test process as driver and ABS: answers each sample k with commands stamped t_k."""
+
+    def __init__(self, probe, steer, brake, actuators_ok=lambda k: True):
+        self.probe, self.steer, self.brake, self.actuators_ok = probe, steer, brake, actuators_ok
+        n = probe.node
+        self.truth_bytes, self.truths, self.status = [], [], []
+        self.pub_d = n.create_publisher(DriverCommand, "/driver/command", RELIABLE)
+        self.pub_a = n.create_publisher(ActuatorCommand, "/abs/actuators", RELIABLE)
+        n.create_subscription(VehicleState, "/vehicle/ground_truth", self.on_truth, RELIABLE)
+        n.create_subscription(PlantStatus, "/vehicle/status", self.status.append, RELIABLE)
+        for t, topic in ((Imu, "/vehicle/imu"), (WheelSpeeds, "/vehicle/wheel_speeds"), (Steering, "/vehicle/steering")):
+            n.create_subscription(t, topic, lambda m: None, RELIABLE)
+
+    def on_truth(self, msg):
+        self.truth_bytes.append(serialize_message(msg))
+        self.truths.append(msg)
+        k = round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / T)
+        d = DriverCommand(road_wheel_angle=self.steer(k), throttle=0.0, brake_pedal=0.0, clutch=1.0)
+        d.header.stamp = msg.header.stamp
+        self.pub_d.publish(d)
+        a = ActuatorCommand(brake_torque=[self.brake(k)] * 4, throttle=0.0)
+        if not self.actuators_ok(k):
+            a.brake_torque = [math.nan] * 4
+        a.header.stamp = msg.header.stamp
+        self.pub_a.publish(a)
+
+    def run(self, n, graph=None, timeout=120):
+        self.probe.spin_until(lambda: len(self.truths) >= n + 1 and len(self.status) >= n + 1,
+                              f"{n + 1} ground-truth and status samples", timeout, graph)
+
+
+def steer_ramp(k):
+    return -0.04 * min(1.0, k * T / 0.5)  # to the right, like the paper's bend
+
+
+def test_lockstep_run_is_byte_for_byte_repeatable(graph, probe):
+    n = 400  # 2 s at 5 ms
+    runs = []
+    for _ in range(2):
+        g = graph.start(plant("initial_speed:=26.39", f"max_sim_time:={n * T}", "command_timeout:=30.0"))
+        drv = FakeEcus(probe, steer_ramp, lambda k: 300.0 if k > 200 else 0.0)
+        drv.run(n, g)
+        assert g.wait(timeout=30), "plant did not exit at max_sim_time"
+        assert g.stop()[0].returncode == 0
+        runs.append(drv.truth_bytes[: n + 1])
+        probe.node.destroy_publisher(drv.pub_d), probe.node.destroy_publisher(drv.pub_a)
+        for s in list(probe.node.subscriptions):
+            probe.node.destroy_subscription(s)
+        assert all(st.failsafe == PlantStatus.FAILSAFE_NONE for st in drv.status)
+    assert runs[0] == runs[1]
+    last = drv.truths[n]
+    assert last.header.stamp.sec == 2 and last.header.stamp.nanosec == 0
+    assert last.yaw_rate < -0.05 and last.speed < 26.39  # it turned right and the brakes slowed it
+    assert len(set(runs[0])) == n + 1                   # the state really changed every period
+
+
+def test_missing_or_invalid_commands_trigger_hold_then_release(graph, probe):
+    g = graph.start(plant("initial_speed:=20.0", "command_timeout:=0.1", "failsafe_release_after:=0.05"))
+    # from sample 20 on, the "ABS" sends NaN brake torques: refused, so treated as missing
+    drv = FakeEcus(probe, lambda k: 0.0, lambda k: 800.0, actuators_ok=lambda k: k < 20)
+    drv.run(100, g, timeout=60)
+    by_step = {st.step: st for st in drv.status}
+    assert all(by_step[k].failsafe == PlantStatus.FAILSAFE_NONE for k in range(1, 21))
+    held = [k for k in range(21, 101) if by_step[k].failsafe == PlantStatus.FAILSAFE_HOLD]
+    released = [k for k in range(21, 101) if by_step[k].failsafe == PlantStatus.FAILSAFE_RELEASE]
+    assert held == list(range(21, 31)) and released == list(range(31, 101)), (held, released)
+    assert by_step[40].missing == ["actuators"] and by_step[40].timeouts == 20
+    # brakes hold their demand during HOLD, then the hydraulics release them
+    assert min(drv.truths[30].brake_torque) > 100.0
+    assert max(drv.truths[100].brake_torque) < 0.05 * max(drv.truths[30].brake_torque)
+    assert "refused: /abs/actuators: field 'brake_torque[0]' = nan" in "\n".join(g.procs[0].lines)
+
+
+@pytest.mark.parametrize("param,expected", [
+    ("road_mu:=-1.0", "parameter 'road_mu' = -1.0: must be a number in [0.05, 1.5]"),
+    ("control_period:=0.0045", "parameter 'control_period' = 0.0045: must be a whole multiple of integration_step"),
+    ("mode:=fast", "parameter 'mode' = 'fast'"),
+    ("vehicle_params_file:=/nonexistent/car.yaml", "/nonexistent/car.yaml"),
+])
+def test_bad_parameters_refuse_to_start(graph, param, expected):
+    g = graph.start(plant(param))
+    assert g.wait(timeout=30), "plant did not exit"
+    results = g.stop()
+    assert results[0].returncode == 2 and results[0].exited_by_itself
+    assert expected in g.output("plant"), g.output("plant")
