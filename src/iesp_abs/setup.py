@@ -21,6 +21,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "abs = iesp_abs.abs_node:main",
         ],
     },
 )

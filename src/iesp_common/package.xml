@@ -7,6 +7,11 @@
   <maintainer email="iesp-maintainers@example.com">IESP maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- iesp_common.ros only (the rest of the package is ROS-free) -->
+  <exec_depend>iesp_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- scikit-fuzzy, mcap and rosbags come from PyPI (requirements/base.txt): no rosdep keys -->

@@ -21,6 +21,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "iesp = iesp_controller.controller_node:main_iesp",
+            "linear = iesp_controller.controller_node:main_linear",
+            "none = iesp_controller.controller_node:main_none",
         ],
     },
 )

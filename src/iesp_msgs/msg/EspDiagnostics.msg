@@ -1,11 +1,5 @@
 # Stability controller internals for recording and plots, on /esp/diagnostics (not read by other ECUs).
 
-# bits of flags
-uint32 FLAG_INPUT_NAN=1
-uint32 FLAG_INPUT_SATURATED=2
-uint32 FLAG_LOW_SPEED=4
-uint32 FLAG_LIMIT_ACTIVE=8
-
 # stamp = t_k of the sensor sample
 std_msgs/Header header
 # [rad] estimated body slip angle beta (from sensors only)
@@ -28,5 +22,8 @@ float64 delta_m_yaw
 float64 engine_torque_cut
 # [m/s] vehicle speed estimate
 float64 speed_est
-# bit set of FLAG_*
-uint32 flags
+# [rad/s] the yaw-rate target actually used: the lowest of eq. 9-14, with the steering's sign
+float64 psi_dot_target
+# what the controller substituted or saturated this period, e.g. "yaw_rate_nan", "command_zeroed",
+# "low_speed", "delta_m_yaw_saturated" (empty when every input was valid and nothing saturated)
+string[] flags

@@ -6,33 +6,21 @@ Only maps parameters and messages to the ROS-free cores (``model.Vehicle``, ``se
 from __future__ import annotations
 
 import math
-import sys
 import time
 
-import rclpy
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Quaternion
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
 from iesp_common.config import config_file
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, seconds_of, spin_node, stamp_of
 from iesp_msgs.msg import ActuatorCommand, BurstEvent, DriverCommand, PlantStatus, Steering, VehicleState, WheelSpeeds
+from rclpy.node import Node
 
 from .lockstep import FAILSAFE_NONE, LockstepGate
 from .model import Inputs, Vehicle
 from .params import ParameterError, load_vehicle_params
 from .sensors import SensorModel, SensorNoise
-
-#: the lockstep chain: reliable, nothing dropped, no history kept for late joiners
-CHAIN_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_ALL, reliability=QoSReliabilityPolicy.RELIABLE,
-                       durability=QoSDurabilityPolicy.VOLATILE)
-#: scenario events: a late subscriber still gets them
-LATCHED_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
-                         durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
 
 SENSOR_TOPICS = ("/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering", "/vehicle/ground_truth")
 MAX_ROAD_WHEEL_ANGLE = 0.8  # rad: beyond any car's steering lock; a larger command is refused
@@ -40,15 +28,6 @@ MAX_ROAD_WHEEL_ANGLE = 0.8  # rad: beyond any car's steering lock; a larger comm
 
 class CommandError(ValueError):
     """A command message holds a NaN or out-of-range value (names topic, field and value)."""
-
-
-def stamp_of(t: float) -> Time:
-    ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def seconds_of(stamp: Time) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def _check(topic, name, value, lo, hi):
@@ -121,8 +100,7 @@ class PlantNode(Node):
 
     # -- parameters -----------------------------------------------------------------------------
     def _param(self, name, default, description, unit=""):
-        desc = ParameterDescriptor(description=description + (f" [{unit}]" if unit else ""))
-        return self.declare_parameter(name, default, desc).value
+        return self.declare_parameter(name, default, describe(description, unit)).value
 
     def _read_parameters(self) -> dict:
         default_car = str(config_file("iesp_vehicle_sim", "saloon.yaml"))
@@ -304,25 +282,8 @@ class PlantNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = PlantNode()
-    except ValueError as e:  # ParameterError included: a bad parameter or parameter file
-        print(f"plant: refusing to start: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    code = 0
-    try:
-        rclpy.spin(node)
-    except SystemExit as e:  # max_sim_time reached
-        code = int(e.code or 0)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return spin_node(PlantNode, args, "plant")
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

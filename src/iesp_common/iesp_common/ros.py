@@ -1,0 +1,138 @@
+"""ROS 2 plumbing shared by the nodes (the only module of iesp_common that imports rclpy).
+
+* QoS profiles of the graph: ``CHAIN_QOS`` for the lockstep chain (reliable, keep all: nothing
+  dropped, backpressure instead of loss), ``LATCHED_QOS`` for scenario events (transient local:
+  a late subscriber still gets them).
+* ``LockstepEcu``: the base of every ECU node (driver, stability controller, ABS). It joins its
+  inputs by stamp and calls ``on_sample(stamp, msgs)`` once per complete sample; outputs are sent
+  with ``publish``, which holds them until each output has ``output_subscribers`` matched
+  subscribers (so the first sample is not lost while the graph is still being discovered).
+* 1:1 mappings between messages and the cores' dataclasses (``iesp_common.signals``): the node
+  graph and the in-process mode see bit-identical values.
+"""
+from __future__ import annotations
+
+import sys
+from functools import partial
+
+import rclpy
+from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+
+from .signals import DriverInput, EspCommand, Sensors
+from .stampjoin import StampJoin
+
+CHAIN_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_ALL, reliability=QoSReliabilityPolicy.RELIABLE,
+                       durability=QoSDurabilityPolicy.VOLATILE)
+LATCHED_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
+                         durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def stamp_of(t: float) -> Time:
+    """Time message of t seconds (rounded to the nanosecond)."""
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def nanoseconds(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def seconds_of(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+# -- messages <-> core dataclasses --------------------------------------------------------------
+def sensors_from(imu, wheels, steering) -> Sensors:
+    return Sensors(yaw_rate=imu.angular_velocity.z, ax=imu.linear_acceleration.x, ay=imu.linear_acceleration.y,
+                   wheel_speeds=tuple(float(w) for w in wheels.omega), road_wheel_angle=steering.road_wheel_angle)
+
+
+def driver_from(msg) -> DriverInput:
+    return DriverInput(road_wheel_angle=msg.road_wheel_angle, throttle=msg.throttle,
+                       brake_pedal=msg.brake_pedal, clutch=msg.clutch)
+
+
+def esp_from(msg) -> EspCommand:
+    return EspCommand(brake_delta=tuple(float(b) for b in msg.brake_torque_request),
+                      engine_torque_cut=msg.engine_torque_cut, delta_m_yaw=msg.delta_m_yaw)
+
+
+def describe(description: str, unit: str = "") -> ParameterDescriptor:
+    return ParameterDescriptor(description=description + (f" [{unit}]" if unit else ""))
+
+
+class LockstepEcu(Node):
+    """An ECU of the lockstep chain: ``inputs`` maps a name to (message type, topic)."""
+
+    def __init__(self, name: str, inputs: dict):
+        super().__init__(name)
+        self.control_period = self.declare_parameter(
+            "control_period", 0.005, describe("lockstep period T, the dt given to the core", "s")).value
+        self.output_subscribers = self.declare_parameter(
+            "output_subscribers", 1, describe("hold outputs until each has this many matched subscribers "
+                                              "(start-up: no sample lost while the graph is discovered)")).value
+        if not (isinstance(self.control_period, float) and 1e-4 <= self.control_period <= 0.1):
+            raise ValueError(f"parameter 'control_period' = {self.control_period!r}: must be in [0.0001, 0.1] s")
+        if not (isinstance(self.output_subscribers, int) and self.output_subscribers >= 0):
+            raise ValueError(f"parameter 'output_subscribers' = {self.output_subscribers!r}: must be an integer >= 0")
+        self.join = StampJoin(())
+        self._held: list = []  # (publisher, message) waiting for subscribers, in order
+        self._hold_timer = None
+        for key, (msg_type, topic) in inputs.items():
+            self.add_input(key, msg_type, topic)
+
+    def add_input(self, key, msg_type, topic):
+        """One more input of the join (only at construction, before any message arrives)."""
+        self.join = StampJoin(self.join.names + (key,))
+        self.create_subscription(msg_type, topic, partial(self._on_input, key), CHAIN_QOS)
+
+    def _on_input(self, key, msg):
+        full = self.join.offer(key, nanoseconds(msg.header.stamp), msg)
+        if full is not None:
+            self.on_sample(msg.header.stamp, full)
+
+    def on_sample(self, stamp, msgs: dict):
+        raise NotImplementedError
+
+    def publish(self, publisher, msg):
+        """Publish now, or once the outputs have their subscribers (order kept)."""
+        if not self._held and publisher.get_subscription_count() >= self.output_subscribers:
+            publisher.publish(msg)
+            return
+        self._held.append((publisher, msg))
+        if self._hold_timer is None:
+            self._hold_timer = self.create_timer(0.005, self._flush)
+
+    def _flush(self):
+        while self._held and self._held[0][0].get_subscription_count() >= self.output_subscribers:
+            pub, msg = self._held.pop(0)
+            pub.publish(msg)
+        if not self._held:
+            self.destroy_timer(self._hold_timer)
+            self._hold_timer = None
+
+
+def spin_node(factory, args=None, name="node") -> int:
+    """main() of a node: construct (a bad parameter exits 2 with the reason), spin, shut down cleanly."""
+    rclpy.init(args=args)
+    try:
+        node = factory()
+    except ValueError as e:
+        print(f"{name}: refusing to start: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    code = 0
+    try:
+        rclpy.spin(node)
+    except SystemExit as e:
+        code = int(e.code or 0)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return code
