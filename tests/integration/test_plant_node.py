@@ -105,3 +105,32 @@ def test_bad_parameters_refuse_to_start(graph, param, expected):
     results = g.stop()
     assert results[0].returncode == 2 and results[0].exited_by_itself
     assert expected in g.output("plant"), g.output("plant")
+
+
+def test_realtime_mode_runs_without_waiting_and_applies_the_latest_command(graph, probe):
+    """Real-time mode is for humans or hardware in the loop: the plant never waits for a command."""
+    g = graph.start(plant("mode:=realtime", "initial_speed:=20.0", "max_sim_time:=1.5"))
+    truths, statuses = [], []
+    probe.node.create_subscription(VehicleState, "/vehicle/ground_truth", truths.append, RELIABLE)
+    probe.node.create_subscription(PlantStatus, "/vehicle/status", statuses.append, RELIABLE)
+    pub = probe.node.create_publisher(DriverCommand, "/driver/command", RELIABLE)
+    probe.wait_matched(pub)
+    probe.spin_until(lambda: len(truths) >= 40, "40 samples with no command at all", graph=g)
+    straight = truths[-1]
+    # an unstamped command (stamp 0): real-time mode takes whatever is newest
+    pub.publish(DriverCommand(road_wheel_angle=0.05, throttle=0.0, brake_pedal=0.0, clutch=1.0))
+    # real time does not wait for subscribers either: the first samples may have gone before we matched
+    probe.spin_until(lambda: truths[-1].header.stamp.sec == 1 and truths[-1].header.stamp.nanosec == 500_000_000,
+                     "the last sample, t = 1.5 s", graph=g)
+    assert g.wait(timeout=30) and g.stop()[0].returncode == 0
+    assert abs(straight.yaw_rate) < 1e-6
+    assert truths[-1].yaw_rate > 0.1          # it turned left on the latest command
+    assert statuses and all(s.mode == PlantStatus.MODE_REALTIME for s in statuses)
+
+
+def test_the_shipped_parameter_file_starts_the_plant_with_its_values(graph, probe):
+    from iesp_common.config import config_file
+    g = graph.start(f"iesp_vehicle_sim plant --ros-args --params-file {config_file('iesp_vehicle_sim', 'plant.yaml')} "
+                    "-p max_sim_time:=0.01")
+    probe.spin_until(lambda: "lockstep plant: saloon, road dry mu 0.9, period 5 ms, step 1 ms" in g.output("plant"),
+                     "the plant's start-up line", graph=g)

@@ -106,7 +106,7 @@ class PlantNode(Node):
         default_car = str(config_file("iesp_vehicle_sim", "saloon.yaml"))
         d = self._param
         p = {
-            "vehicle_params_file": d("vehicle_params_file", default_car, "car parameter YAML (see config/saloon.yaml)"),
+            "vehicle_params_file": d("vehicle_params_file", default_car, "car parameter YAML (empty: the installed config/saloon.yaml)") or default_car,
             "road": d("road", "dry", "road condition of the undamaged tyres' curves: dry, wet, snow, ice"),
             "road_mu": d("road_mu", 0.9, "peak friction of the undamaged tyres (the paper: 0.9)", "1"),
             "integration_step": d("integration_step", 0.001, "fixed integration step of the car model", "s"),
