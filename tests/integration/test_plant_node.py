@@ -134,3 +134,6 @@ def test_the_shipped_parameter_file_starts_the_plant_with_its_values(graph, prob
                     "-p max_sim_time:=0.01")
     probe.spin_until(lambda: "lockstep plant: saloon, road dry mu 0.9, period 5 ms, step 1 ms" in g.output("plant"),
                      "the plant's start-up line", graph=g)
+    # it waits for its ECUs; SIGINT (Ctrl-C) ends it cleanly, without escalation
+    [result] = g.stop()
+    assert not result.exited_by_itself and result.forced is None and result.returncode == 0, result
