@@ -23,7 +23,7 @@ INPUTS = {"imu": (Imu, "/vehicle/imu"), "wheels": (WheelSpeeds, "/vehicle/wheel_
 
 class AbsNode(LockstepEcu):
     def __init__(self):
-        super().__init__("abs", INPUTS)
+        super().__init__("abs", INPUTS, {"/abs/actuators": 1})
         path = self.declare_parameter("config_file", str(config_file("iesp_abs", "abs.yaml")),
                                       describe("ABS calibration YAML (vehicle block, brakes, modulator)")).value
         try:

@@ -5,8 +5,9 @@
   a late subscriber still gets them).
 * ``LockstepEcu``: the base of every ECU node (driver, stability controller, ABS). It joins its
   inputs by stamp and calls ``on_sample(stamp, msgs)`` once per complete sample; outputs are sent
-  with ``publish``, which holds them until each output has ``output_subscribers`` matched
-  subscribers (so the first sample is not lost while the graph is still being discovered).
+  with ``publish``, which holds them (in order) until the output topic has the number of matched
+  subscribers given by the ``expected_subscribers`` parameter (so no subscriber misses the first
+  sample while the graph is still being discovered).
 * 1:1 mappings between messages and the cores' dataclasses (``iesp_common.signals``): the node
   graph and the in-process mode see bit-identical values.
 """
@@ -65,20 +66,33 @@ def describe(description: str, unit: str = "") -> ParameterDescriptor:
     return ParameterDescriptor(description=description + (f" [{unit}]" if unit else ""))
 
 
-class LockstepEcu(Node):
-    """An ECU of the lockstep chain: ``inputs`` maps a name to (message type, topic)."""
+def parse_counts(parameter: str, items, topics) -> dict:
+    """``["topic=count", ...]`` -> {topic: count}, for the listed topics only (ValueError naming the item)."""
+    counts = {}
+    for item in items:
+        topic, _, count = str(item).partition("=")
+        if topic not in topics or not count.isdigit():
+            raise ValueError(f"parameter '{parameter}' item {item!r}: expected 'TOPIC=COUNT' with TOPIC one of "
+                             f"{', '.join(topics)} and COUNT a whole number")
+        counts[topic] = int(count)
+    return counts
 
-    def __init__(self, name: str, inputs: dict):
+
+class LockstepEcu(Node):
+    """An ECU of the lockstep chain: ``inputs`` maps a name to (message type, topic); ``outputs``
+    maps each output topic to the number of matched subscribers it waits for by default."""
+
+    def __init__(self, name: str, inputs: dict, outputs: dict):
         super().__init__(name)
         self.control_period = self.declare_parameter(
             "control_period", 0.005, describe("lockstep period T, the dt given to the core", "s")).value
-        self.output_subscribers = self.declare_parameter(
-            "output_subscribers", 1, describe("hold outputs until each has this many matched subscribers "
-                                              "(start-up: no sample lost while the graph is discovered)")).value
         if not (isinstance(self.control_period, float) and 1e-4 <= self.control_period <= 0.1):
             raise ValueError(f"parameter 'control_period' = {self.control_period!r}: must be in [0.0001, 0.1] s")
-        if not (isinstance(self.output_subscribers, int) and self.output_subscribers >= 0):
-            raise ValueError(f"parameter 'output_subscribers' = {self.output_subscribers!r}: must be an integer >= 0")
+        items = self.declare_parameter(
+            "expected_subscribers", [f"{t}={n}" for t, n in outputs.items()],
+            describe("'TOPIC=COUNT' per output: hold the output until it has COUNT matched subscribers "
+                     "(start-up: nobody misses the first sample)")).value
+        self.expected = {**outputs, **parse_counts("expected_subscribers", items, tuple(outputs))}
         self.join = StampJoin(())
         self._held: list = []  # (publisher, message) waiting for subscribers, in order
         self._hold_timer = None
@@ -100,15 +114,18 @@ class LockstepEcu(Node):
 
     def publish(self, publisher, msg):
         """Publish now, or once the outputs have their subscribers (order kept)."""
-        if not self._held and publisher.get_subscription_count() >= self.output_subscribers:
+        if not self._held and self._matched(publisher):
             publisher.publish(msg)
             return
         self._held.append((publisher, msg))
         if self._hold_timer is None:
             self._hold_timer = self.create_timer(0.005, self._flush)
 
+    def _matched(self, publisher) -> bool:
+        return publisher.get_subscription_count() >= self.expected.get(publisher.topic_name, 1)
+
     def _flush(self):
-        while self._held and self._held[0][0].get_subscription_count() >= self.output_subscribers:
+        while self._held and self._matched(self._held[0][0]):
             pub, msg = self._held.pop(0)
             pub.publish(msg)
         if not self._held:

@@ -3,14 +3,15 @@
 # An ECU is calibrated: these are the controller's own vehicle figures, not the plant's file.
 vehicle:
   mass: 1500.0              # kg
-  lf: 1.2                   # m, CG to front axle
-  lr: 1.5                   # m, CG to rear axle (the paper's b)
-  track_front: 1.5          # m (c_F of eq. 21, full track: see README_core)
-  track_rear: 1.5           # m (c_R of eq. 22)
+  lf: 1.084                 # m, CG to front axle (saloon.yaml, 60/40 split)
+  lr: 1.625                 # m, CG to rear axle (the paper's b)
+  track_front: 1.552        # m (c_F of eq. 21, full track: see README_core)
+  track_rear: 1.551         # m (c_R of eq. 22)
   h_g: 0.55                 # m, CG height
   wheel_radius: 0.31        # m
-  k_roll_ratio: 1.5         # K_rollF / K_rollR (eq. 7)
-  cornering_stiffness_rear: 120000.0   # N/rad, rear axle, linear single-track observer
+  k_roll_ratio: 1.705       # K_rollF / K_rollR (eq. 7), saloon roll_stiffness()
+  cornering_stiffness_rear: 108000.0   # N/rad, rear axle, linear single-track observer (identified on the
+                                       # saloon in steady cornering at 0.25-0.4 g: 107-112 kN/rad)
 
 reference:                  # eq. 9-14
   k_us: 0.0012              # s^2/m^2 (eq. 10)
@@ -26,6 +27,9 @@ estimator:                  # slip-angle estimator (complementary filter) and sp
   beta_max: 1.0             # rad, estimate clamp
   accel_tolerance: 0.5      # m/s^2, reference-speed slope margin around the measured a_x
   accel_select: 0.5         # m/s^2, |a_x| above it selects max (braking) / min (traction) wheel
+  roll_gain: 0.095          # a_y,meas = (1 + roll_gain) a_y on the rolling body (saloon: 4.9 deg/g; identified 7.20/6.56 m/s^2)
+  wheel_outlier: 0.3        # a wheel spinning > 30 % slower than the median of the others (locked / burst) is left
+                            # out of the speed estimate (null = off)
 
 control:
   dt_nominal: 0.005         # s, control period (used when a tick brings an invalid dt)

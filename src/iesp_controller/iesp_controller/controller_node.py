@@ -29,7 +29,7 @@ def _load_yaml(parameter, path):
 
 class ControllerNode(LockstepEcu):
     def __init__(self, kind: str):
-        super().__init__(kind, INPUTS)
+        super().__init__(kind, INPUTS, {"/esp/command": 1, "/esp/diagnostics": 0})
         cfg_path = self.declare_parameter("config_file", str(config_file("iesp_controller", "iesp.yaml")),
                                           describe("IESP calibration YAML (vehicle block, reference, estimator, fuzzy)")).value
         lin_path = self.declare_parameter("linear_config_file", str(config_file("iesp_controller", "linear_esc.yaml")),

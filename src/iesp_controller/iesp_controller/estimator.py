@@ -14,6 +14,11 @@ The filter integrates the kinematic rate and pulls towards beta_lin with time co
 tau: beta_dot_est = kinematic + (beta_lin - beta_est) / tau. tau = tau_linear while
 |a_y| < ay_linear and the two agree within ``disagreement``; tau_nonlinear otherwise (near
 the adherence limit, or a burst tyre whose stiffness collapsed: trust the kinematics).
+Roll compensation: on a rolling body the lateral accelerometer also measures g sin(phi), and
+phi is proportional to a_y (roll gradient): a_y,meas = (1 + roll_gain) a_y; the estimator divides
+by (1 + roll_gain) first (estimator.roll_gain, 0 = off; on the saloon 0.095, identified in
+steady cornering: 4.9 deg/g roll gradient). Without it the kinematic integral drifts by
+roll_gain a_y / V (about 1.5 deg/s at 0.7 g) and the estimate sits about 1.4 deg low.
 Below v_min beta is undefined: the estimate is set to beta_lin clamped (0 at standstill) and
 flagged.
 """
@@ -33,6 +38,7 @@ class EstimatorParams:
     disagreement: float = 0.05
     beta_max: float = 1.0
     v_min: float = 3.0
+    roll_gain: float = 0.0   # lateral accelerometer roll sensitivity: a_y,meas = (1 + roll_gain) a_y
 
     @classmethod
     def from_config(cls, cfg):
@@ -41,7 +47,8 @@ class EstimatorParams:
                    c_r=float(v["cornering_stiffness_rear"]), tau_linear=float(e["tau_linear"]),
                    tau_nonlinear=float(e["tau_nonlinear"]), ay_linear=float(e["ay_linear"]),
                    disagreement=float(e["disagreement"]), beta_max=float(e["beta_max"]),
-                   v_min=float(cfg["reference"].get("v_min", 3.0)))
+                   v_min=float(cfg["reference"].get("v_min", 3.0)),
+                   roll_gain=float(e.get("roll_gain", 0.0)))
 
 
 class SlipAngleEstimator:
@@ -58,6 +65,8 @@ class SlipAngleEstimator:
 
     def update(self, v, yaw_rate, ax, ay, dt, flags):
         p = self.p
+        if p.roll_gain:
+            ay = ay / (1.0 + p.roll_gain)   # body roll: the sensor sees g sin(phi) ~ roll_gain a_y on top
         if v < p.v_min:
             flags.append("low_speed")
             self.beta = 0.0 if v <= 0.1 else max(-p.beta_max, min(p.beta_max,

@@ -53,6 +53,26 @@ class StabilityController:
         self.speed = SpeedEstimator(self.wheel_radius, self.track_front, self.track_rear,
                                     e["accel_tolerance"], e["accel_select"])
         self.beta_est = SlipAngleEstimator(EstimatorParams.from_config(cfg))
+        wo = e.get("wheel_outlier")
+        self.wheel_outlier = None if wo is None else float(wo)
+
+    def _reject_outliers(self, wheels, flags):
+        """Leave out of the speed estimate (as NaN) a wheel whose spin rate is more than
+        ``estimator.wheel_outlier`` (relative) below the median of the others: a locked or
+        burst wheel must not drag the reference speed (and with it beta and the references)
+        to zero. At most one wheel is left out; none below 1 rad/s median."""
+        good = sorted(w for w in wheels if not math.isnan(w))
+        if len(good) < 4:
+            return wheels
+        med = 0.5 * (good[1] + good[2])
+        if med < 1.0:
+            return wheels
+        i = min(range(4), key=lambda j: wheels[j])
+        if wheels[i] < (1.0 - self.wheel_outlier) * med:
+            flags.append(f"wheel_{i}_rejected")
+            wheels = list(wheels)
+            wheels[i] = math.nan
+        return wheels
 
     @classmethod
     def from_yaml(cls, path=DEFAULT_CONFIG, **kw):
@@ -85,6 +105,8 @@ class StabilityController:
         except (TypeError, ValueError):
             flags.append("wheel_speeds_invalid")
             wheels = [math.nan] * 4
+        if self.wheel_outlier is not None:
+            wheels = self._reject_outliers(wheels, flags)
         if math.isnan(yaw) or math.isnan(ay):
             # no meaningful estimate or error: hold the estimators, command nothing
             return EspCommand(), EspDiagnostics(v_est=self.speed.v or 0.0,

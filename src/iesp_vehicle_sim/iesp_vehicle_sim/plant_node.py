@@ -5,6 +5,7 @@ Only maps parameters and messages to the ROS-free cores (``model.Vehicle``, ``se
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -13,7 +14,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
 from iesp_common.config import config_file
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, seconds_of, spin_node, stamp_of
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, parse_counts, seconds_of, spin_node, stamp_of
 from iesp_msgs.msg import ActuatorCommand, BurstEvent, DriverCommand, PlantStatus, Steering, VehicleState, WheelSpeeds
 from rclpy.node import Node
 
@@ -72,6 +73,8 @@ class PlantNode(Node):
         self.realtime = p["mode"] == "realtime"
         self.expected = p["expected_subscribers"]
         self.steering_ratio = p["steering_ratio"]
+        self.wait_for_burst = p["wait_for_burst"]
+        self.burst_received = False
         self.gate = LockstepGate(timeout=p["command_timeout"],
                                  release_after=math.ceil(p["failsafe_release_after"] / self.T - 1e-9),
                                  initial={"driver": {"road_wheel_angle": 0.0, "throttle": 0.0, "brake_pedal": 0.0, "clutch": 0.0},
@@ -123,6 +126,10 @@ class PlantNode(Node):
             "expected_subscribers": d("expected_subscribers", ["/vehicle/imu=1", "/vehicle/wheel_speeds=1", "/vehicle/steering=1"],
                                       "lockstep start: wait until each topic has this many matched subscribers ('topic=count')"),
             "noise_seed": d("noise_seed", 0, "seed of the sensor noise"),
+            "max_engine_torque": d("max_engine_torque", -1.0, "engine maximum torque; < 0: the car file's value "
+                                   "(the paper varies it)", "N m"),
+            "wait_for_burst": d("wait_for_burst", False, "lockstep start: wait until a burst event has been received "
+                                "(set by the run scripts for scenarios with a burst)"),
         }
         noise = {f: d(f"noise.{f}", 0.0, f"sensor noise/bias {f}", "SI") for f in SensorNoise.__dataclass_fields__}
 
@@ -144,18 +151,17 @@ class PlantNode(Node):
             if not math.isfinite(float(p[name])):
                 raise bad(name, "must be finite")
             p[name] = float(p[name])
-        expected = {}
-        for item in p["expected_subscribers"]:
-            topic, _, count = item.partition("=")
-            if topic not in SENSOR_TOPICS or not count.isdigit():
-                raise bad("expected_subscribers", f"item {item!r}: expected 'TOPIC=COUNT' with TOPIC one of {', '.join(SENSOR_TOPICS)}")
-            expected[topic] = int(count)
-        p["expected_subscribers"] = expected
+        p["expected_subscribers"] = parse_counts("expected_subscribers", p["expected_subscribers"], SENSOR_TOPICS)
         try:
             p["noise"] = SensorNoise(**{k: float(v) for k, v in noise.items()})
         except (TypeError, ValueError) as e:
             raise ParameterError(f"parameter 'noise.*': {e}") from None
+        if not (isinstance(p["max_engine_torque"], float) and math.isfinite(p["max_engine_torque"])
+                and p["max_engine_torque"] <= 5000.0):
+            raise bad("max_engine_torque", "must be a number <= 5000 (< 0: the car file's value)")
         p["vehicle"] = load_vehicle_params(p["vehicle_params_file"])  # raises ParameterError naming file and field
+        if p["max_engine_torque"] >= 0.0:
+            p["vehicle"] = dataclasses.replace(p["vehicle"], max_engine_torque=p["max_engine_torque"])
         return p
 
     # -- inputs ---------------------------------------------------------------------------------
@@ -189,6 +195,7 @@ class PlantNode(Node):
         except ValueError as e:
             self.get_logger().error(f"/scenario/burst refused: {e}")
             return
+        self.burst_received = True
         late = self.vehicle.t - t0
         self.get_logger().info(f"burst of wheel {'FL FR RL RR'.split()[msg.wheel]} at t = {t0:g} s, deflation "
                                f"{msg.deflation_duration:g} s, mu {msg.mu_long_burst:g}/{msg.mu_trasv_burst:g}"
@@ -215,7 +222,8 @@ class PlantNode(Node):
     def _graph_ready(self) -> bool:
         pubs = {"/vehicle/imu": self.pub_imu, "/vehicle/wheel_speeds": self.pub_wheels,
                 "/vehicle/steering": self.pub_steer, "/vehicle/ground_truth": self.pub_truth}
-        return (self.sub_driver.get_publisher_count() >= 1 and self.sub_act.get_publisher_count() >= 1
+        return ((self.burst_received or not self.wait_for_burst)
+                and self.sub_driver.get_publisher_count() >= 1 and self.sub_act.get_publisher_count() >= 1
                 and all(pubs[t].get_subscription_count() >= n for t, n in self.expected.items()))
 
     def _advance(self, decision):

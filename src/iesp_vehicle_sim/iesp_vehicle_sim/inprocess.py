@@ -1,0 +1,192 @@
+"""In-process mode: the node graph's cores stepped in one Python process, in lockstep order.
+
+At sample k (t_k = k T, T = control period):
+
+1. the plant publishes sensors(t_k) (through the same seeded ``SensorModel`` as the plant node)
+   and ground truth(t_k);
+2. the autopilot answers ``DriverInput`` from the ground-truth view (t, x, y, yaw, yaw_rate, speed);
+3. the controller answers ``(EspCommand, EspDiagnostics)`` from (sensors, driver input);
+4. the ABS answers ``Actuators`` from (sensors, driver input, ESP command);
+5. the plant integrates [t_k, t_k + T] holding Inputs(road_wheel_angle = driver.road_wheel_angle,
+   throttle = actuators.throttle, clutch = driver.clutch, brake_torque = actuators.brake_torque).
+
+The burst is scheduled on the plant before sample 0 with its start time (as the plant node does
+on the latched /scenario/burst), so it starts exactly at ``burst.time``. The metrics are fed the
+ground truth of every sample 0..N (N = duration / T). Each per-period call is a plain function of
+the previous messages' values, so the ROS nodes (messages mapped 1:1 onto these dataclasses,
+float64 fields) give bit-identical results.
+
+CLI: ``python -m iesp_vehicle_sim.inprocess scenarios/x.yaml [--controller none] [--plot out.png]``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from iesp_common.signals import Sensors as EcuSensors
+
+from .metrics import RunMetrics, Summary
+from .model import Inputs, Vehicle
+from .scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, load_scenario
+from .sensors import SensorModel, SensorNoise
+
+HISTORY_FIELDS = ("t", "x", "y", "yaw", "beta", "yaw_rate", "speed", "s", "trajectory_error", "medium_error",
+                  "yaw_rate_error", "steering", "throttle", "brake_pedal", "brake_torque", "torque_cut",
+                  "delta_m_yaw", "beta_est", "inflation")
+
+
+@dataclass
+class Result:
+    scenario: Scenario
+    summary: Summary
+    history: dict                 # name -> numpy array (brake_torque, inflation: shape (n, 4))
+    wall_time: float              # s
+    periods: int
+
+    @property
+    def real_time_factor(self):
+        return self.summary.duration / self.wall_time if self.wall_time > 0 else math.inf
+
+
+def make_ecus(scenario, controller=None, pilot_cfg=None, controller_cfg=None, abs_cfg=None):
+    """(autopilot, controller, abs) cores for a scenario (controller name and config overrides optional:
+    None = the packages' default YAML files)."""
+    from iesp_abs.abs import Abs
+    from iesp_autopilot.pilot import Autopilot
+    from iesp_controller.iesp import make_controller
+
+    kind = controller or scenario.controller
+    if kind not in BUILTIN_CONTROLLERS:
+        raise ScenarioError(f"{scenario.source}: field 'controller' = {kind!r}: an external node cannot run "
+                            f"in-process (use the node graph); in-process supports {', '.join(BUILTIN_CONTROLLERS)}")
+    pilot = Autopilot(scenario.trajectory(), cfg=pilot_cfg, pedals=scenario.pedals)
+    return pilot, make_controller(kind, cfg=controller_cfg), Abs(abs_cfg)
+
+
+def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=None, controller_cfg=None,
+                 abs_cfg=None) -> Result:
+    """Run ``scenario`` in-process; ``controller`` overrides the scenario's controller field, the
+    ``*_cfg`` dicts the default calibration files (for tuning and tests)."""
+    wall0 = time.perf_counter()
+    params = scenario.vehicle_params()
+    T = scenario.control_period
+    veh = Vehicle(params, road_mu=scenario.road_mu, road=scenario.road_condition, dt=scenario.integration_step)
+    tspec = scenario.trajectory_spec
+    veh.reset(x=tspec["x0"], y=tspec["y0"], psi=tspec["psi0"], speed=scenario.initial_speed)
+    if scenario.burst is not None:
+        b = scenario.burst
+        veh.start_burst(b.wheel, t_start=b.time, deflation_duration=b.deflation_duration,
+                        mu_long_burst=b.mu_long_burst, mu_trasv_burst=b.mu_trasv_burst)
+    sensor_model = SensorModel(SensorNoise(), seed=scenario.seed)
+    pilot, esp, abs_ = make_ecus(scenario, controller, pilot_cfg, controller_cfg, abs_cfg)
+    metrics = RunMetrics(scenario.trajectory())
+    n = scenario.n_periods
+    rows = []
+    stop_v = scenario.stop_below_speed
+    k = 0
+    while True:
+        t = k * T
+        s_raw = sensor_model.measure(veh.sensors())
+        gt = veh.ground_truth()
+        sensors = EcuSensors(yaw_rate=s_raw.yaw_rate, ax=s_raw.ax, ay=s_raw.ay,
+                             wheel_speeds=tuple(s_raw.wheel_speeds), road_wheel_angle=s_raw.road_wheel_angle)
+        m = metrics.update(t, gt.x, gt.y, gt.yaw_rate, gt.speed, gt.beta)
+        driver = pilot.step(_View(t, gt.x, gt.y, gt.yaw, gt.yaw_rate, gt.speed), T)
+        cmd, diag = esp.step(sensors, driver, T)
+        act = abs_.step(sensors, driver, cmd, T)
+        if record:
+            rows.append((t, gt.x, gt.y, gt.yaw, m.beta, gt.yaw_rate, gt.speed, m.s, m.trajectory_error,
+                         m.medium_error, m.yaw_rate_error, driver.road_wheel_angle, act.throttle,
+                         driver.brake_pedal, tuple(act.brake_torque), cmd.engine_torque_cut, cmd.delta_m_yaw,
+                         diag.beta_est, tuple(gt.inflation)))
+        if k >= n or (stop_v is not None and t >= 0.5 and gt.speed < stop_v):
+            break
+        veh.step(Inputs(road_wheel_angle=driver.road_wheel_angle, throttle=act.throttle, clutch=driver.clutch,
+                        brake_torque=tuple(act.brake_torque)), T)
+        k += 1
+    history = {}
+    if record:
+        cols = list(zip(*rows))
+        history = {name: np.array(col, dtype=float) for name, col in zip(HISTORY_FIELDS, cols)}
+    return Result(scenario=scenario, summary=metrics.summary(), history=history,
+                  wall_time=time.perf_counter() - wall0, periods=k)
+
+
+class _View:
+    __slots__ = ("t", "x", "y", "yaw", "yaw_rate", "speed")
+
+    def __init__(self, t, x, y, yaw, yaw_rate, speed):
+        self.t, self.x, self.y, self.yaw, self.yaw_rate, self.speed = t, x, y, yaw, yaw_rate, speed
+
+
+def plot(result: Result, path):
+    """beta, yaw rate, trajectory error vs time (burst marked) into ``path`` (PNG)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    h, sc = result.history, result.scenario
+    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    ax[0].plot(h["t"], np.degrees(h["beta"]))
+    ax[0].set_ylabel("beta (deg)")
+    ax[1].plot(h["t"], np.degrees(h["yaw_rate"]), label="yaw rate")
+    ax[1].plot(h["t"], np.degrees(h["yaw_rate"] - h["yaw_rate_error"]), "--", label="path V kappa")
+    ax[1].set_ylabel("yaw rate (deg/s)")
+    ax[1].legend(loc="best")
+    ax[2].plot(h["t"], h["trajectory_error"], label="instantaneous (+ left)")
+    ax[2].plot(h["t"], h["medium_error"], label="medium (running mean |e|)")
+    ax[2].set_ylabel("trajectory error (m)")
+    ax[2].legend(loc="best")
+    ax[3].plot(h["t"], h["delta_m_yaw"] / 1000.0, label="DeltaMyaw (kN m)")
+    ax[3].plot(h["t"], np.degrees(h["steering"]), label="road-wheel angle (deg)")
+    ax[3].plot(h["t"], h["speed"] * 3.6 / 10.0, label="speed (10 km/h)")
+    ax[3].legend(loc="best")
+    ax[3].set_xlabel("t (s)")
+    if sc.burst is not None:
+        for a in ax:
+            a.axvline(sc.burst.time, color="r", ls=":", lw=1)
+        ax[0].text(sc.burst.time, ax[0].get_ylim()[1], f" {sc.burst.wheel} burst", color="r", va="top")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    fig.suptitle(f"{sc.name} ({result.summary.max_abs_beta_deg:.1f} deg max |beta|, "
+                 f"{result.summary.max_trajectory_error:.2f} m max error)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m iesp_vehicle_sim.inprocess",
+                                 description="Run a scenario in-process (no DDS) and print its summary.")
+    ap.add_argument("scenario", help="scenario YAML file")
+    ap.add_argument("--controller", help="override the scenario's controller (iesp, linear, none)")
+    ap.add_argument("--plot", metavar="PNG", help="write beta / yaw rate / trajectory error plots")
+    ap.add_argument("--json", action="store_true", help="print the summary as JSON")
+    a = ap.parse_args(argv)
+    try:
+        sc = load_scenario(a.scenario)
+        res = run_scenario(sc, controller=a.controller, record=bool(a.plot))
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if a.json:
+        d = res.summary.as_dict()
+        d.update(scenario=sc.name, controller=a.controller or sc.controller, wall_time=res.wall_time)
+        print(json.dumps(d, indent=1))
+    else:
+        print(f"{sc.name} [{a.controller or sc.controller}]: {res.summary.format()}")
+        print(f"wall time {res.wall_time:.2f} s, real-time factor {res.real_time_factor:.1f}")
+    if a.plot:
+        plot(res, a.plot)
+        print(f"plot: {a.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
