@@ -8,6 +8,10 @@
   <license>Apache-2.0</license>
 
   <exec_depend>iesp_common</exec_depend>
+  <!-- scenario files, the in-process mode and the run scripts use the driver's and the ECUs' cores -->
+  <exec_depend>iesp_autopilot</exec_depend>
+  <exec_depend>iesp_controller</exec_depend>
+  <exec_depend>iesp_abs</exec_depend>
   <exec_depend>iesp_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -39,22 +39,13 @@ def vehicle_block(path):
         return yaml.safe_load(f)["vehicle"]
 
 
-# iesp.yaml belongs to another engineer right now: its known mismatches are reported, not fixed.
-IESP_KNOWN_MISMATCH = {"lf", "lr", "track_front", "track_rear", "k_roll_ratio"}
-
-
-def _params(known_bad):
-    return [pytest.param(k, marks=pytest.mark.xfail(reason="iesp.yaml mismatch, reported to its owner"))
-            if k in known_bad else k for k in plant_vehicle()]
-
-
-@pytest.mark.parametrize("key", _params(set()))
+@pytest.mark.parametrize("key", list(plant_vehicle()))
 def test_abs_vehicle_matches_saloon(key):
     want, tol = plant_vehicle()[key]
     assert vehicle_block(ABS_YAML)[key] == pytest.approx(want, rel=tol), key
 
 
-@pytest.mark.parametrize("key", _params(IESP_KNOWN_MISMATCH))
+@pytest.mark.parametrize("key", list(plant_vehicle()))
 def test_iesp_vehicle_matches_saloon(key):
     want, tol = plant_vehicle()[key]
     assert vehicle_block(IESP_YAML)[key] == pytest.approx(want, rel=tol), key

@@ -16,7 +16,9 @@ vehicle:
 reference:                  # eq. 9-14
   k_us: 0.0012              # s^2/m^2 (eq. 10)
   k_ps: 0.0055              # s^2     (eq. 11); m*lf/(l*C_r) = 0.0056 for the figures above
-  mu_y_max: 0.9             # - (eq. 13-14)
+  mu_y_max: 0.72            # - (eq. 13-14): the usable lateral adherence the ECU assumes. The saloon on mu 0.9
+                            #   reaches only 0.69-0.70 g in steady cornering at 26 m/s (steer -3.7 -> -4.3 deg:
+                            #   a_y 6.76 -> 6.80 m/s^2), so 0.9 would ask for a yaw rate the car cannot give
   v_min: 3.0                # m/s: below it the references are zero and the control is off
 
 estimator:                  # slip-angle estimator (complementary filter) and speed estimator

@@ -86,9 +86,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
     sensor_model = SensorModel(SensorNoise(), seed=scenario.seed)
     pilot, esp, abs_ = make_ecus(scenario, controller, pilot_cfg, controller_cfg, abs_cfg)
     metrics = RunMetrics(scenario.trajectory())
-    n = scenario.n_periods
     rows = []
-    stop_v = scenario.stop_below_speed
     k = 0
     while True:
         t = k * T
@@ -105,7 +103,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
                          m.medium_error, m.yaw_rate_error, driver.road_wheel_angle, act.throttle,
                          driver.brake_pedal, tuple(act.brake_torque), cmd.engine_torque_cut, cmd.delta_m_yaw,
                          diag.beta_est, tuple(gt.inflation)))
-        if k >= n or (stop_v is not None and t >= 0.5 and gt.speed < stop_v):
+        if scenario.finished(k, gt.speed):
             break
         veh.step(Inputs(road_wheel_angle=driver.road_wheel_angle, throttle=act.throttle, clutch=driver.clutch,
                         brake_torque=tuple(act.brake_torque)), T)

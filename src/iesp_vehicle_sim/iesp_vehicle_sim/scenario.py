@@ -121,6 +121,13 @@ class Scenario:
     def n_periods(self) -> int:
         return int(round(self.duration / self.control_period))
 
+    def finished(self, k: int, speed: float) -> bool:
+        """The end condition at sample k (time k T) with the car at ``speed`` m/s: the duration is
+        reached, or (from 0.5 s on) the car is slower than ``stop_below_speed``. The one definition
+        used by the in-process mode and by the scenario node."""
+        stop_v = self.stop_below_speed
+        return k >= self.n_periods or (stop_v is not None and k * self.control_period >= 0.5 and speed < stop_v)
+
 
 # ---------------------------------------------------------------------- validation helpers
 

@@ -1,0 +1,99 @@
+"""Scenario files: the shipped ones load; mistakes are refused naming file, field and value."""
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+from iesp_vehicle_sim.scenario import ScenarioError, load_scenario, parse_scenario
+
+SCEN = Path(__file__).resolve().parents[2] / "scenarios"
+BASE = yaml.safe_load((SCEN / "paper_bend100_rr_burst_iesp.yaml").read_text())
+
+
+@pytest.mark.parametrize("path", sorted(SCEN.glob("*.yaml")), ids=lambda p: p.name)
+def test_shipped_scenarios_load(path):
+    sc = load_scenario(path)
+    assert sc.trajectory().length > 100.0
+    assert sc.n_periods * sc.control_period == pytest.approx(sc.duration)
+
+
+def test_paper_example_fields():
+    sc = load_scenario(SCEN / "paper_bend100_rr_burst_iesp.yaml")
+    assert sc.burst.wheel == "RR" and sc.burst.time == 6.0 and sc.burst.mu_long_burst == 0.05
+    assert sc.road_mu == 0.9 and sc.controller == "iesp"
+    assert sc.initial_speed * 3.6 == pytest.approx(95.0, abs=1e-3)
+    assert sc.trajectory().curvature(200.0) == pytest.approx(-0.01)  # a RIGHT bend
+
+
+def _bad(mutate):
+    d = copy.deepcopy(BASE)
+    mutate(d)
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario(d, source="bad.yaml", base_dir=SCEN)
+    return str(e.value)
+
+
+@pytest.mark.parametrize("mutate, field, words", [
+    (lambda d: d["burst"].update(wheel="RX"), "burst.wheel", "FL, FR, RL, RR"),
+    (lambda d: d["burst"].update(mu_long_burst=0.0), "burst.mu_long_burst", "(0, 1.2]"),
+    (lambda d: d["burst"].update(time=25.0), "burst.time", "[0, 20]"),
+    (lambda d: d["burst"].update(whee="RR"), "burst.whee", "unknown key"),
+    (lambda d: d.update(controler="iesp"), "controler", "unknown key"),
+    (lambda d: d.update(controller="espx"), "controller", "package"),
+    (lambda d: d.update(initial_speed="fast"), "initial_speed", "number"),
+    (lambda d: d.update(initial_speed=True), "initial_speed", "number"),
+    (lambda d: d["road"].update(mu=-0.1), "road.mu", "(0, 1.5]"),
+    (lambda d: d["road"].update(condition="gravel"), "road.condition", "dry"),
+    (lambda d: d["car"].update(params_file="nope.yaml"), "car.params_file", "no such"),
+    (lambda d: d["car"].update(max_engine_torque=float("nan")), "car.max_engine_torque", "finite"),
+    (lambda d: d["trajectory"]["segments"][1].update(radius=0.5), "trajectory.segments[1].radius", ">= 2 m"),
+    (lambda d: d["trajectory"]["segments"][1].update(curvature=0.01), "trajectory.segments[1]", "exactly one"),
+    (lambda d: d["trajectory"]["segments"][0].update(kind="spiral"), "trajectory.segments[0].kind", "lateral_shift"),
+    (lambda d: d["trajectory"]["segments"][0].update(length=-3), "trajectory.segments[0].length", "(0,"),
+    (lambda d: d["trajectory"].update(segments=[]), "trajectory.segments", "non-empty"),
+    (lambda d: d.update(control_period=0.0055), "control_period", "whole multiple"),
+    (lambda d: d["end"].update(duration=20.002), "end.duration", "whole number"),
+    (lambda d: d.pop("end"), "end", "missing"),
+    (lambda d: d.update(seed=-1), "seed", "integer"),
+    (lambda d: d.update(pedals={"schedule": [[2.0, 0.1, 0.0], [1.0, 0.1, 0.0]]}), "pedals.schedule[1][0]", "non-decreasing"),
+    (lambda d: d.update(pedals={"schedule": [[0.0, 1.5, 0.0]]}), "pedals.schedule[0][1]", "[0, 1]"),
+    (lambda d: d["pedals"]["speed_holder"].update(after="coast"), "pedals.speed_holder.after", "schedule, hold"),
+])
+def test_mistakes_name_file_field_value_and_reason(mutate, field, words):
+    msg = _bad(mutate)
+    assert msg.startswith("bad.yaml: field '" + field + "'"), msg
+    assert words in msg, msg
+
+
+def test_file_errors_name_the_file(tmp_path):
+    p = tmp_path / "broken.yaml"
+    p.write_text("car: [unclosed\n")
+    with pytest.raises(ScenarioError, match="broken.yaml: not valid YAML"):
+        load_scenario(p)
+    with pytest.raises(ScenarioError, match="missing.yaml: cannot read"):
+        load_scenario(tmp_path / "missing.yaml")
+    p.write_text("- just a list\n")
+    with pytest.raises(ScenarioError, match="must be a mapping"):
+        load_scenario(p)
+
+
+def test_engine_torque_override_reaches_the_plant_params():
+    d = copy.deepcopy(BASE)
+    d["car"]["max_engine_torque"] = 200.0
+    sc = parse_scenario(d, source="x.yaml", base_dir=SCEN)
+    assert sc.vehicle_params().max_engine_torque == 200.0
+
+
+def test_matrix_generator(tmp_path):
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("generate_matrix", SCEN / "generate_matrix.py")
+    gm = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gm)
+    files = gm.generate(tmp_path)
+    names = {f.stem for f in files}
+    assert "bend100_95kmh_rr_mu0.05_iesp" in names and "bend100_95kmh_rr_mu0.05_none" in names
+    assert {n.split("_")[0] for n in names} == {"straight", "bend100", "bend50"}
+    assert len({n.split("_")[3] for n in names}) == 5  # mu 0.8 .. 0.05
+    for f in files[::37]:
+        load_scenario(f)
