@@ -1,5 +1,5 @@
 # IESP workspace. `make test` and `make demo` set up whatever is missing first (see scripts/setup.sh).
-.PHONY: setup test clean
+.PHONY: setup test demo clean
 
 setup:
 	@bash scripts/setup.sh
@@ -10,3 +10,8 @@ test: setup
 
 clean:
 	rm -rf build install log
+
+## make demo: set up, then run the paper's example (100 m right bend, 95 km/h, rear-right burst at
+## 6 s, mu_burst 0.05) through the node graph with the IESP off and on, and compare them
+demo: setup
+	@bash scripts/run_scenario.sh --quiet scenarios/paper_bend100_rr_burst_none.yaml scenarios/paper_bend100_rr_burst_iesp.yaml

@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "plant = iesp_vehicle_sim.plant_node:main",
+            "scenario = iesp_vehicle_sim.scenario_node:main",
         ],
     },
 )

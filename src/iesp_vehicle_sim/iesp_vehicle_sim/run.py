@@ -1,0 +1,185 @@
+"""Run a scenario through the real node graph: plant, autopilot, controller, ABS and scenario, each
+its own process, on a private DDS domain (``scripts/run_scenario.sh`` is this module).
+
+The scenario file is validated before any node starts. The run's files go to
+``<out>/<scenario>-<time>/``: ``params.yaml`` (every node's parameters, so the run can be repeated
+node by node with ``ros2 run ... --params-file``), ``logs/<node>.log`` and ``summary.json``.
+Exit code: 0 when the scenario ran to its end, 1 when a node failed or the run timed out, 2 for an
+invalid scenario, 130 on Ctrl-C.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+import yaml
+
+from iesp_common.launch import DomainLease, Graph, LaunchError, describe, graph_env, parse_node
+
+from .metrics import Summary
+from .scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, load_scenario
+
+
+def controller_node(name: str) -> tuple[str, str]:
+    """(package, executable) of a scenario's controller field: 'iesp', 'linear', 'none' or 'pkg/exe'."""
+    if name in BUILTIN_CONTROLLERS:
+        return "iesp_controller", name
+    pkg, _, exe = name.partition("/")
+    return pkg, exe
+
+
+def node_parameters(sc: Scenario, summary_file: Path) -> dict:
+    """The ros__parameters of every node of the scenario's graph, keyed by node name."""
+    from iesp_autopilot.autopilot_node import pedal_parameters
+
+    tr = sc.trajectory_spec
+    ctl_pkg, ctl_exe = controller_node(sc.controller)
+    params = {
+        "/**": {"ros__parameters": {"control_period": sc.control_period}},
+        "plant": {"ros__parameters": {
+            "vehicle_params_file": str(sc.car_params_file), "road": sc.road_condition, "road_mu": sc.road_mu,
+            "integration_step": sc.integration_step, "initial_speed": sc.initial_speed,
+            "initial_x": tr["x0"], "initial_y": tr["y0"], "initial_yaw": tr["psi0"],
+            "max_engine_torque": -1.0 if sc.max_engine_torque is None else float(sc.max_engine_torque),
+            "wait_for_burst": sc.burst is not None, "noise_seed": sc.seed,
+            # the lockstep start: every reader of the plant's topics must be matched first
+            "expected_subscribers": ["/vehicle/imu=2", "/vehicle/wheel_speeds=2", "/vehicle/steering=2",
+                                     "/vehicle/ground_truth=2"]}},
+        "autopilot": {"ros__parameters": {
+            **pedal_parameters(sc.pedals),
+            "expected_subscribers": ["/driver/command=3"]}},   # controller, ABS, plant
+        "abs": {"ros__parameters": {"expected_subscribers": ["/abs/actuators=1"]}},
+        "scenario": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve()),
+                                         "summary_file": str(summary_file)}},
+    }
+    if ctl_pkg == "iesp_controller":
+        params[ctl_exe] = {"ros__parameters": {"expected_subscribers": ["/esp/command=1", "/esp/diagnostics=0"]}}
+    return params
+
+
+def graph_nodes(sc: Scenario, params_file: Path) -> list[str]:
+    ctl_pkg, ctl_exe = controller_node(sc.controller)
+    args = f"--ros-args --params-file {params_file}"
+    return [f"iesp_vehicle_sim scenario {args}", f"iesp_vehicle_sim plant {args}", f"iesp_autopilot autopilot {args}",
+            f"{ctl_pkg} {ctl_exe} {args}", f"iesp_abs abs {args}"]
+
+
+def run(scenario_path: str, out: Path, controller: str | None = None, timeout: float | None = None,
+        quiet: bool = False, domain: int | None = None) -> tuple[int, Path, dict | None]:
+    """Run one scenario; returns (exit code, run directory, summary or None)."""
+    sc = load_scenario(scenario_path)
+    if controller is not None:
+        sc.controller = controller
+    run_dir = out / f"{sc.name}-{sc.controller.replace('/', '_')}-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
+    run_dir.mkdir(parents=True)
+    summary_file = run_dir / "summary.json"
+    params_file = run_dir / "params.yaml"
+    params_file.write_text(yaml.safe_dump(node_parameters(sc, summary_file), sort_keys=False))
+    lease = DomainLease(domain)
+    specs = [parse_node(n) for n in graph_nodes(sc, params_file)]
+    graph = Graph(specs, graph_env(lease.domain_id), run_dir / "logs", echo=None if quiet else sys.stdout)
+    stop = threading.Event()
+    old = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    if not quiet:
+        print(f"run_scenario: {sc.name} ({sc.controller}) on ROS_DOMAIN_ID={lease.domain_id}, files in {run_dir}",
+              flush=True)
+    deadline = None if timeout is None else time.monotonic() + timeout
+    code = 0
+    try:
+        graph.start()
+        while not graph.wait(timeout=0.1):
+            if stop.is_set():
+                code = 130
+                break
+            if deadline is not None and time.monotonic() > deadline:
+                print(f"run_scenario: timed out after {timeout:g} s", file=sys.stderr)
+                code = 1
+                break
+    finally:
+        results = graph.stop()
+        lease.release()
+        for s, h in old.items():
+            signal.signal(s, h)
+    by_name = {r.name: r for r in results}
+    scen = by_name["scenario"]
+    if code == 0 and not (scen.exited_by_itself and scen.returncode == 0 and summary_file.exists()):
+        code = 1
+    if code == 0:
+        others = [r for r in results if r.name != "scenario" and (r.exited_by_itself or r.failed)]
+        if others:
+            code = 1
+    if code != 0 and not quiet:
+        print("run_scenario: the run did not complete\n" + describe(results), file=sys.stderr)
+    summary = json.loads(summary_file.read_text()) if summary_file.exists() else None
+    return code, run_dir, summary
+
+
+def summary_of(record: dict) -> Summary:
+    """The metrics Summary of a summary.json record."""
+    s = record["summary"]
+    return Summary(**{**s, "spin_time": math.nan if s["spin_time"] is None else s["spin_time"]})
+
+
+def comparison(records: list) -> str:
+    """Side-by-side table of several runs' summaries."""
+    rows = [("controller", lambda r, s: r["controller"]),
+            ("max |beta| [deg]", lambda r, s: f"{s.max_abs_beta_deg:.2f}"),
+            ("spin", lambda r, s: f"yes, at {s.spin_time:.2f} s" if s.spin else "no"),
+            ("max trajectory error [m]", lambda r, s: f"{s.max_trajectory_error:.3f}"),
+            ("mean trajectory error [m]", lambda r, s: f"{s.mean_trajectory_error:.3f}"),
+            ("max yaw-rate error [deg/s]", lambda r, s: f"{s.max_yaw_rate_error_deg_s:.2f}"),
+            ("final speed [km/h]", lambda r, s: f"{s.final_speed * 3.6:.1f}")]
+    cols = [[r["scenario"]] + [f(r, summary_of(r)) for _, f in rows] for r in records]
+    names = [""] + [name for name, _ in rows]
+    widths = [max(len(x) for x in names)] + [max(len(x) for x in c) for c in cols]
+    lines = []
+    for i, name in enumerate(names):
+        cells = [name.ljust(widths[0])] + [c[i].rjust(w) for c, w in zip(cols, widths[1:])]
+        lines.append("  ".join(cells))
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="run_scenario.sh", description=__doc__.split("\n\n")[0])
+    ap.add_argument("scenarios", nargs="+", metavar="scenario",
+                    help="scenario YAML (scenarios/*.yaml); several are run one after the other and compared")
+    ap.add_argument("--controller", help="override the scenario's controller: iesp, linear, none or PKG/EXE")
+    ap.add_argument("--out", type=Path, default=Path("runs"), help="where run directories go (default: runs/)")
+    ap.add_argument("--timeout", type=float, default=None, help="wall-clock limit of the run in seconds")
+    ap.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default: a free one, leased)")
+    ap.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
+    args = ap.parse_args(argv)
+    try:
+        for path in args.scenarios:   # every file is checked before the first run starts
+            load_scenario(path)
+    except ScenarioError as e:
+        print(f"run_scenario: {e}", file=sys.stderr)
+        return 2
+    records, worst = [], 0
+    for path in args.scenarios:
+        try:
+            code, run_dir, summary = run(path, args.out, args.controller, args.timeout, args.quiet, args.domain)
+        except (ScenarioError, LaunchError) as e:
+            print(f"run_scenario: {e}", file=sys.stderr)
+            return 2
+        if summary is not None:
+            records.append(summary)
+            print(f"\n{summary['scenario']} ({summary['controller']}): {summary_of(summary).format()}")
+        print(f"run files: {run_dir} (params.yaml, logs/, summary.json)", flush=True)
+        worst = worst or code
+        if code == 130:
+            break
+    if len(records) > 1:
+        print("\n" + comparison(records))
+    return worst
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,86 @@
+"""ROS 2 node ``scenario``: publishes a scenario's path and burst, scores the run, ends it.
+
+Reads ``scenario_file`` (validated: an invalid file exits with code 2 before anything is published),
+publishes the required path on ``/scenario/trajectory`` and the burst on ``/scenario/burst``
+(both latched), feeds every ground-truth sample to the same ``metrics.RunMetrics`` as the
+in-process mode, and at the scenario's end condition writes the summary (JSON) to
+``summary_file``, logs it and exits 0, which ends the run.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, nanoseconds, spin_node, stamp_of
+from iesp_common.wheels import wheel_index
+from iesp_msgs.msg import BurstEvent, Trajectory, TrajectorySegment, VehicleState
+from rclpy.node import Node
+
+from .metrics import RunMetrics
+from .scenario import load_scenario
+
+PROGRESS_EVERY = 2.0  # s of simulated time between progress lines
+
+
+def trajectory_msg(spec: dict) -> Trajectory:
+    kinds = {"straight": TrajectorySegment.STRAIGHT, "arc": TrajectorySegment.ARC, "clothoid": TrajectorySegment.CLOTHOID}
+    msg = Trajectory(x0=spec["x0"], y0=spec["y0"], psi0=spec["psi0"])
+    msg.header.frame_id = "map"
+    msg.segments = [TrajectorySegment(kind=s["kind"] if isinstance(s["kind"], int) else kinds[s["kind"]],
+                                      length=s["length"], curvature_start=s["curvature_start"],
+                                      curvature_end=s["curvature_end"]) for s in spec["segments"]]
+    return msg
+
+
+class ScenarioNode(Node):
+    def __init__(self):
+        super().__init__("scenario")
+        path = self.declare_parameter("scenario_file", "", describe("the scenario YAML (scenarios/*.yaml)")).value
+        self.summary_file = self.declare_parameter(
+            "summary_file", "", describe("where to write the run's summary as JSON (empty: log only)")).value
+        if not path:
+            raise ValueError("parameter 'scenario_file' is required (the scenario YAML to run)")
+        self.scenario = sc = load_scenario(path)   # ScenarioError (a ValueError) names file, field and value
+        self.metrics = RunMetrics(sc.trajectory())
+        self.T = sc.control_period
+        self.period_ns = round(self.T * 1e9)
+        self.next_progress = PROGRESS_EVERY
+        self.pub_traj = self.create_publisher(Trajectory, "/scenario/trajectory", LATCHED_QOS)
+        self.pub_burst = self.create_publisher(BurstEvent, "/scenario/burst", LATCHED_QOS)
+        self.create_subscription(VehicleState, "/vehicle/ground_truth", self._on_truth, CHAIN_QOS)
+        self.pub_traj.publish(trajectory_msg(sc.trajectory_spec))
+        if sc.burst is not None:
+            b = sc.burst
+            ev = BurstEvent(wheel=wheel_index(b.wheel), start_time=stamp_of(b.time), deflation_duration=b.deflation_duration,
+                            mu_long_burst=b.mu_long_burst, mu_trasv_burst=b.mu_trasv_burst)
+            self.pub_burst.publish(ev)
+        self.get_logger().info(f"scenario {sc.name}: {sc.description} ({sc.duration:g} s, controller {sc.controller})")
+
+    def _on_truth(self, gt: VehicleState):
+        k = round(nanoseconds(gt.header.stamp) / self.period_ns)
+        t = k * self.T
+        self.metrics.update(t, gt.pose.position.x, gt.pose.position.y, gt.yaw_rate, gt.speed, gt.beta)
+        if t >= self.next_progress:
+            self.get_logger().info(f"t = {t:5.1f} s of {self.scenario.duration:g} s, speed {gt.speed * 3.6:5.1f} km/h")
+            self.next_progress += PROGRESS_EVERY
+        if self.scenario.finished(k, gt.speed):   # the same end condition as the in-process mode
+            self._finish(t)
+
+    def _finish(self, t):
+        summary = self.metrics.summary()
+        record = {"scenario": self.scenario.name, "file": str(self.scenario.source),
+                  "controller": self.scenario.controller,
+                  "summary": {k: (None if isinstance(v, float) and math.isnan(v) else v)
+                              for k, v in summary.as_dict().items()}}
+        if self.summary_file:
+            tmp = f"{self.summary_file}.tmp"
+            with open(tmp, "w") as f:
+                json.dump(record, f, indent=2)
+            os.replace(tmp, self.summary_file)   # never a half-written summary
+        self.get_logger().info(f"run ended at t = {t:g} s\n{summary.format()}")
+        raise SystemExit(0)
+
+
+def main(args=None):
+    return spin_node(ScenarioNode, args, "scenario")

@@ -1,0 +1,85 @@
+"""The paper's test drives end to end: every node its own process over DDS (scripts/run_scenario.sh's
+code path), scored by the scenario node, and the same numbers as the in-process mode."""
+import math
+import subprocess
+
+import pytest
+
+from conftest import HERE
+from iesp_vehicle_sim.inprocess import run_scenario
+from iesp_vehicle_sim.run import run
+from iesp_vehicle_sim.scenario import load_scenario
+
+ROOT = HERE.parents[1]
+SCEN = ROOT / "scenarios"
+_cache = {}
+
+
+def graph_run(tmp_path_factory, name, controller=None):
+    """Summary of a scenario run through the node graph (cached per session), checked equal to the
+    in-process mode's summary to the last bit."""
+    key = (name, controller)
+    if key not in _cache:
+        code, run_dir, record = run(str(SCEN / name), tmp_path_factory.mktemp("runs"), controller=controller,
+                                    timeout=600, quiet=True)
+        logs = "\n".join(p.read_text()[-3000:] for p in sorted((run_dir / "logs").glob("*.log")))
+        assert code == 0, f"run of {name} failed (code {code}):\n{logs}"
+        sc = load_scenario(SCEN / name)
+        if controller:
+            sc.controller = controller
+        inproc = run_scenario(sc, record=False).summary.as_dict()
+        graph = record["summary"]
+        for field, value in inproc.items():
+            same = graph[field] == value or (graph[field] is None and math.isnan(value))
+            assert same, f"{name}: graph {field} = {graph[field]!r} but in-process {value!r}"
+        _cache[key] = graph
+    return _cache[key]
+
+
+def test_autopilot_alone_follows_the_100m_bend_at_95kmh(tmp_path_factory):
+    s = graph_run(tmp_path_factory, "bend100_no_burst.yaml")
+    assert not s["spin"]
+    assert s["max_trajectory_error"] < 0.3, s
+
+
+def test_paper_example_without_iesp_spins(tmp_path_factory):
+    s = graph_run(tmp_path_factory, "paper_bend100_rr_burst_none.yaml")
+    assert s["spin"] and s["max_abs_beta_deg"] > 90.0, s
+
+
+def test_paper_example_with_iesp_keeps_the_path(tmp_path_factory):
+    s = graph_run(tmp_path_factory, "paper_bend100_rr_burst_iesp.yaml")
+    assert not s["spin"], s
+    assert s["max_trajectory_error"] < 0.8, s
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured max |beta| 5.2 deg (paper: < 2.5 deg), the same in-process: see "
+    "tests/unit/test_inprocess_paper.py::test_c_paper_example_iesp_on_beta_below_2_5deg for the reason"))
+def test_paper_example_with_iesp_keeps_beta_below_2_5_deg(tmp_path_factory):
+    s = graph_run(tmp_path_factory, "paper_bend100_rr_burst_iesp.yaml")
+    assert s["max_abs_beta_deg"] < 2.5, s
+
+
+def test_front_burst_iesp_avoids_the_spin_and_halves_the_error(tmp_path_factory):
+    off = graph_run(tmp_path_factory, "bend100_fl_burst_none.yaml")
+    on = graph_run(tmp_path_factory, "bend100_fl_burst_iesp.yaml")
+    assert not on["spin"], on
+    assert on["max_trajectory_error"] <= 0.5 * off["max_trajectory_error"], (on, off)
+
+
+@pytest.mark.parametrize("controller", ["linear", "none"])
+def test_the_same_scenario_runs_with_another_controller(tmp_path_factory, controller):
+    s = graph_run(tmp_path_factory, "paper_bend100_rr_burst_iesp.yaml", controller)
+    assert s["duration"] == pytest.approx(20.0) and s["distance"] > 100.0
+    assert set(s) == set(graph_run(tmp_path_factory, "paper_bend100_rr_burst_iesp.yaml"))
+
+
+def test_an_invalid_scenario_is_refused_before_any_node_starts(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((SCEN / "paper_bend100_rr_burst_iesp.yaml").read_text().replace("wheel: RR", "wheel: RX"))
+    r = subprocess.run([str(ROOT / "scripts" / "run_scenario.sh"), str(bad), "--out", str(tmp_path / "runs")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"{bad}: field 'burst.wheel' = 'RX'" in r.stderr, r.stderr
+    assert not (tmp_path / "runs").exists()
