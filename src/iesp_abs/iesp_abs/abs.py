@@ -9,13 +9,12 @@ gives a NaN slip (modulator holds that wheel); all named in ``flags``.
 """
 import math
 
-import yaml
 
-from iesp_common.config import config_file
+from iesp_common.config import config_file, read_yaml
 from iesp_common.loads import LoadParams, wheel_loads
 from iesp_common.signals import AbsDiagnostics, Actuators
 from iesp_common.speed import SpeedEstimator
-from iesp_common.validate import clamp, finite_or
+from iesp_common.validate import wheel_speeds_or_nan, clamp, finite_or
 
 from .distributor import add_corrective, cap_torques, driver_torques
 from .modulator import BrakeModulator, wheel_slip
@@ -24,8 +23,7 @@ DEFAULT_CONFIG = config_file("iesp_abs", "abs.yaml")
 
 
 def load_config(path=DEFAULT_CONFIG):
-    with open(path) as f:
-        return yaml.safe_load(f)
+    return read_yaml(path)
 
 
 class Abs:
@@ -84,13 +82,7 @@ class Abs:
         ay = finite_or(sensors.ay, 0.0, "ay", flags)
         yaw = finite_or(sensors.yaw_rate, 0.0, "yaw_rate", flags)
         steer = finite_or(sensors.road_wheel_angle, 0.0, "road_wheel_angle", flags)
-        try:
-            wheels = [float(w) for w in sensors.wheel_speeds]
-            if len(wheels) != 4:
-                raise ValueError
-        except (TypeError, ValueError):
-            flags.append("wheel_speeds_invalid")
-            wheels = [math.nan] * 4
+        wheels = wheel_speeds_or_nan(sensors.wheel_speeds, flags)
 
         v_ref = self.speed.update(wheels, yaw, ax, steer, dt, flags)
         loads = wheel_loads(ax, ay, self.load_params)

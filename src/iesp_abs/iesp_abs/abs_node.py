@@ -7,10 +7,9 @@ simplification, off by default) the ground truth's slip is read as well.
 """
 from __future__ import annotations
 
-import yaml
 from sensor_msgs.msg import Imu
 
-from iesp_common.config import config_file
+from iesp_common.config import config_file, read_yaml
 from iesp_common.ros import CHAIN_QOS, LockstepEcu, describe, driver_from, esp_from, sensors_from, spin_node
 from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspCommand, Steering, VehicleState, WheelSpeeds
 
@@ -27,11 +26,9 @@ class AbsNode(LockstepEcu):
         path = self.declare_parameter("config_file", str(config_file("iesp_abs", "abs.yaml")),
                                       describe("ABS calibration YAML (vehicle block, brakes, modulator)")).value
         try:
-            with open(path) as f:
-                cfg = yaml.safe_load(f)
-            self.core = Abs(cfg)
-        except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as e:
-            raise ValueError(f"parameter 'config_file' = {path!r}: {e!r}") from None
+            self.core = Abs(read_yaml(path))
+        except (KeyError, TypeError, ValueError) as e:
+            raise ValueError(f"parameter 'config_file' = {path!r}: {e}") from None
         if self.core.use_true_slip:
             self.get_logger().warning("use_true_slip is on: the ABS reads the ground truth's slip (the paper's "
                                       "simplification); a real ECU estimates it")

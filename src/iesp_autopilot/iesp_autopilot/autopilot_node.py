@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import math
 
-import yaml
-
-from iesp_common.config import config_file
+from iesp_common.config import config_file, read_yaml
 from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, LockstepEcu, describe, nanoseconds, spin_node
 from iesp_msgs.msg import DriverCommand, Trajectory as TrajectoryMsg, VehicleState
 
@@ -42,10 +40,9 @@ class AutopilotNode(LockstepEcu):
         path = d("config_file", str(config_file("iesp_autopilot", "autopilot.yaml")),
                  describe("autopilot YAML: gains, reaction delay, steering limits, fuzzy pilot definition")).value
         try:
-            with open(path) as f:
-                self.cfg = yaml.safe_load(f)
-        except (OSError, yaml.YAMLError) as e:
-            raise ValueError(f"parameter 'config_file' = {path!r}: {e}") from None
+            self.cfg = read_yaml(path)
+        except ValueError as e:
+            raise ValueError(f"parameter 'config_file': {e}") from None
         self.pedals = self._pedals()
         self.pilot = None
         self._waiting: list = []   # samples that came before the path

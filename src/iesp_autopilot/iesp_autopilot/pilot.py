@@ -36,18 +36,16 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import NamedTuple, Optional, Sequence, Tuple
 
-import yaml
 
 from iesp_common import fuzzy
-from iesp_common.config import config_file
+from iesp_common.config import config_file, read_yaml
 from iesp_common.signals import DriverInput
 
 DEFAULT_CONFIG = config_file("iesp_autopilot", "autopilot.yaml")
 
 
 def load_config(path=DEFAULT_CONFIG):
-    with open(path) as f:
-        return yaml.safe_load(f)
+    return read_yaml(path)
 
 
 class View(NamedTuple):

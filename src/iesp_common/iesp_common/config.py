@@ -11,3 +11,21 @@ def config_file(package: str, name: str) -> Path:
         return source
     from ament_index_python.packages import get_package_share_directory  # installed: ROS is there
     return Path(get_package_share_directory(package)) / "config" / name
+
+
+def read_yaml(path, error=ValueError) -> dict:
+    """The mapping in a YAML file; ``error`` (a ValueError subclass) naming the file if it cannot be
+    read, is not YAML, or is not a mapping at the top."""
+    import yaml
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise error(f"{path}: cannot read: {e.strerror or e}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise error(f"{path}: not valid YAML: {e}") from None
+    if not isinstance(data, dict):
+        raise error(f"{path}: the top level must be a mapping, not {type(data).__name__}")
+    return data

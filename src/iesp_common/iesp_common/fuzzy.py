@@ -407,7 +407,5 @@ def compile_fis(defn):
 
 def load_definitions(path):
     """Dict of fuzzy definitions from a YAML file's ``fuzzy:`` section."""
-    import yaml
-
-    with open(path) as f:
-        return yaml.safe_load(f)["fuzzy"]
+    from .config import read_yaml
+    return read_yaml(path)["fuzzy"]

@@ -23,3 +23,16 @@ def clamp(value, lo, hi, name, flags):
         flags.append(f"{name}_saturated")
         return hi
     return value
+
+
+def wheel_speeds_or_nan(values, flags):
+    """Four wheel speeds as floats; if ``values`` is not four numbers, four NaN and
+    ``'wheel_speeds_invalid'`` in ``flags`` (single NaN wheels are left to the speed estimator)."""
+    try:
+        wheels = [float(w) for w in values]
+        if len(wheels) == 4:
+            return wheels
+    except (TypeError, ValueError):
+        pass
+    flags.append("wheel_speeds_invalid")
+    return [math.nan] * 4

@@ -6,10 +6,9 @@ the package README); the three executables differ only in the core they load.
 """
 from __future__ import annotations
 
-import yaml
 from sensor_msgs.msg import Imu
 
-from iesp_common.config import config_file
+from iesp_common.config import config_file, read_yaml
 from iesp_common.ros import CHAIN_QOS, LockstepEcu, describe, driver_from, sensors_from, spin_node
 from iesp_msgs.msg import DriverCommand, EspCommand, EspDiagnostics, Steering, WheelSpeeds
 
@@ -21,10 +20,9 @@ INPUTS = {"imu": (Imu, "/vehicle/imu"), "wheels": (WheelSpeeds, "/vehicle/wheel_
 
 def _load_yaml(parameter, path):
     try:
-        with open(path) as f:
-            return yaml.safe_load(f)
-    except (OSError, yaml.YAMLError) as e:
-        raise ValueError(f"parameter '{parameter}' = {path!r}: {e}") from None
+        return read_yaml(path)
+    except ValueError as e:
+        raise ValueError(f"parameter '{parameter}': {e}") from None
 
 
 class ControllerNode(LockstepEcu):

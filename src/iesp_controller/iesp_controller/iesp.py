@@ -13,14 +13,13 @@ substitution is named in ``diagnostics.flags``.
 """
 import math
 
-import yaml
 
 from iesp_common import fuzzy
-from iesp_common.config import config_file
+from iesp_common.config import config_file, read_yaml
 from iesp_common.loads import LoadParams, wheel_loads
 from iesp_common.signals import EspCommand, EspDiagnostics, ZERO4
 from iesp_common.speed import SpeedEstimator
-from iesp_common.validate import finite_or
+from iesp_common.validate import wheel_speeds_or_nan, finite_or
 
 from .dispenser import dispense
 from .estimator import EstimatorParams, SlipAngleEstimator
@@ -30,8 +29,7 @@ DEFAULT_CONFIG = config_file("iesp_controller", "iesp.yaml")
 
 
 def load_config(path=DEFAULT_CONFIG):
-    with open(path) as f:
-        return yaml.safe_load(f)
+    return read_yaml(path)
 
 
 class StabilityController:
@@ -98,13 +96,7 @@ class StabilityController:
         ax = finite_or(sensors.ax, 0.0, "ax", flags)
         steer_meas = finite_or(sensors.road_wheel_angle, 0.0, "road_wheel_angle_meas", flags)
         steer = finite_or(driver.road_wheel_angle, steer_meas, "road_wheel_angle_cmd", flags)
-        try:
-            wheels = [float(w) for w in sensors.wheel_speeds]
-            if len(wheels) != 4:
-                raise ValueError
-        except (TypeError, ValueError):
-            flags.append("wheel_speeds_invalid")
-            wheels = [math.nan] * 4
+        wheels = wheel_speeds_or_nan(sensors.wheel_speeds, flags)
         if self.wheel_outlier is not None:
             wheels = self._reject_outliers(wheels, flags)
         if math.isnan(yaw) or math.isnan(ay):

@@ -8,9 +8,8 @@ the moment opposes e_psi_dot and follows e_beta. Gains in ``config/linear_esc.ya
 """
 import math
 
-import yaml
 
-from iesp_common.config import config_file
+from iesp_common.config import config_file, read_yaml
 
 from .iesp import StabilityController
 
@@ -27,8 +26,7 @@ class LinearEsc(StabilityController):
     def __init__(self, cfg=None, linear_cfg=None):
         super().__init__(cfg)
         if linear_cfg is None:
-            with open(DEFAULT_LINEAR_CONFIG) as f:
-                linear_cfg = yaml.safe_load(f)
+            linear_cfg = read_yaml(DEFAULT_LINEAR_CONFIG)
         g = linear_cfg["linear_esc"]
         self.g = {k: float(v) for k, v in g.items()}
         self.reset()

@@ -9,7 +9,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
+from iesp_common.config import read_yaml
+
 
 from .tyre import MagicCurve
 
@@ -214,16 +215,7 @@ class _Reader:
 def load_vehicle_params(path):
     """Read and validate a vehicle YAML file; raises ParameterError naming file, field and value."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read parameter file ({exc})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"{path}: not valid YAML ({exc})") from None
-    if not isinstance(data, dict):
-        raise ParameterError(f"{path}: top level must be a mapping of sections")
+    data = read_yaml(path, ParameterError)
     rd = _Reader(path, data)
     kw = {"source": path, "name": str(data.get("name", path.stem))}
     for secname, fields in _SPEC.items():

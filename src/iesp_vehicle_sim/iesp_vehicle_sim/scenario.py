@@ -57,9 +57,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-import yaml
 
-from iesp_common.config import config_file
+from iesp_common.config import config_file, read_yaml
 
 from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_autopilot_config
 from iesp_autopilot.trajectory import Segment, Trajectory, lateral_shift
@@ -334,12 +333,5 @@ def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
 def load_scenario(path) -> Scenario:
     """Load and validate ``path``; ScenarioError (naming the file) on any problem."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+    data = read_yaml(path, ScenarioError)
     return parse_scenario(data, source=str(path), base_dir=path.parent)
