@@ -42,11 +42,12 @@ def test_c_paper_example_iesp_on_trajectory_error_within_0_8m():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "measured max |beta| 5.2 deg (paper: < 2.5 deg). The saloon's steady lateral limit at 26 m/s is "
-    "about 0.69 g on mu 0.9 and the case asks 0.71 g: with the inner rear tyre flat the remaining rear "
-    "tyre must work at a large slip angle, and the IESP estimate of beta (kinematic integral + "
-    "single-track observer with the undamaged C_r) reads 3-6 deg low after the burst, so BetaErr "
-    "never reaches the rules that would brake harder"))
+    "measured max |beta| 5.2 deg (paper: < 2.5 deg). The case (0.71 g) is at 88 % of the saloon's "
+    "steady lateral limit at 26 m/s on mu 0.9 (0.805 g, front-axle limited: "
+    "test_vehicle_model.py::test_steady_lateral_limit_at_95kmh_is_front_axle_friction_limited); with the "
+    "inner rear tyre flat the remaining rear tyre must work at a large slip angle, and the IESP's "
+    "estimate of beta (kinematic integral + single-track observer with the undamaged C_r) reads 3-6 deg "
+    "low after the burst, so BetaErr never reaches the rules that would brake harder"))
 def test_c_paper_example_iesp_on_beta_below_2_5deg():
     s = result("paper_bend100_rr_burst_iesp").summary
     assert s.max_abs_beta_deg < 2.5, s.format()

@@ -93,6 +93,54 @@ def test_steady_cornering_matches_single_track_and_load_transfer(params, delta):
     assert s.road_wheel_angle == delta
 
 
+def _steady_corner(params, delta, v_ref, t_end=10.0, t_ramp=2.0):
+    """Constant-speed steady cornering: steer ramped to ``delta`` over t_ramp, PI speed hold."""
+    veh = Vehicle(params, road_mu=0.9, road="dry")
+    veh.reset(speed=v_ref)
+    cruise = [0.0]
+    while veh.t < t_end - 1e-9:
+        d = delta * min(1.0, veh.t / t_ramp)
+        veh.step(Inputs(road_wheel_angle=d, throttle=_speed_hold(veh, v_ref, cruise, ff=0.1)), PERIOD)
+    return veh.ground_truth()
+
+
+def test_steady_lateral_limit_at_95kmh_is_front_axle_friction_limited(params):
+    """Steady lateral limit at 26.4 m/s on mu 0.9 (constant speed, steer sweep to the top of the
+    ay(delta) curve): 0.805 g at 7-8 deg road-wheel angle, right turn as in the paper.
+
+    With F <= mu N per wheel the car cannot exceed mu g; the losses (RCVD ch. 7, Pacejka 2012) are:
+    the FWD front axle carries lr/l = 60 % of the lateral force and all the drive force, about
+    1.7 kN at the limit (aero 0.27 kN, rolling 0.18 kN, induced drag Fy sin(alpha) of 1.1 kN front
+    and 0.3 kN rear); the open differential gives the inner front wheel, which lateral load transfer
+    (h/t = 0.35, 63 % front roll stiffness) has unloaded to 1.7 kN, half of that drive force, so it
+    spins (sigma 0.2) and the axle gets 94 % of mu Fz_front laterally instead of the friction-circle
+    97.7 %; the load-sensitive alpha_p (6.8 deg inner, 14 deg outer) costs < 1 % on its own since the
+    curves are flat at their peaks. So the front axle saturates (about 0.86 of 0.9 used) while the
+    rear is at about 0.75 (limit understeer) and in all the tyres deliver about 91 % of mu m g.
+    Switching each loss off moves the limit to: h = 0.05 m 0.888 g, AWD 0.833 g, no aero and rolling
+    resistance 0.824 g, pKy2 -> inf 0.840 g. The paper's R = 100 m at 95 km/h (6.96 m/s^2) is
+    then 88 % of the limit: "close to the tyre limit" with some margin.
+    """
+    v_ref = 26.4
+    mu = 0.9
+    runs = {deg: _steady_corner(params, math.radians(-deg), v_ref) for deg in (5.0, 6.0, 7.0, 8.0, 9.0)}
+    ays = {deg: -gt.ay for deg, gt in runs.items()}
+    top = max(ays, key=ays.get)
+    gt, a_lim = runs[top], ays[top]
+    assert abs(gt.speed - v_ref) < 0.2                       # speed actually held at the limit
+    assert ays[9.0] < a_lim and ays[5.0] < a_lim             # the sweep brackets the top of the curve
+    assert 0.87 * mu * G < a_lim < mu * G                    # measured 0.894 mu g
+    fz, fx, fy = gt.normal_force, gt.long_force, gt.lat_force
+    used = [math.hypot(fx[i], fy[i]) for i in range(4)]
+    front = (used[FL] + used[FR]) / (mu * (fz[FL] + fz[FR]))
+    rear = (used[RL] + used[RR]) / (mu * (fz[RL] + fz[RR]))
+    assert front > 0.93 and rear < 0.9                       # front-limited (measured 0.96 / 0.83)
+    assert sum(used) > 0.88 * mu * params.mass * G           # measured 0.91 of the per-wheel friction
+    assert fx[FL] > 0.0 and fx[FR] > 0.0 and gt.slip_ratio[FR] > gt.slip_ratio[FL]   # inner front spins
+    paper_ay = (95.0 / 3.6) ** 2 / 100.0
+    assert paper_ay < 0.92 * a_lim                           # measured 0.88
+
+
 # ---------------------------------------------------------------- braking
 def _brake_from(veh, controller, v0=100.0 / 3.6, t_max=15.0):
     veh.reset(speed=v0)
