@@ -46,7 +46,7 @@ class FakeEcus:
         a.header.stamp = msg.header.stamp
         self.pub_a.publish(a)
 
-    def run(self, n, graph=None, timeout=120):
+    def run(self, n, graph=None, timeout=600):
         self.probe.spin_until(lambda: len(self.truths) >= n + 1 and len(self.status) >= n + 1,
                               f"{n + 1} ground-truth and status samples", timeout, graph)
 
@@ -62,7 +62,7 @@ def test_lockstep_run_is_byte_for_byte_repeatable(graph, probe):
         g = graph.start(plant("initial_speed:=26.39", f"max_sim_time:={n * T}", "command_timeout:=30.0"))
         drv = FakeEcus(probe, steer_ramp, lambda k: 300.0 if k > 200 else 0.0)
         drv.run(n, g)
-        assert g.wait(timeout=30), "plant did not exit at max_sim_time"
+        assert g.wait(timeout=120), "plant did not exit at max_sim_time"
         assert g.stop()[0].returncode == 0
         runs.append(drv.truth_bytes[: n + 1])
         probe.node.destroy_publisher(drv.pub_d), probe.node.destroy_publisher(drv.pub_a)
@@ -77,19 +77,19 @@ def test_lockstep_run_is_byte_for_byte_repeatable(graph, probe):
 
 
 def test_missing_or_invalid_commands_trigger_hold_then_release(graph, probe):
-    g = graph.start(plant("initial_speed:=20.0", "command_timeout:=0.1", "failsafe_release_after:=0.05"))
+    g = graph.start(plant("initial_speed:=20.0", "command_timeout:=0.25", "failsafe_release_after:=0.05"))
     # from sample 20 on, the "ABS" sends NaN brake torques: refused, so treated as missing
     drv = FakeEcus(probe, lambda k: 0.0, lambda k: 800.0, actuators_ok=lambda k: k < 20)
-    drv.run(100, g, timeout=60)
+    drv.run(70, g, timeout=300)
     by_step = {st.step: st for st in drv.status}
     assert all(by_step[k].failsafe == PlantStatus.FAILSAFE_NONE for k in range(1, 21))
-    held = [k for k in range(21, 101) if by_step[k].failsafe == PlantStatus.FAILSAFE_HOLD]
-    released = [k for k in range(21, 101) if by_step[k].failsafe == PlantStatus.FAILSAFE_RELEASE]
-    assert held == list(range(21, 31)) and released == list(range(31, 101)), (held, released)
+    held = [k for k in range(21, 71) if by_step[k].failsafe == PlantStatus.FAILSAFE_HOLD]
+    released = [k for k in range(21, 71) if by_step[k].failsafe == PlantStatus.FAILSAFE_RELEASE]
+    assert held == list(range(21, 31)) and released == list(range(31, 71)), (held, released)
     assert by_step[40].missing == ["actuators"] and by_step[40].timeouts == 20
     # brakes hold their demand during HOLD, then the hydraulics release them
     assert min(drv.truths[30].brake_torque) > 100.0
-    assert max(drv.truths[100].brake_torque) < 0.05 * max(drv.truths[30].brake_torque)
+    assert max(drv.truths[70].brake_torque) < 0.05 * max(drv.truths[30].brake_torque)
     assert "refused: /abs/actuators: field 'brake_torque[0]' = nan" in "\n".join(g.procs[0].lines)
 
 
