@@ -14,4 +14,4 @@ clean:
 ## make demo: set up, then run the paper's example (100 m right bend, 95 km/h, rear-right burst at
 ## 6 s, mu_burst 0.05) through the node graph with the IESP off and on, and compare them
 demo: setup
-	@bash scripts/run_scenario.sh --quiet scenarios/paper_bend100_rr_burst_none.yaml scenarios/paper_bend100_rr_burst_iesp.yaml
+	@bash scripts/run_scenario.sh --quiet --compare-plot scenarios/paper_bend100_rr_burst_none.yaml scenarios/paper_bend100_rr_burst_iesp.yaml

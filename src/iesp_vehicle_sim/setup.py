@@ -23,6 +23,9 @@ setup(
         "console_scripts": [
             "plant = iesp_vehicle_sim.plant_node:main",
             "scenario = iesp_vehicle_sim.scenario_node:main",
+            "recorder = iesp_vehicle_sim.recorder_node:main",
+            "replay = iesp_vehicle_sim.replay_node:main",
+            "iesp-bag = iesp_vehicle_sim.bag_cli:main",
         ],
     },
 )

@@ -69,3 +69,25 @@ def test_cmd_specs_take_a_label():
     assert parse_node("cmd: /usr/bin/env true").argv == ["/usr/bin/env", "true"]
     with pytest.raises(LaunchError, match="empty command"):
         parse_node("cmd:   ")
+
+
+def test_stop_first_stops_the_named_processes_before_the_others(tmp_path):
+    """Each process appends its name to a file when it gets SIGINT: 'b' must come before 'a'."""
+    import sys
+    import time
+
+    from iesp_common.launch import Graph, NodeSpec
+    out = tmp_path / "order"
+    code = ("import signal, sys, time\n"
+            "def h(*_):\n    open(sys.argv[2], 'a').write(sys.argv[1] + '\\n'); sys.exit(0)\n"
+            "signal.signal(signal.SIGINT, h)\nopen(sys.argv[2] + '.' + sys.argv[1], 'w').close()\n"
+            "while True: time.sleep(0.01)\n")
+    specs = [NodeSpec(n, [sys.executable, "-c", code, n, str(out)]) for n in ("a", "b", "c")]
+    g = Graph(specs, env={"PATH": "/usr/bin:/bin"}, log_dir=tmp_path / "logs", grace=5.0).start()
+    deadline = time.monotonic() + 30
+    while not all((tmp_path / f"order.{n}").exists() for n in "abc") and time.monotonic() < deadline:
+        time.sleep(0.01)
+    results = g.stop(first=("b",))
+    order = out.read_text().split()
+    assert order[0] == "b" and sorted(order) == ["a", "b", "c"]
+    assert all(not r.exited_by_itself and not r.failed for r in results), results

@@ -239,12 +239,23 @@ class Graph:
         return "\n".join(next(p for p in self.procs if p.spec.name == name).lines)
 
     # -- stop -------------------------------------------------------------------------------------
-    def stop(self) -> list[NodeResult]:
-        """Stop every process group (SIGINT, then SIGTERM, then SIGKILL); return each node's result."""
+    def stop(self, first=()) -> list[NodeResult]:
+        """Stop every process group (SIGINT, then SIGTERM, then SIGKILL); return each node's result.
+
+        ``first``: names stopped one by one (SIGINT, wait up to the grace period) before the others,
+        e.g. the head of a chain so that nothing is in flight when a recorder is stopped."""
         for p in self.procs:  # whoever has exited by now did so on its own
             if p.popen.poll() is not None and not self._stopping:
                 p.exited_by_itself = True
         self._stopping = True
+        for name in first:
+            for p in self.procs:
+                if p.spec.name == name and p.popen.poll() is None:
+                    self._signal_group(p, signal.SIGINT)
+                    try:
+                        p.popen.wait(timeout=self.grace)
+                    except subprocess.TimeoutExpired:
+                        pass  # escalated below with the others
         for sig, name in ((signal.SIGINT, None), (signal.SIGTERM, "SIGTERM"), (signal.SIGKILL, "SIGKILL")):
             alive = self.running()
             for p in alive:

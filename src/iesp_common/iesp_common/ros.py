@@ -95,6 +95,7 @@ class LockstepEcu(Node):
         self.expected = {**outputs, **parse_counts("expected_subscribers", items, tuple(outputs))}
         self.join = StampJoin(())
         self._held: list = []  # (publisher, message) waiting for subscribers, in order
+        self._released: set = set()  # output topics whose start-up gate has opened
         self._hold_timer = None
         for key, (msg_type, topic) in inputs.items():
             self.add_input(key, msg_type, topic)
@@ -122,7 +123,14 @@ class LockstepEcu(Node):
             self._hold_timer = self.create_timer(0.005, self._flush)
 
     def _matched(self, publisher) -> bool:
-        return publisher.get_subscription_count() >= self.expected.get(publisher.topic_name, 1)
+        """Start-up gate only: once an output has had its subscribers, it is never held again (a
+        subscriber that leaves mid-run, e.g. a recorder stopped first, must not stall the chain)."""
+        if publisher.topic_name in self._released:
+            return True
+        if publisher.get_subscription_count() >= self.expected.get(publisher.topic_name, 1):
+            self._released.add(publisher.topic_name)
+            return True
+        return False
 
     def _flush(self):
         while self._held and self._matched(self._held[0][0]):

@@ -3,7 +3,10 @@ its own process, on a private DDS domain (``scripts/run_scenario.sh`` is this mo
 
 The scenario file is validated before any node starts. The run's files go to
 ``<out>/<scenario>-<time>/``: ``params.yaml`` (every node's parameters, so the run can be repeated
-node by node with ``ros2 run ... --params-file``), ``logs/<node>.log`` and ``summary.json``.
+node by node with ``ros2 run ... --params-file``), ``logs/<node>.log``, ``summary.json`` and
+``bag/`` (every topic, recorded by the ``recorder`` node: rosbag2 with MCAP storage).
+At the scenario's end the chain is stopped head first (autopilot, then plant), so that nothing is
+in flight when the recorder is stopped; the recorder then closes the bag (SIGINT, drained).
 Exit code: 0 when the scenario ran to its end, 1 when a node failed or the run timed out, 2 for an
 invalid scenario, 130 on Ctrl-C.
 """
@@ -50,24 +53,27 @@ def node_parameters(sc: Scenario, summary_file: Path) -> dict:
             "max_engine_torque": -1.0 if sc.max_engine_torque is None else float(sc.max_engine_torque),
             "wait_for_burst": sc.burst is not None, "noise_seed": sc.seed,
             # the lockstep start: every reader of the plant's topics must be matched first
-            "expected_subscribers": ["/vehicle/imu=2", "/vehicle/wheel_speeds=2", "/vehicle/steering=2",
-                                     "/vehicle/ground_truth=2"]}},
+            # (+1 everywhere: the recorder)
+            "expected_subscribers": ["/vehicle/imu=3", "/vehicle/wheel_speeds=3", "/vehicle/steering=3",
+                                     "/vehicle/ground_truth=3"]}},
         "autopilot": {"ros__parameters": {
             **pedal_parameters(sc.pedals),
-            "expected_subscribers": ["/driver/command=3"]}},   # controller, ABS, plant
-        "abs": {"ros__parameters": {"expected_subscribers": ["/abs/actuators=1"]}},
+            "expected_subscribers": ["/driver/command=4"]}},   # controller, ABS, plant, recorder
+        "abs": {"ros__parameters": {"expected_subscribers": ["/abs/actuators=2"]}},   # plant, recorder
+        "recorder": {"ros__parameters": {"bag_path": str(summary_file.parent / "bag"),
+                                         "scenario_file": str(Path(sc.source).resolve())}},
         "scenario": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve()),
                                          "summary_file": str(summary_file)}},
     }
     if ctl_pkg == "iesp_controller":
-        params[ctl_exe] = {"ros__parameters": {"expected_subscribers": ["/esp/command=1", "/esp/diagnostics=0"]}}
+        params[ctl_exe] = {"ros__parameters": {"expected_subscribers": ["/esp/command=2", "/esp/diagnostics=1"]}}
     return params
 
 
 def graph_nodes(sc: Scenario, params_file: Path) -> list[str]:
     ctl_pkg, ctl_exe = controller_node(sc.controller)
     args = f"--ros-args --params-file {params_file}"
-    return [f"iesp_vehicle_sim scenario {args}", f"iesp_vehicle_sim plant {args}", f"iesp_autopilot autopilot {args}",
+    return [f"iesp_vehicle_sim recorder {args}", f"iesp_vehicle_sim scenario {args}", f"iesp_vehicle_sim plant {args}", f"iesp_autopilot autopilot {args}",
             f"{ctl_pkg} {ctl_exe} {args}", f"iesp_abs abs {args}"]
 
 
@@ -103,7 +109,7 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
                 code = 1
                 break
     finally:
-        results = graph.stop()
+        results = graph.stop(first=CHAIN_HEAD)
         lease.release()
         for s, h in old.items():
             signal.signal(s, h)
@@ -118,7 +124,21 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
     if code != 0 and not quiet:
         print("run_scenario: the run did not complete\n" + describe(results), file=sys.stderr)
     summary = json.loads(summary_file.read_text()) if summary_file.exists() else None
+    if summary is not None and (run_dir / "bag" / "metadata.yaml").exists():
+        summary["bag"] = str(run_dir / "bag")
     return code, run_dir, summary
+
+
+#: stopped first, in this order: the chain's head, then the plant (nothing is in flight when the
+#: recorder is stopped after them, so its bag holds every message published)
+CHAIN_HEAD = ("autopilot", "plant")
+
+
+def compare_plots(records: list, out_dir: Path) -> list:
+    """The figures of several recorded runs on the same axes (``iesp-bag compare``), in ``out_dir``."""
+    from .bag import analyse, open_bag, plot
+    runs = [analyse(open_bag(r["bag"]), f"{r['scenario']} ({r['controller']})") for r in records if r.get("bag")]
+    return plot(runs, out_dir, prefix="compare_") if len(runs) > 1 else []
 
 
 def summary_of(record: dict) -> Summary:
@@ -155,6 +175,10 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=None, help="wall-clock limit of the run in seconds")
     ap.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default: a free one, leased)")
     ap.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
+    ap.add_argument("--compare-plot", action="store_true",
+                    help="after several runs, write their comparison figures (iesp-bag compare) to --plot-dir")
+    ap.add_argument("--plot-dir", type=Path, default=None,
+                    help="where --compare-plot writes (default: <out>/compare-<time>)")
     args = ap.parse_args(argv)
     try:
         for path in args.scenarios:   # every file is checked before the first run starts
@@ -172,12 +196,22 @@ def main(argv=None) -> int:
         if summary is not None:
             records.append(summary)
             print(f"\n{summary['scenario']} ({summary['controller']}): {summary_of(summary).format()}")
-        print(f"run files: {run_dir} (params.yaml, logs/, summary.json)", flush=True)
+        print(f"run files: {run_dir} (params.yaml, logs/, summary.json, bag/)", flush=True)
+        if summary is not None and summary.get("bag"):
+            print(f"bag: {summary['bag']}  (scripts/iesp-bag info|metrics|plot {summary['bag']})", flush=True)
         worst = worst or code
         if code == 130:
             break
     if len(records) > 1:
         print("\n" + comparison(records))
+    if args.compare_plot and len(records) > 1:
+        out_dir = args.plot_dir or args.out / f"compare-{time.strftime('%Y%m%d-%H%M%S')}"
+        try:
+            files = compare_plots(records, out_dir)
+        except Exception as e:   # noqa: BLE001 - the runs are done; say why the figures are not
+            print(f"run_scenario: comparison plots not written: {type(e).__name__}: {e}", file=sys.stderr)
+            return worst or 1
+        print(f"\ncomparison plots in {out_dir}:\n" + "\n".join(f"  {f}" for f in files), flush=True)
     return worst
 
 

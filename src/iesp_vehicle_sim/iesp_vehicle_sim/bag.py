@@ -1,0 +1,829 @@
+"""Bags of IESP runs: rosbag2 directories with MCAP storage, written and read without ROS.
+
+ROS-free (``mcap``, ``rosbags``, numpy; matplotlib for the figures): the recorder and replay nodes
+are thin wrappers around this module, and ``iesp-bag`` (``bag_cli.py``) is its command line.
+
+**Format.** A bag is a directory ``<name>/`` holding ``<name>_0.mcap`` and ``metadata.yaml``
+(rosbag2 format version 9, storage ``mcap``), as ``ros2 bag record -s mcap`` writes it: profile
+``ros2``, CDR messages, one ``ros2msg`` schema per type with the full message definition (its
+dependencies appended after ``====`` / ``MSG:`` lines), each channel's offered QoS in its metadata,
+the rosbag2 metadata also inside the MCAP (metadata record ``rosbag2``). Foxglove, PlotJuggler,
+``ros2 bag info/play`` and the rosbags / mcap readers open it. The scenario file of a run is stored
+as MCAP metadata ``iesp_scenario`` (path and YAML text), so the bag alone scores the run.
+
+**Bag time** (MCAP ``log_time``, what ``ros2 bag play`` paces by) is the message's own stamp in
+simulated time: ``header.stamp`` for stamped types, ``clock`` for ``/clock`` (the first field of
+either is a ``builtin_interfaces/Time``, read straight from the CDR bytes, no deserialisation);
+a message without a stamp gets the newest stamp written so far. A lockstep run is paced by the CPU,
+not the wall clock, so its wall times mean nothing, while sim time makes the bag's time axis that of
+the paper's figures and identical between two runs of the same scenario. ``publish_time`` holds
+the wall-clock receive time (ns since the epoch), for latency studies. Consequence: a bag starts at
+1970-01-01 00:00:00 (sim time 0) in ``ros2 bag info``; play it with ``--clock`` or use its
+``/clock``.
+
+**Chunking and faults.** Messages go into zstd (or lz4) chunks of ``chunk_size`` bytes
+(uncompressed, default 128 KiB, about 0.3 s of a 200 Hz run); each chunk is written, flushed and
+``fsync``-ed as soon as it is full, and at least every ``flush_period`` seconds of wall time.
+After SIGKILL or a power cut the file ends inside (or right after) a chunk and lacks its summary
+and ``metadata.yaml``: :func:`open_bag` reads it as *partial* (``partial=True``): every complete
+chunk, i.e. all but at most the last ``chunk_size`` bytes or ``flush_period`` seconds of data.
+:func:`recover` rewrites such a bag into a complete one.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import struct
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+DEFAULT_CHUNK_SIZE = 128 * 1024
+DEFAULT_FLUSH_PERIOD = 1.0
+SCENARIO_METADATA = "iesp_scenario"
+
+#: every topic of the graph: type, latched (transient local) or not (README topics table)
+GRAPH_TOPICS = {
+    "/clock": "rosgraph_msgs/msg/Clock",
+    "/vehicle/imu": "sensor_msgs/msg/Imu",
+    "/vehicle/wheel_speeds": "iesp_msgs/msg/WheelSpeeds",
+    "/vehicle/steering": "iesp_msgs/msg/Steering",
+    "/vehicle/ground_truth": "iesp_msgs/msg/VehicleState",
+    "/vehicle/status": "iesp_msgs/msg/PlantStatus",
+    "/driver/command": "iesp_msgs/msg/DriverCommand",
+    "/esp/command": "iesp_msgs/msg/EspCommand",
+    "/esp/diagnostics": "iesp_msgs/msg/EspDiagnostics",
+    "/abs/actuators": "iesp_msgs/msg/ActuatorCommand",
+    "/scenario/trajectory": "iesp_msgs/msg/Trajectory",
+    "/scenario/burst": "iesp_msgs/msg/BurstEvent",
+}
+LATCHED_TOPICS = frozenset({"/scenario/trajectory", "/scenario/burst"})
+
+
+class BagError(Exception):
+    """A bag cannot be written or read; the message names the file and what is wrong."""
+
+
+# ---------------------------------------------------------------------------------- types
+
+def _msg_dirs():
+    dirs = []
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if prefix:
+            dirs.append(Path(prefix) / "share" / "iesp_msgs" / "msg")
+    dirs.append(Path(__file__).resolve().parents[2] / "iesp_msgs" / "msg")   # src/ layout (unit tests)
+    return dirs
+
+
+_TYPESTORE = None
+
+
+def typestore():
+    """rosbags typestore: ROS 2 Jazzy's standard types plus iesp_msgs (from its .msg files)."""
+    global _TYPESTORE
+    if _TYPESTORE is None:
+        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+        ts = get_typestore(Stores.ROS2_JAZZY)
+        for d in _msg_dirs():
+            files = sorted(d.glob("*.msg"))
+            if files:
+                types = {}
+                for f in files:
+                    types.update(get_types_from_msg(f.read_text(), f"iesp_msgs/msg/{f.stem}"))
+                ts.register(types)
+                break
+        else:
+            raise BagError("iesp_msgs message definitions not found (looked in "
+                           + ", ".join(str(d) for d in _msg_dirs()) + ")")
+        _TYPESTORE = ts
+    return _TYPESTORE
+
+
+def _register_schema(ts, name, text):
+    """Register the types of an embedded ``ros2msg`` schema (definition + dependencies)."""
+    from rosbags.typesys import get_types_from_msg
+    sep = "=" * 80 + "\n"
+    types, current, body = {}, name, []
+    for part in text.split(sep):
+        if part.startswith("MSG: "):
+            first, _, rest = part.partition("\n")
+            dep = first[5:].strip()
+            if "/msg/" not in dep:
+                dep = dep.replace("/", "/msg/", 1)
+            types.update(get_types_from_msg(rest, dep))
+        else:
+            types.update(get_types_from_msg(part, current))
+    ts.register({k: v for k, v in types.items() if k not in ts.fielddefs})
+
+
+def stamp_offset(msgtype: str):
+    """Whether a type's CDR starts with a stamp (``std_msgs/Header`` or ``builtin_interfaces/Time``)."""
+    fields = typestore().fielddefs[msgtype][1]
+    return bool(fields) and fields[0][1][1] in ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
+
+
+def stamp_ns(raw) -> int:
+    """The nanoseconds of the Time at the start of a CDR message (after the 4-byte encapsulation)."""
+    fmt = "<iI" if raw[1] == 1 else ">iI"
+    sec, nsec = struct.unpack_from(fmt, raw, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+def decode(msgtype: str, raw):
+    return typestore().deserialize_cdr(bytes(raw), msgtype)
+
+
+def _qos(latched: bool):
+    """The graph's QoS (iesp_common.ros.CHAIN_QOS / LATCHED_QOS) as a rosbags Qos."""
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+    unset = QosTime(9223372036, 854775807)   # what rosbag2 writes for "default" durations
+    return Qos(history=QosHistory.KEEP_LAST if latched else QosHistory.KEEP_ALL, depth=10 if latched else 0,
+               reliability=QosReliability.RELIABLE,
+               durability=QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+               deadline=unset, lifespan=unset, liveliness=QosLiveliness.AUTOMATIC,
+               liveliness_lease_duration=unset, avoid_ros_namespace_conventions=False)
+
+
+# ---------------------------------------------------------------------------------- writer
+
+class BagWriter:
+    """Write a rosbag2/MCAP bag message by message (serialized CDR in, nothing deserialised).
+
+    ``topics``: {topic: msgtype}; every channel is created at open, so a topic that never got a
+    message still shows with count 0. ``write(topic, raw)`` stamps it (see the module doc);
+    ``close()`` writes the MCAP summary and ``metadata.yaml`` (idempotent).
+    """
+
+    def __init__(self, path, topics: dict, latched=LATCHED_TOPICS, chunk_size: int = DEFAULT_CHUNK_SIZE,
+                 compression: str = "zstd", flush_period: float = DEFAULT_FLUSH_PERIOD, fsync: bool = True,
+                 scenario_file: str | None = None, custom_data: dict | None = None):
+        from mcap.writer import CompressionType, Writer
+        from rosbags.rosbag2.metadata import dump_qos_v9
+
+        self.path = Path(path)
+        kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+        if compression not in kinds:
+            raise BagError(f"{self.path}: compression {compression!r}: must be one of {', '.join(kinds)}")
+        if not (isinstance(chunk_size, int) and 1024 <= chunk_size <= 64 * 2**20):
+            raise BagError(f"{self.path}: chunk_size {chunk_size!r}: must be a whole number of bytes in [1024, 64 MiB]")
+        if self.path.exists():
+            raise BagError(f"{self.path}: exists already; a bag is never overwritten (choose a new bag_path)")
+        ts = typestore()
+        for topic, msgtype in topics.items():
+            if msgtype not in ts.fielddefs:
+                raise BagError(f"{self.path}: topic {topic}: unknown message type {msgtype!r}")
+        try:
+            self.path.mkdir(parents=True)
+            self.mcap_path = self.path / f"{self.path.name}_0.mcap"
+            self._f = open(self.mcap_path, "xb")
+        except OSError as e:
+            raise BagError(f"{self.path}: cannot create the bag: {e.strerror}") from None
+        self.compression = compression
+        self.flush_period, self.fsync = flush_period, fsync
+        self.custom_data = dict(custom_data or {})
+        self._w = Writer(self._f, chunk_size=chunk_size, compression=kinds[compression])
+        self._w.start(profile="ros2", library=f"iesp_vehicle_sim.bag (mcap-python)")
+        if scenario_file:
+            try:
+                text = Path(scenario_file).read_text()
+            except OSError as e:
+                raise BagError(f"{scenario_file}: cannot read the scenario file to embed: {e.strerror}") from None
+            self._w.add_metadata(SCENARIO_METADATA, {"path": str(Path(scenario_file).resolve()), "yaml": text})
+            self.custom_data["iesp_scenario_file"] = str(Path(scenario_file).resolve())
+        self.topics = dict(topics)
+        self.latched = set(latched)
+        self._schemas, self._channels, self._stamped, self._qos = {}, {}, {}, {}
+        for topic, msgtype in topics.items():
+            if msgtype not in self._schemas:
+                msgdef, _ = ts.generate_msgdef(msgtype, ros_version=2)
+                self._schemas[msgtype] = (self._w.register_schema(msgtype, "ros2msg", msgdef.encode()),
+                                          ts.hash_rihs01(msgtype))
+                self._stamped[msgtype] = stamp_offset(msgtype)
+            qos = dump_qos_v9([_qos(topic in self.latched)])
+            self._qos[topic] = qos
+            self._channels[topic] = self._w.register_channel(
+                topic, "cdr", self._schemas[msgtype][0], {"offered_qos_profiles": _yaml_dump(qos)})
+        self.counts = {t: 0 for t in topics}
+        self.start_ns, self.end_ns = None, None
+        self._last_stamp = 0
+        self._written_at = self._f.tell()
+        self._last_flush = time.monotonic()
+        self.closed = False
+        self._flush_to_disk()   # header, scenario, schemas: a killed recorder still leaves an MCAP
+
+    def write(self, topic: str, raw, log_time: int | None = None, publish_time: int | None = None):
+        msgtype = self.topics[topic]
+        if log_time is None:
+            log_time = stamp_ns(raw) if self._stamped[msgtype] else self._last_stamp
+            log_time = max(0, log_time)
+        self._last_stamp = max(self._last_stamp, log_time)
+        self._w.add_message(self._channels[topic], log_time, bytes(raw),
+                            time.time_ns() if publish_time is None else publish_time, self.counts[topic])
+        self.counts[topic] += 1
+        self.start_ns = log_time if self.start_ns is None else min(self.start_ns, log_time)
+        self.end_ns = log_time if self.end_ns is None else max(self.end_ns, log_time)
+        if self._f.tell() != self._written_at:   # the writer closed a chunk: make it durable now
+            self._flush_to_disk()
+
+    def poll(self):
+        """Close the chunk in progress if it is older than ``flush_period`` (call it from a timer)."""
+        if self.flush_period and time.monotonic() - self._last_flush >= self.flush_period:
+            self._w.flush()
+            self._flush_to_disk()
+
+    def _flush_to_disk(self):
+        self._f.flush()
+        if self.fsync:
+            os.fsync(self._f.fileno())
+        self._written_at = self._f.tell()
+        self._last_flush = time.monotonic()
+
+    def metadata(self) -> dict:
+        start = self.start_ns or 0
+        duration = 0 if self.end_ns is None else self.end_ns - start
+        total = sum(self.counts.values())
+        return {"rosbag2_bagfile_information": {
+            "version": 9, "storage_identifier": "mcap",
+            "duration": {"nanoseconds": duration}, "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": total,
+            "topics_with_message_count": [
+                {"topic_metadata": {"name": t, "type": m, "serialization_format": "cdr",
+                                    "offered_qos_profiles": self._qos[t],
+                                    "type_description_hash": self._schemas[m][1]},
+                 "message_count": self.counts[t]} for t, m in self.topics.items()],
+            "compression_format": "", "compression_mode": "",
+            "relative_file_paths": [self.mcap_path.name],
+            "files": [{"path": self.mcap_path.name, "starting_time": {"nanoseconds_since_epoch": start},
+                       "duration": {"nanoseconds": duration}, "message_count": total}],
+            "custom_data": {k: str(v) for k, v in self.custom_data.items()} or None,
+            "ros_distro": "jazzy"}}
+
+    def close(self):
+        if self.closed:
+            return
+        self.closed = True
+        meta = self.metadata()
+        self._w.add_metadata("rosbag2", {"serialized_metadata": _yaml_dump(meta["rosbag2_bagfile_information"])})
+        self._w.finish()
+        self._flush_to_disk()
+        self._f.close()
+        tmp = self.path / "metadata.yaml.tmp"
+        tmp.write_text(_yaml_dump(meta))
+        os.replace(tmp, self.path / "metadata.yaml")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _yaml_dump(data) -> str:
+    import yaml
+    return yaml.safe_dump(data, sort_keys=False, default_flow_style=False)
+
+
+# ---------------------------------------------------------------------------------- reader
+
+@dataclass
+class Message:
+    topic: str
+    msgtype: str
+    log_time: int      # ns, sim time (bag time)
+    publish_time: int  # ns, wall-clock receive time
+    raw: bytes
+
+    def decode(self):
+        return decode(self.msgtype, self.raw)
+
+
+@dataclass
+class Bag:
+    """An opened bag: where it is, whether it is complete, its topics and what it holds."""
+    path: Path                    # the directory (or the .mcap given)
+    mcap_path: Path
+    complete: bool                # closed cleanly: MCAP summary present (and metadata.yaml for a directory)
+    problem: str                  # why it is not complete ('' when complete)
+    topics: dict                  # topic -> msgtype
+    counts: dict                  # topic -> messages (readable ones for a partial bag)
+    start_ns: int
+    end_ns: int
+    chunks: int
+    compression: str
+    size: int
+    has_metadata_yaml: bool
+    metadata: dict = field(default_factory=dict)   # MCAP metadata records: name -> dict
+    _partial_msgs: list | None = None
+
+    @property
+    def duration_ns(self):
+        return max(0, self.end_ns - self.start_ns)
+
+    @property
+    def scenario_yaml(self):
+        return self.metadata.get(SCENARIO_METADATA)
+
+    def messages(self, topics=None):
+        """Messages in bag-time order (ties in recording order), optionally of some topics only."""
+        want = None if topics is None else set(topics)
+        if self._partial_msgs is not None:
+            msgs = sorted(self._partial_msgs, key=lambda m: m.log_time)   # stable: recording order kept
+            for m in msgs:
+                if want is None or m.topic in want:
+                    yield m
+            return
+        from mcap.reader import make_reader
+        with open(self.mcap_path, "rb") as f:
+            reader = make_reader(f)
+            try:
+                for schema, channel, msg in reader.iter_messages(topics=None if want is None else list(want),
+                                                                 log_time_order=True):
+                    yield Message(channel.topic, schema.name, msg.log_time, msg.publish_time, msg.data)
+            except Exception as e:   # noqa: BLE001 - any decoding problem names the file
+                raise BagError(f"{self.mcap_path}: cannot read its messages: {type(e).__name__}: {e}") from None
+
+    def first(self, topic):
+        for m in self.messages([topic]):
+            return m.decode()
+        return None
+
+
+def _find_mcap(path: Path) -> tuple[Path, Path, bool]:
+    """(bag directory or file, the .mcap, metadata.yaml exists)."""
+    if not path.exists():
+        raise BagError(f"{path}: no such file or directory")
+    if path.is_dir():
+        files = sorted(path.glob("*.mcap"))
+        has_meta = (path / "metadata.yaml").is_file()
+        if has_meta:
+            import yaml
+            try:
+                meta = yaml.safe_load((path / "metadata.yaml").read_text())
+                info = meta["rosbag2_bagfile_information"]
+                files = [path / p for p in info["relative_file_paths"]]
+                if info.get("storage_identifier") != "mcap":
+                    raise BagError(f"{path / 'metadata.yaml'}: storage '{info.get('storage_identifier')}' is not mcap; "
+                                   "this tool reads MCAP bags only")
+            except BagError:
+                raise
+            except Exception as e:   # noqa: BLE001
+                raise BagError(f"{path / 'metadata.yaml'}: not a rosbag2 metadata file ({type(e).__name__}: {e})") from None
+        if not files:
+            raise BagError(f"{path}: not a bag: no .mcap file in the directory")
+        if len(files) > 1:
+            raise BagError(f"{path}: {len(files)} .mcap files; split bags are not supported")
+        if not files[0].is_file():
+            raise BagError(f"{path}: metadata.yaml names {files[0].name}, which does not exist")
+        return path, files[0], has_meta
+    return path, path, False
+
+
+def open_bag(path, partial: bool = False) -> Bag:
+    """Open a bag directory (or a bare .mcap). A bag that was not closed (recorder killed, file
+    truncated) raises BagError saying what can be recovered, unless ``partial`` is true: then its
+    complete chunks are read."""
+    from mcap.reader import make_reader
+    from mcap.stream_reader import StreamReader, breakup_chunk
+    from mcap.records import Chunk, Metadata as McapMetadata
+    from mcap.records import Message as McapMessage
+    from mcap.records import Channel, Schema
+
+    path = Path(path)
+    bag_dir, mcap_path, has_meta = _find_mcap(path)
+    size = mcap_path.stat().st_size
+    with open(mcap_path, "rb") as f:
+        head = f.read(8)
+    if head != MCAP_MAGIC:
+        raise BagError(f"{mcap_path}: not an MCAP file (starts with {head!r}, expected the MCAP magic {MCAP_MAGIC!r})")
+    summary, problem = None, ""
+    try:
+        with open(mcap_path, "rb") as f:
+            summary = make_reader(f).get_summary()
+            if summary is None:
+                problem = "the MCAP has no summary (not closed by its writer)"
+    except Exception:   # noqa: BLE001
+        problem = "the MCAP ends without its summary and footer (truncated: writer killed, or file cut)"
+    if summary is not None and mcap_path != path and not has_meta:
+        problem = "metadata.yaml is missing (the recorder did not close the bag)"
+    metadata = {}
+    if summary is not None and not problem:
+        with open(mcap_path, "rb") as f:
+            try:
+                for rec in make_reader(f).iter_metadata():
+                    metadata[rec.name] = dict(rec.metadata)
+            except Exception as e:   # noqa: BLE001
+                raise BagError(f"{mcap_path}: cannot read its metadata records ({type(e).__name__}: {e})") from None
+        topics = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+        counts = {summary.channels[cid].topic: n for cid, n in summary.statistics.channel_message_counts.items()}
+        counts = {t: counts.get(t, 0) for t in topics}
+        st = summary.statistics
+        comp = {ci.compression for ci in summary.chunk_indexes} - {""}
+        return Bag(path, mcap_path, True, "", topics, counts, st.message_start_time if st.message_count else 0,
+                   st.message_end_time if st.message_count else 0, st.chunk_count, ",".join(sorted(comp)) or "none",
+                   size, has_meta, metadata)
+
+    # not complete: scan the records that are whole, stop at the first torn one
+    schemas, channels, msgs, chunks, comp = {}, {}, [], 0, set()
+    torn = ""
+    with open(mcap_path, "rb") as f:
+        def take(rec):
+            nonlocal chunks
+            if isinstance(rec, Schema):
+                schemas[rec.id] = rec
+            elif isinstance(rec, Channel):
+                channels[rec.id] = rec
+            elif isinstance(rec, McapMessage):
+                ch = channels[rec.channel_id]
+                msgs.append(Message(ch.topic, schemas[ch.schema_id].name, rec.log_time, rec.publish_time,
+                                    bytes(rec.data)))
+            elif isinstance(rec, McapMetadata):
+                metadata[rec.name] = dict(rec.metadata)
+        try:
+            for rec in StreamReader(f, emit_chunks=True).records:
+                if isinstance(rec, Chunk):   # whole chunk read: its records are complete
+                    inner = breakup_chunk(rec, validate_crc=True)
+                    chunks += 1
+                    comp.add(rec.compression)
+                    for r in inner:
+                        take(r)
+                else:
+                    take(rec)
+        except Exception as e:   # noqa: BLE001 - the torn tail
+            torn = f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
+    topics = {c.topic: schemas[c.schema_id].name for c in channels.values() if c.schema_id in schemas}
+    counts = {t: 0 for t in topics}
+    for m in msgs:
+        counts[m.topic] += 1
+    start = min((m.log_time for m in msgs), default=0)
+    end = max((m.log_time for m in msgs), default=0)
+    what = f"{len(msgs)} messages in {chunks} complete chunks, bag time {start / 1e9:.3f}..{end / 1e9:.3f} s"
+    if not partial:
+        raise BagError(f"{path}: incomplete bag: {problem}; {what} are readable "
+                       f"(--partial reads them, 'iesp-bag recover' rewrites them into a complete bag)")
+    return Bag(path, mcap_path, False, problem + (f"; torn tail: {torn}" if torn else ""), topics, counts,
+               start, end, chunks, ",".join(sorted(comp - {""})) or "none", size, has_meta, metadata, msgs)
+
+
+def read_rosbags(path, topics=None):
+    """Messages of a complete bag through rosbags' AnyReader: [(topic, msgtype, timestamp, raw)]."""
+    from rosbags.highlevel import AnyReader
+    try:
+        with AnyReader([Path(path)], default_typestore=typestore()) as reader:
+            conns = [c for c in reader.connections if topics is None or c.topic in topics]
+            return [(c.topic, c.msgtype, t, bytes(raw)) for c, t, raw in reader.messages(connections=conns)]
+    except Exception as e:   # noqa: BLE001
+        raise BagError(f"{path}: rosbags cannot read it: {type(e).__name__}: {e}") from None
+
+
+def recover(src, dst) -> Bag:
+    """Rewrite the readable part of an incomplete bag ``src`` into a new, complete bag ``dst``."""
+    bag = open_bag(src, partial=True)
+    sc = bag.scenario_yaml
+    w = BagWriter(dst, bag.topics, custom_data={"recovered_from": str(Path(src).resolve())})
+    if sc:
+        w._w.add_metadata(SCENARIO_METADATA, sc)   # noqa: SLF001
+        w.custom_data["iesp_scenario_file"] = sc.get("path", "")
+    for m in bag.messages():
+        w.write(m.topic, m.raw, m.log_time, m.publish_time)
+    w.close()
+    return open_bag(dst)
+
+
+# ---------------------------------------------------------------------------------- info
+
+def info(bag: Bag) -> dict:
+    return {"path": str(bag.path), "files": [bag.mcap_path.name], "size_bytes": bag.size, "storage": "mcap",
+            "complete": bag.complete, "problem": bag.problem, "compression": bag.compression, "chunks": bag.chunks,
+            "start_ns": bag.start_ns, "end_ns": bag.end_ns, "duration_s": bag.duration_ns / 1e9,
+            "messages": sum(bag.counts.values()),
+            "topics": [{"topic": t, "type": m, "count": bag.counts.get(t, 0), "serialization_format": "cdr"}
+                       for t, m in bag.topics.items()],
+            "scenario": (bag.scenario_yaml or {}).get("path")}
+
+
+def format_info(d: dict) -> str:
+    def size(n):
+        for unit in ("B", "KiB", "MiB", "GiB"):
+            if n < 1024 or unit == "GiB":
+                return f"{n:.1f} {unit}" if unit != "B" else f"{n} B"
+            n /= 1024
+    lines = [
+        f"Files:             {', '.join(d['files'])}",
+        f"Bag size:          {size(d['size_bytes'])}",
+        f"Storage id:        mcap ({d['compression']} chunks: {d['chunks']})",
+        f"Complete:          {'yes' if d['complete'] else 'NO: ' + d['problem']}",
+        f"Duration:          {d['duration_s']:.9f}s",
+        f"Start:             {d['start_ns'] / 1e9:.9f} s (sim time)",
+        f"End:               {d['end_ns'] / 1e9:.9f} s (sim time)",
+        f"Messages:          {d['messages']}",
+    ]
+    if d.get("scenario"):
+        lines.append(f"Scenario:          {d['scenario']}")
+    w_t = max((len(t["topic"]) for t in d["topics"]), default=0)
+    w_m = max((len(t["type"]) for t in d["topics"]), default=0)
+    for i, t in enumerate(d["topics"]):
+        head = "Topic information: " if i == 0 else " " * 19
+        lines.append(f"{head}Topic: {t['topic']:<{w_t}} | Type: {t['type']:<{w_m}} | Count: {t['count']} | "
+                     f"Serialization Format: cdr")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------- metrics
+
+def bag_scenario(bag: Bag):
+    """The Scenario embedded in the bag (None if it has none)."""
+    import yaml
+    from .scenario import ScenarioError, parse_scenario
+    rec = bag.scenario_yaml
+    if not rec:
+        return None
+    src = f"{bag.path} (scenario {rec.get('path', '?')})"
+    try:
+        data = yaml.safe_load(rec["yaml"])
+    except yaml.YAMLError as e:
+        raise BagError(f"{src}: embedded scenario is not valid YAML: {e}") from None
+    base = Path(rec.get("path", ".")).parent
+    try:
+        return parse_scenario(data, source=src, base_dir=base)
+    except ScenarioError as e:
+        if "car.params_file" not in str(e):
+            raise BagError(str(e)) from None
+        # the car file of the recording machine is not here; the metrics do not use the car
+        data = dict(data, car=dict(data["car"], params_file="saloon.yaml"))
+        try:
+            return parse_scenario(data, source=src, base_dir=base)
+        except ScenarioError as e2:
+            raise BagError(str(e2)) from None
+
+
+@dataclass
+class Run:
+    """A bag's run: per-sample series (numpy), the metrics Summary, events."""
+    bag: Bag
+    label: str
+    summary: object
+    series: dict
+    burst_time: float | None
+    burst_wheel: str | None
+    trajectory: object
+    scenario: object
+
+
+def analyse(bag: Bag, label: str | None = None) -> Run:
+    """Recompute the run's metrics from the bag's ground truth with ``metrics.RunMetrics``, the same
+    code and the same samples as the live scenario node (samples up to the scenario's end condition
+    when the scenario is embedded; all of them otherwise)."""
+    import numpy as np
+    from iesp_autopilot.trajectory import Trajectory
+
+    from .metrics import RunMetrics
+
+    for t in ("/scenario/trajectory", "/vehicle/ground_truth"):
+        if bag.counts.get(t, 0) == 0:
+            raise BagError(f"{bag.path}: no {t} message; the metrics need the required path and the ground truth")
+    sc = bag_scenario(bag)
+    traj_msg = bag.first("/scenario/trajectory")
+    try:
+        traj = Trajectory.from_msg(traj_msg)
+    except ValueError as e:
+        raise BagError(f"{bag.path}: /scenario/trajectory: {e}") from None
+    truth = [m for m in bag.messages(["/vehicle/ground_truth"])]
+    if sc is not None:
+        T = sc.control_period
+    else:   # the smallest stamp step; n / 1e9 of an integer n is the double nearest to n ns
+        steps = sorted({b.log_time - a.log_time for a, b in zip(truth, truth[1:]) if b.log_time > a.log_time})
+        T = steps[0] / 1e9 if steps else 0.005
+    period_ns = round(T * 1e9)
+    metrics = RunMetrics(traj)
+    cols = {k: [] for k in ("t", "x", "y", "beta", "beta_raw", "yaw_rate", "speed", "s", "trajectory_error",
+                            "medium_error", "yaw_rate_error", "brake_torque", "inflation", "road_wheel_angle")}
+    for m in truth:
+        gt = m.decode()
+        k = round(stamp_ns_msg(gt.header.stamp) / period_ns)
+        t = k * T
+        x, y = gt.pose.position.x, gt.pose.position.y
+        smp = metrics.update(t, x, y, gt.yaw_rate, gt.speed, gt.beta)
+        for name, v in (("t", t), ("x", x), ("y", y), ("beta", smp.beta), ("beta_raw", gt.beta),
+                        ("yaw_rate", gt.yaw_rate), ("speed", gt.speed), ("s", smp.s),
+                        ("trajectory_error", smp.trajectory_error), ("medium_error", smp.medium_error),
+                        ("yaw_rate_error", smp.yaw_rate_error), ("brake_torque", list(gt.brake_torque)),
+                        ("inflation", list(gt.inflation)), ("road_wheel_angle", gt.road_wheel_angle)):
+            cols[name].append(v)
+        if sc is not None and sc.finished(k, gt.speed):
+            break
+    series = {k: np.array(v, dtype=float) for k, v in cols.items()}
+    for topic, fieldname, key in (("/abs/actuators", "engine_torque_cut", "torque_cut"),
+                                  ("/esp/command", "delta_m_yaw", "delta_m_yaw")):
+        ts, vs = [], []
+        for m in bag.messages([topic]):
+            ts.append(m.log_time / 1e9)
+            vs.append(getattr(m.decode(), fieldname))
+        series[key + "_t"], series[key] = np.array(ts), np.array(vs)
+    burst = bag.first("/scenario/burst")
+    burst_t = None if burst is None else stamp_ns_msg(burst.start_time) / 1e9
+    wheel = None if burst is None else ("FL", "FR", "RL", "RR")[burst.wheel] if burst.wheel < 4 else str(burst.wheel)
+    if label is None:
+        label = f"{sc.name} ({sc.controller})" if sc is not None else Path(bag.path).name
+    return Run(bag, label, metrics.summary(), series, burst_t, wheel, traj, sc)
+
+
+def stamp_ns_msg(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def summary_record(run: Run) -> dict:
+    """The summary as the scenario node writes it to summary.json (NaN -> null)."""
+    s = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in run.summary.as_dict().items()}
+    rec = {"bag": str(run.bag.path), "summary": s}
+    if run.scenario is not None:
+        rec = {"scenario": run.scenario.name, "file": run.bag.scenario_yaml.get("path"),
+               "controller": run.scenario.controller, **rec}
+    return rec
+
+
+# ---------------------------------------------------------------------------------- plots
+
+FIGURES = ("beta_yaw_rate", "trajectory_error", "path", "brakes")
+
+
+def plot(runs: list, out_dir, prefix: str = "") -> list:
+    """The figures of one or more runs (several: on the same axes) as PNGs in ``out_dir``:
+    ``beta_yaw_rate`` (paper Fig. 13-14), ``trajectory_error`` (Fig. 15: medium and instantaneous),
+    ``path`` (x-y with the required path), ``brakes`` (brake torque per wheel, torque cut).
+    The burst time (and place on the path) is marked. Returns the files written."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = []
+    title = " vs ".join(r.label for r in runs)
+
+    def mark_burst(axes):
+        done = set()
+        for r in runs:
+            if r.burst_time is not None and r.burst_time not in done:
+                done.add(r.burst_time)
+                for a in axes:
+                    a.axvline(r.burst_time, color="r", ls=":", lw=1)
+                axes[0].text(r.burst_time, axes[0].get_ylim()[1], f" {r.burst_wheel} burst", color="r", va="top")
+
+    def save(fig, name):
+        fig.suptitle(title)
+        fig.tight_layout()
+        p = out_dir / f"{prefix}{name}.png"
+        fig.savefig(p, dpi=90)
+        plt.close(fig)
+        files.append(p)
+
+    fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    for r in runs:
+        s = r.series
+        ax[0].plot(s["t"], np.degrees(s["beta"]), label=f"{r.label}: max |beta| {r.summary.max_abs_beta_deg:.1f} deg")
+        ax[1].plot(s["t"], np.degrees(s["yaw_rate"]), label=f"{r.label}")
+    if len(runs) == 1:
+        s = runs[0].series
+        ax[1].plot(s["t"], np.degrees(s["yaw_rate"] - s["yaw_rate_error"]), "k--", lw=1, label="path V kappa")
+    ax[0].set_ylabel("beta (deg, unwrapped)")
+    ax[1].set_ylabel("psi_dot (deg/s)")
+    ax[1].set_xlabel("t (s)")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        a.legend(loc="best", fontsize=8)
+    mark_burst(ax)
+    save(fig, "beta_yaw_rate")
+
+    fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    for r in runs:
+        s = r.series
+        ax[0].plot(s["t"], s["medium_error"], label=f"{r.label}: mean {r.summary.mean_trajectory_error:.2f} m")
+        ax[1].plot(s["t"], s["trajectory_error"], label=f"{r.label}: max |e| {r.summary.max_trajectory_error:.2f} m")
+    ax[0].set_ylabel("medium trajectory error (m)")
+    ax[1].set_ylabel("instantaneous error (m, + left)")
+    ax[1].set_xlabel("t (s)")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        a.legend(loc="best", fontsize=8)
+    mark_burst(ax)
+    save(fig, "trajectory_error")
+
+    fig, a = plt.subplots(1, 1, figsize=(8, 8))
+    traj = runs[0].trajectory
+    smax = max(float(np.max(r.series["s"])) if len(r.series["s"]) else 0.0 for r in runs)
+    ss = np.linspace(-10.0, min(traj.length, smax + 60.0) + 10.0, 800)   # the path as far as the runs got
+    pts = np.array([traj.pose(float(v))[:2] for v in ss])
+    a.plot(pts[:, 0], pts[:, 1], "k--", lw=1, label="required path")
+    for r in runs:
+        s = r.series
+        line, = a.plot(s["x"], s["y"], label=r.label)
+        if r.burst_time is not None and len(s["t"]):
+            i = int(np.argmin(np.abs(s["t"] - r.burst_time)))
+            a.plot(s["x"][i], s["y"][i], "o", color=line.get_color(), mfc="none")
+    if any(r.burst_time is not None for r in runs):
+        a.plot([], [], "ko", mfc="none", label="burst")
+    a.set_aspect("equal", adjustable="datalim")
+    a.set_xlabel("x (m)")
+    a.set_ylabel("y (m)")
+    a.grid(True, alpha=0.3)
+    a.legend(loc="best", fontsize=8)
+    save(fig, "path")
+
+    fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    names = ("FL", "FR", "RL", "RR")
+    styles = ("-", "--", ":", "-.")
+    for j, r in enumerate(runs):
+        s = r.series
+        bt = s["brake_torque"].reshape(-1, 4) if s["brake_torque"].size else np.zeros((0, 4))
+        for w in range(4):
+            ax[0].plot(s["t"], bt[:, w], ls=styles[j % 4], color=f"C{w}", label=f"{names[w]}" + (f" {r.label}" if len(runs) > 1 else ""))
+        ax[1].plot(s["torque_cut_t"], s["torque_cut"], ls=styles[j % 4], label=r.label)
+    ax[0].set_ylabel("brake torque (N m, actual)")
+    ax[1].set_ylabel("engine torque cut (%)")
+    ax[1].set_xlabel("t (s)")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        a.legend(loc="best", fontsize=7, ncol=2)
+    mark_burst(ax)
+    save(fig, "brakes")
+    return files
+
+
+# ---------------------------------------------------------------------------------- export
+
+def _field_names(obj, prefix=""):
+    import numpy as np
+    out = []
+    for name in getattr(obj, "__dataclass_fields__", {}):
+        v = getattr(obj, name)
+        p = f"{prefix}{name}"
+        if hasattr(v, "__dataclass_fields__"):
+            out.extend(_field_names(v, p + "."))
+        elif isinstance(v, (list, tuple, np.ndarray)):
+            out.append(p)
+        else:
+            out.append(p)
+    return out
+
+
+def _get(obj, path):
+    import numpy as np
+    v = obj
+    for part in path.split("."):
+        idx = None
+        if part.endswith("]") and "[" in part:
+            part, _, i = part[:-1].partition("[")
+            idx = int(i)
+        v = getattr(v, part)
+        if idx is not None:
+            v = v[idx]
+    if hasattr(v, "sec") and hasattr(v, "nanosec"):
+        return [v.sec + v.nanosec * 1e-9]
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [x.item() if hasattr(x, "item") else x for x in v]
+    return [v.item() if hasattr(v, "item") else v]
+
+
+def export_csv(bag: Bag, topic: str, fields: list, out) -> int:
+    """CSV of ``fields`` (dotted paths, ``name[i]`` for one element; an array expands to name[0..n-1])
+    of every message on ``topic``; first column the bag time in seconds. Returns the row count."""
+    if topic not in bag.topics:
+        raise BagError(f"{bag.path}: no topic {topic} (topics: {', '.join(bag.topics)})")
+    msgs = bag.messages([topic])
+    first = next(msgs, None)
+    if first is None:
+        raise BagError(f"{bag.path}: topic {topic} has no message")
+    obj = first.decode()
+    header = ["t"]
+    for f in fields:
+        try:
+            vals = _get(obj, f)
+        except (AttributeError, ValueError, IndexError, TypeError):
+            raise BagError(f"{bag.path}: topic {topic} ({first.msgtype}) has no field {f!r} "
+                           f"(fields: {', '.join(_field_names(obj))})") from None
+        header += [f] if len(vals) == 1 else [f"{f}[{i}]" for i in range(len(vals))]
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(header)
+    n = 0
+    for m in [first] + list(msgs):
+        o = obj if m is first else m.decode()
+        row = [repr(m.log_time / 1e9)]
+        for f in fields:
+            row += [repr(v) if isinstance(v, float) else str(v) for v in _get(o, f)]
+        w.writerow(row)
+        n += 1
+    return n
+
+
+def summary_json(run: Run) -> str:
+    return json.dumps(summary_record(run), indent=2)
+
+
+__all__ = ["BagError", "BagWriter", "Bag", "Message", "open_bag", "read_rosbags", "recover", "info", "format_info",
+           "analyse", "plot", "export_csv", "summary_record", "GRAPH_TOPICS", "LATCHED_TOPICS", "typestore",
+           "stamp_ns", "io"]

@@ -1,0 +1,139 @@
+"""ROS 2 node ``recorder``: every topic of the graph into a rosbag2/MCAP bag (``bag.BagWriter``).
+
+Subscriptions are raw (``raw=True``): the CDR bytes go to the bag as they come, never deserialised
+and serialised again. QoS as the graph's publishers: reliable keep-all (``CHAIN_QOS``) for the
+chain, transient local (``LATCHED_QOS``) for ``/scenario/*``. The recorder is not in the lockstep
+chain (nobody waits for an answer from it); it loses nothing because it is reliable keep-all and
+the run scripts count it in the plant's and the ECUs' ``expected_subscribers``, so sample 0 goes
+out only once it is matched.
+
+Subscription order matters for that start gate: the topics the plant's gate does not count
+(``/clock``, ``/vehicle/status``) and the ECU outputs are subscribed first, the four gated plant
+topics last (``/vehicle/ground_truth`` the very last). A participant announces its readers in
+creation order on one reliable discovery channel, so when the plant sees the recorder's
+ground-truth reader it has seen all the others.
+
+Stopping: SIGINT or SIGTERM (ROS's own handler is off) makes the node go on taking messages until
+none has come for ``drain_quiet`` seconds (at most ``drain_max``), then close the bag: MCAP summary
+and ``metadata.yaml`` written. A second signal closes at once. SIGKILL leaves a bag readable up to
+its last written chunk (``iesp-bag info --partial``, ``iesp-bag recover``).
+"""
+from __future__ import annotations
+
+import importlib
+import signal
+import sys
+import time
+from functools import partial
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe
+
+from .bag import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED_TOPICS, BagError, BagWriter
+
+#: subscription order (see the module doc): the plant's gated topics last, ground truth the very last
+GATED_LAST = ("/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering", "/vehicle/ground_truth")
+
+
+def message_class(msgtype: str):
+    """The rclpy message class of ``pkg/msg/Name``."""
+    pkg, _, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+def subscription_order(topics):
+    return [t for t in topics if t not in GATED_LAST] + [t for t in GATED_LAST if t in topics]
+
+
+class Recorder(Node):
+    def __init__(self):
+        super().__init__("recorder")
+        p = lambda name, default, text, unit="": self.declare_parameter(name, default, describe(text, unit)).value  # noqa: E731
+        bag_path = p("bag_path", "", "bag directory to create (refused if it exists)")
+        topics = p("topics", list(GRAPH_TOPICS), "topics to record (default: every topic of the graph)")
+        scenario_file = p("scenario_file", "", "scenario YAML to embed in the bag (empty: none)")
+        chunk_size = p("chunk_size", DEFAULT_CHUNK_SIZE, "MCAP chunk size, uncompressed (what a SIGKILL can lose)", "bytes")
+        compression = p("compression", "zstd", "chunk compression: zstd, lz4 or none")
+        flush_period = p("flush_period", DEFAULT_FLUSH_PERIOD, "close and fsync the chunk in progress at least this often (0: only when full)", "s")
+        self.drain_quiet = p("drain_quiet", 0.2, "on SIGINT/SIGTERM: close once no message came for this long", "s")
+        self.drain_max = p("drain_max", 3.0, "on SIGINT/SIGTERM: close after this long at most", "s")
+        if not bag_path:
+            raise ValueError("parameter 'bag_path' is required (the bag directory to create)")
+        unknown = [t for t in topics if t not in GRAPH_TOPICS]
+        if unknown or not topics:
+            raise ValueError(f"parameter 'topics' = {list(topics)!r}: {'unknown topic ' + unknown[0] if unknown else 'empty'}"
+                             f" (the graph's topics: {', '.join(GRAPH_TOPICS)})")
+        if not isinstance(flush_period, float) or flush_period < 0:
+            raise ValueError(f"parameter 'flush_period' = {flush_period!r}: must be a number >= 0 s")
+        try:
+            self.writer = BagWriter(bag_path, {t: GRAPH_TOPICS[t] for t in topics}, chunk_size=chunk_size,
+                                    compression=compression, flush_period=flush_period,
+                                    scenario_file=scenario_file or None)
+        except BagError as e:
+            raise ValueError(f"parameter 'bag_path' = {bag_path!r}: {e}") from None
+        self.received = 0
+        self.last_message = time.monotonic()
+        self.failed = None
+        for topic in subscription_order(topics):
+            self.create_subscription(message_class(GRAPH_TOPICS[topic]), topic, partial(self._on_message, topic),
+                                     LATCHED_QOS if topic in LATCHED_TOPICS else CHAIN_QOS, raw=True)
+        if flush_period:
+            self.create_timer(min(flush_period, 0.5), self.writer.poll)
+        self.get_logger().info(f"recording {len(topics)} topics to {bag_path}")
+
+    def _on_message(self, topic, raw):
+        if self.failed:
+            return
+        try:
+            self.writer.write(topic, raw)
+        except (OSError, ValueError, BagError) as e:   # disk full, ...: stop cleanly, say why
+            self.failed = f"cannot write {topic} to {self.writer.path}: {e}"
+            self.get_logger().error(self.failed)
+        self.received += 1
+        self.last_message = time.monotonic()
+
+    def close(self):
+        self.writer.close()
+        counts = ", ".join(f"{t} {n}" for t, n in self.writer.counts.items())
+        self.get_logger().info(f"bag closed: {self.writer.path} ({sum(self.writer.counts.values())} messages: {counts})")
+
+
+def main(args=None):
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    try:
+        node = Recorder()
+    except ValueError as e:
+        print(f"recorder: refusing to start: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+
+    def on_signal(signum, _frame):
+        stop.append((signum, time.monotonic()))
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, on_signal)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    code = 0
+    try:
+        while not stop and not node.failed:
+            executor.spin_once(timeout_sec=0.1)
+        if stop:   # drain what is still queued, then close
+            t0 = stop[0][1]
+            while len(stop) == 1 and not node.failed:
+                now = time.monotonic()
+                if now - max(node.last_message, t0) >= node.drain_quiet or now - t0 >= node.drain_max:
+                    break
+                executor.spin_once(timeout_sec=0.02)
+        code = 1 if node.failed else 0
+    finally:
+        node.close()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return code

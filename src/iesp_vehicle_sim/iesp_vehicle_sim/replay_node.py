@@ -1,0 +1,154 @@
+"""ROS 2 node ``replay``: plays a bag back onto the graph, with its ``/clock``.
+
+The recorded CDR bytes are published as they are (raw publish), grouped by bag time (sim time
+t_k: every message stamped t_k forms one group, in recording order), with the graph's QoS.
+
+Pacing:
+
+* ``rate > 0``: group t_k goes out at wall time t_start + (t_k - t_0) / rate (1.0: real time).
+* ``rate = 0``: as fast as possible. With ``lockstep_answer_topic`` (e.g. ``/esp/command``) the
+  replay is the lockstep plant of the node under test: after group t_k it waits until that topic
+  carries a message stamped t_k before it sends t_(k+1), for every stamp the recording has an
+  answer for on that topic (the stamps the recorded run answered; others are not waited for).
+  Exactly one sample is in flight, as in the live graph, so the run is deterministic and is
+  paced by the node under test, never faster than it can answer. An answer that does not come
+  within ``answer_timeout`` s is logged and counted, and the replay goes on.
+* Before the first group the replay waits until each ``expected_subscribers`` topic has its
+  count of matched subscribers (and the answer topic a publisher), so nothing is lost at start.
+
+At the end it logs the counts (groups, messages, answers, timeouts) and exits 0, which ends the
+graph (``exit_when_done``); 1 if an answer timed out.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, parse_counts
+
+from .bag import LATCHED_TOPICS, BagError, open_bag, stamp_ns
+from .recorder_node import message_class
+
+
+class Replay(Node):
+    def __init__(self):
+        super().__init__("replay")
+        p = lambda name, default, text, unit="": self.declare_parameter(name, default, describe(text, unit)).value  # noqa: E731
+        bag_path = p("bag_path", "", "bag to play (directory with metadata.yaml, or a .mcap)")
+        topics = p("topics", [""], "topics to play (default: every topic of the bag)")
+        self.rate = p("rate", 1.0, "bag time per wall time; 0: as fast as possible")
+        self.answer_topic = p("lockstep_answer_topic", "", "rate 0: wait for the answer stamped t_k on this topic before the next sample")
+        self.answer_timeout = p("answer_timeout", 5.0, "longest wait for an answer", "s")
+        expected = p("expected_subscribers", [""], "'TOPIC=COUNT': wait for these matched subscribers before playing")
+        partial_ok = p("partial", False, "play an incomplete bag (recorder killed) up to its last complete chunk")
+        self.exit_when_done = p("exit_when_done", True, "exit (code 0) when the bag is played")
+        if not bag_path:
+            raise ValueError("parameter 'bag_path' is required (the bag to play)")
+        if not (isinstance(self.rate, float) and 0.0 <= self.rate <= 1e6):
+            raise ValueError(f"parameter 'rate' = {self.rate!r}: must be a number in [0, 1e6] (0: as fast as possible)")
+        try:
+            self.bag = open_bag(bag_path, partial=partial_ok)
+        except BagError as e:
+            raise ValueError(f"parameter 'bag_path' = {bag_path!r}: {e}") from None
+        topics = [t for t in topics if t] or list(self.bag.topics)
+        missing = [t for t in topics if t not in self.bag.topics]
+        if missing:
+            raise ValueError(f"parameter 'topics': {missing[0]} is not in {bag_path} (its topics: {', '.join(self.bag.topics)})")
+        if self.answer_topic:
+            if self.answer_topic in topics:
+                raise ValueError(f"parameter 'lockstep_answer_topic' = {self.answer_topic!r}: is also replayed; "
+                                 "the answer must come from the node under test")
+            if self.answer_topic not in self.bag.topics:
+                raise ValueError(f"parameter 'lockstep_answer_topic' = {self.answer_topic!r}: not in {bag_path}, "
+                                 "so which stamps get an answer is unknown")
+        self.expected = parse_counts("expected_subscribers", [e for e in expected if e], tuple(topics))
+        self.pubs = {t: self.create_publisher(message_class(self.bag.topics[t]), t,
+                                              LATCHED_QOS if t in LATCHED_TOPICS else CHAIN_QOS) for t in topics}
+        # groups of equal bag time, in order
+        self.groups = []
+        for m in self.bag.messages(topics):
+            if self.groups and self.groups[-1][0] == m.log_time:
+                self.groups[-1][1].append((m.topic, m.raw))
+            else:
+                self.groups.append((m.log_time, [(m.topic, m.raw)]))
+        self.to_answer = set()
+        self.answers = set()
+        if self.answer_topic:
+            self.to_answer = {m.log_time for m in self.bag.messages([self.answer_topic])}
+            self.sub_answer = self.create_subscription(message_class(self.bag.topics[self.answer_topic]), self.answer_topic,
+                                                       self._on_answer, CHAIN_QOS, raw=True)
+        self.timeouts = 0
+        self.get_logger().info(f"{bag_path}: {len(self.groups)} samples, {sum(len(g) for _, g in self.groups)} messages "
+                               f"on {len(topics)} topics, rate {self.rate:g}"
+                               + (f", lockstep on {self.answer_topic}" if self.answer_topic else ""))
+
+    def _on_answer(self, raw):
+        self.answers.add(stamp_ns(raw))
+
+    def ready(self) -> bool:
+        if self.answer_topic and self.sub_answer.get_publisher_count() < 1:
+            return False
+        return all(self.pubs[t].get_subscription_count() >= n for t, n in self.expected.items())
+
+    def play(self, executor):
+        """Run the whole replay (spinning ``executor`` while waiting); returns the exit code."""
+        while not self.ready():
+            executor.spin_once(timeout_sec=0.01)
+        wall0 = time.monotonic()
+        t0 = self.groups[0][0] if self.groups else 0
+        sent = 0
+        for t, group in self.groups:
+            if self.rate > 0:
+                due = wall0 + (t - t0) / 1e9 / self.rate
+                while (now := time.monotonic()) < due:
+                    executor.spin_once(timeout_sec=min(0.01, due - now))
+            for topic, raw in group:
+                self.pubs[topic].publish(raw)
+                sent += 1
+            if self.rate == 0 and t in self.to_answer:
+                deadline = time.monotonic() + self.answer_timeout
+                while t not in self.answers:
+                    if time.monotonic() > deadline:
+                        self.timeouts += 1
+                        self.get_logger().warning(f"no answer stamped {t / 1e9:.3f} s on {self.answer_topic} within "
+                                                  f"{self.answer_timeout:g} s; going on", throttle_duration_sec=1.0)
+                        break
+                    executor.spin_once(timeout_sec=0.005)
+        # the last answers (rate > 0, or no lockstep): give the graph time to take what was sent
+        end = time.monotonic() + (self.answer_timeout if self.to_answer - self.answers else 0.0)
+        while self.to_answer - self.answers and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+        wall = time.monotonic() - wall0
+        got = len(self.answers & self.to_answer)
+        self.get_logger().info(f"replay done: {len(self.groups)} samples, {sent} messages in {wall:.2f} s"
+                               + (f", {got}/{len(self.to_answer)} answers on {self.answer_topic}, "
+                                  f"{self.timeouts} timeouts" if self.answer_topic else ""))
+        return 1 if self.timeouts else 0
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = Replay()
+    except ValueError as e:
+        print(f"replay: refusing to start: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    code = 0
+    try:
+        code = node.play(executor)
+        if not node.exit_when_done:
+            executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return code

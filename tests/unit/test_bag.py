@@ -1,0 +1,118 @@
+"""bag.py without ROS: writer/reader round trip (mcap and rosbags' AnyReader), stamps as bag time,
+metadata.yaml, a truncated bag read up to its last chunk and recovered, foreign files refused with
+a clear error by iesp-bag (exit 2, no traceback), CSV export."""
+import io
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from iesp_vehicle_sim import bag as B
+from iesp_vehicle_sim.bag_cli import main as cli
+
+ROOT = Path(__file__).resolve().parents[2]
+SRC = ROOT / "src" / "iesp_vehicle_sim"
+TOPICS = {"/clock": "rosgraph_msgs/msg/Clock", "/vehicle/wheel_speeds": "iesp_msgs/msg/WheelSpeeds",
+          "/scenario/burst": "iesp_msgs/msg/BurstEvent"}
+
+
+def write_bag(path, n=1000, chunk_size=4096, close=True):
+    ts = B.typestore()
+    T = ts.types
+    w = B.BagWriter(path, TOPICS, chunk_size=chunk_size)
+    w.write("/scenario/burst", ts.serialize_cdr(T["iesp_msgs/msg/BurstEvent"](
+        header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=""),
+        wheel=3, start_time=T["builtin_interfaces/msg/Time"](sec=6, nanosec=0), deflation_duration=3.0,
+        mu_long_burst=0.05, mu_trasv_burst=0.05), "iesp_msgs/msg/BurstEvent"))
+    for k in range(n):
+        t = T["builtin_interfaces/msg/Time"](sec=k // 200, nanosec=(k % 200) * 5_000_000)
+        w.write("/clock", ts.serialize_cdr(T["rosgraph_msgs/msg/Clock"](clock=t), "rosgraph_msgs/msg/Clock"))
+        w.write("/vehicle/wheel_speeds", ts.serialize_cdr(T["iesp_msgs/msg/WheelSpeeds"](
+            header=T["std_msgs/msg/Header"](stamp=t, frame_id="base_link"), omega=np.array([1.0, 2.0, 3.0, k])),
+            "iesp_msgs/msg/WheelSpeeds"))
+    if close:
+        w.close()
+    return w
+
+
+def test_round_trip_with_both_readers_and_rosbag2_metadata(tmp_path):
+    write_bag(tmp_path / "b")
+    bag = B.open_bag(tmp_path / "b")
+    assert bag.complete and bag.counts == {"/clock": 1000, "/vehicle/wheel_speeds": 1000, "/scenario/burst": 1}
+    assert bag.compression == "zstd" and bag.chunks > 5
+    ws = [m for m in bag.messages(["/vehicle/wheel_speeds"])]
+    assert [m.log_time for m in ws] == [k * 5_000_000 for k in range(1000)]   # bag time = header stamp
+    assert ws[-1].decode().omega[3] == 999.0
+    any_ = B.read_rosbags(tmp_path / "b")
+    assert sorted((t, ts, raw) for t, _, ts, raw in any_) == sorted((m.topic, m.log_time, m.raw) for m in bag.messages())
+    meta = yaml.safe_load((tmp_path / "b" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap" and meta["message_count"] == 2001
+    assert meta["relative_file_paths"] == ["b_0.mcap"] and meta["duration"]["nanoseconds"] == 999 * 5_000_000
+    qos = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"][0]["durability"]
+           for t in meta["topics_with_message_count"]}
+    assert qos == {"/clock": "volatile", "/vehicle/wheel_speeds": "volatile", "/scenario/burst": "transient_local"}
+
+
+def test_an_existing_bag_is_never_overwritten(tmp_path):
+    (tmp_path / "b").mkdir()
+    with pytest.raises(B.BagError, match="exists already"):
+        B.BagWriter(tmp_path / "b", TOPICS)
+
+
+def test_an_unclosed_bag_is_read_up_to_its_last_chunk_and_recovered(tmp_path):
+    w = write_bag(tmp_path / "b", close=False)   # as after SIGKILL: chunks on disk, no summary, no metadata.yaml
+    with pytest.raises(B.BagError, match=r"incomplete bag: .* are readable \(--partial"):
+        B.open_bag(tmp_path / "b")
+    part = B.open_bag(tmp_path / "b", partial=True)
+    n = part.counts["/vehicle/wheel_speeds"]
+    assert 900 < n < 1000 and part.counts["/clock"] in (n, n + 1)
+    assert [m.log_time for m in part.messages(["/vehicle/wheel_speeds"])] == [k * 5_000_000 for k in range(n)]
+    del w
+    rec = B.recover(tmp_path / "b", tmp_path / "r")
+    assert rec.complete and rec.counts == part.counts
+
+
+def test_a_cut_file_is_read_up_to_the_cut(tmp_path):
+    write_bag(tmp_path / "b")
+    f = tmp_path / "b" / "b_0.mcap"
+    data = f.read_bytes()
+    f.write_bytes(data[: len(data) // 2])
+    part = B.open_bag(tmp_path / "b", partial=True)
+    assert 0 < part.counts["/clock"] < 1000 and not part.complete
+
+
+@pytest.mark.parametrize("content", [b"", b"hello, this is not a bag at all\n" * 10, b"\x89MCAP0\r\n\x01\x02"])
+def test_iesp_bag_refuses_a_foreign_or_truncated_file_with_a_clear_error(tmp_path, content):
+    f = tmp_path / "x.mcap"
+    f.write_bytes(content)
+    r = subprocess.run([sys.executable, "-m", "iesp_vehicle_sim.bag_cli", "info", str(f)], capture_output=True, text=True,
+                       env={**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"})
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.startswith(f"iesp-bag: error: {f}") or r.stderr.startswith(f"iesp-bag: error: {tmp_path}"), r.stderr
+    assert ("not an MCAP file" in r.stderr) or ("incomplete bag" in r.stderr), r.stderr
+
+
+def test_iesp_bag_on_a_missing_path_and_a_directory_without_mcap(tmp_path, capsys):
+    assert cli(["info", str(tmp_path / "nope")]) == 2
+    assert "no such file or directory" in capsys.readouterr().err
+    assert cli(["metrics", str(tmp_path)]) == 2
+    assert "no .mcap file" in capsys.readouterr().err
+
+
+def test_info_and_export(tmp_path, capsys):
+    write_bag(tmp_path / "b", n=10)
+    assert cli(["info", str(tmp_path / "b")]) == 0
+    out = capsys.readouterr().out
+    assert "Topic: /vehicle/wheel_speeds" in out and "Count: 10" in out and "Complete:          yes" in out
+    assert cli(["export", str(tmp_path / "b"), "--topic", "/vehicle/wheel_speeds", "--fields", "omega,header.stamp"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "t,omega[0],omega[1],omega[2],omega[3],header.stamp" and len(lines) == 11
+    assert lines[-1].split(",")[4] == "9.0"
+    assert cli(["export", str(tmp_path / "b"), "--topic", "/vehicle/wheel_speeds", "--fields", "beta"]) == 2
+    assert "has no field 'beta' (fields: header.stamp.sec" in capsys.readouterr().err
+    assert cli(["metrics", str(tmp_path / "b")]) == 2
+    assert "no /scenario/trajectory message" in capsys.readouterr().err
