@@ -47,18 +47,11 @@ def test_paper_example_without_iesp_spins(tmp_path_factory):
     assert s["spin"] and s["max_abs_beta_deg"] > 90.0, s
 
 
-def test_paper_example_with_iesp_keeps_the_path(tmp_path_factory):
+def test_paper_example_with_iesp_keeps_beta_and_the_path(tmp_path_factory):
     s = graph_run(tmp_path_factory, "paper_bend100_rr_burst_iesp.yaml")
     assert not s["spin"], s
-    assert s["max_trajectory_error"] < 0.8, s
-
-
-@pytest.mark.xfail(strict=True, reason=(
-    "measured max |beta| 5.2 deg (paper: < 2.5 deg), the same in-process: see "
-    "tests/unit/test_inprocess_paper.py::test_c_paper_example_iesp_on_beta_below_2_5deg for the reason"))
-def test_paper_example_with_iesp_keeps_beta_below_2_5_deg(tmp_path_factory):
-    s = graph_run(tmp_path_factory, "paper_bend100_rr_burst_iesp.yaml")
     assert s["max_abs_beta_deg"] < 2.5, s
+    assert s["max_trajectory_error"] < 0.8, s
 
 
 def test_front_burst_iesp_avoids_the_spin_and_halves_the_error(tmp_path_factory):

@@ -41,13 +41,6 @@ def test_c_paper_example_iesp_on_trajectory_error_within_0_8m():
     assert s.max_trajectory_error < 0.8, s.format()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured max |beta| 5.2 deg (paper: < 2.5 deg). The case (0.71 g) is at 88 % of the saloon's "
-    "steady lateral limit at 26 m/s on mu 0.9 (0.805 g, front-axle limited: "
-    "test_vehicle_model.py::test_steady_lateral_limit_at_95kmh_is_front_axle_friction_limited); with the "
-    "inner rear tyre flat the remaining rear tyre must work at a large slip angle, and the IESP's "
-    "estimate of beta (kinematic integral + single-track observer with the undamaged C_r) reads 3-6 deg "
-    "low after the burst, so BetaErr never reaches the rules that would brake harder"))
 def test_c_paper_example_iesp_on_beta_below_2_5deg():
     s = result("paper_bend100_rr_burst_iesp").summary
     assert s.max_abs_beta_deg < 2.5, s.format()

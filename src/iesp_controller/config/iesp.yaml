@@ -20,16 +20,21 @@ reference:                  # eq. 9-14
                             #   reaches only 0.69-0.70 g in steady cornering at 26 m/s (steer -3.7 -> -4.3 deg:
                             #   a_y 6.76 -> 6.80 m/s^2), so 0.9 would ask for a yaw rate the car cannot give
   v_min: 3.0                # m/s: below it the references are zero and the control is off
+  mu_y_max_fault: 0.6       # usable adherence once a tyre fault is latched (eq. 13-14, 17): a flat tyre's axle
+                            #   cannot reach the sound car's limit, the torque cut and the yaw target follow
 
 estimator:                  # slip-angle estimator (complementary filter) and speed estimator
   tau_linear: 0.7           # s, blend time constant towards the single-track beta in the linear range
   tau_nonlinear: 3.0        # s, the same when |a_y| > ay_linear or the two estimates disagree
-  ay_linear: 7.5           # m/s^2: above it (beyond the linear tyre range) tau_nonlinear is used
+  ay_linear: 6.0            # m/s^2: above it (beyond the linear tyre range) tau_nonlinear is used; the saloon's
+                            #   rear secant stiffness at 0.7 g is 83 kN/rad (108 at 0.25-0.4 g): the linear model reads low there
   disagreement: 0.05        # rad, |beta_kin - beta_lin| above which the observer is distrusted
   beta_max: 1.0             # rad, estimate clamp
   accel_tolerance: 0.5      # m/s^2, reference-speed slope margin around the measured a_x
   accel_select: 0.5         # m/s^2, |a_x| above it selects max (braking) / min (traction) wheel
   roll_gain: 0.095          # a_y,meas = (1 + roll_gain) a_y on the rolling body (saloon: 4.9 deg/g; identified 7.20/6.56 m/s^2)
+  fault_c_scale: 0.6        # rear axle stiffness / C_r once a rear tyre fault is latched: (1 + 0.2) / 2, a deflated
+                            #   tyre keeps about 20 % of its cornering stiffness (anchors.md, McHenry)
   wheel_outlier: 0.3        # a wheel spinning > 30 % slower than the median of the others (locked / burst) is left
                             # out of the speed estimate (null = off)
 
@@ -121,3 +126,15 @@ fuzzy:
       - [S, S]
       - [M, M]
       - [B, B]
+
+fault_detector:             # tyre burst / deflation from the wheel speeds (fault.py)
+  over_read: 0.04           # an undriven wheel > 4 % faster than its axle partner: rolling radius lost
+  over_read_driven: 0.12    # the same on the driven axle (inner-wheel traction slip reaches 8 % at 0.7 g)
+  over_read_max: 0.25       # beyond it the partner is the slow (faulty) one
+  under_read: 0.3           # a wheel > 30 % slower than its partner: flat tyre stopping
+  tau: 0.2                  # s, deviation filter
+  confirm: 0.1              # s
+  ax_max: 2.5               # m/s^2
+  v_min: 5.0                # m/s
+  v_clear: 0.5              # m/s: at standstill the latched fault is cleared
+  brake_gate: 250.0         # N m: a corrective brake above it (about 2 % brake slip) holds the test on that axle

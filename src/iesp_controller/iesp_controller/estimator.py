@@ -39,6 +39,7 @@ class EstimatorParams:
     beta_max: float = 1.0
     v_min: float = 3.0
     roll_gain: float = 0.0   # lateral accelerometer roll sensitivity: a_y,meas = (1 + roll_gain) a_y
+    fault_c_scale: float = 0.6    # damaged rear axle's cornering stiffness / sound one
 
     @classmethod
     def from_config(cls, cfg):
@@ -48,7 +49,8 @@ class EstimatorParams:
                    tau_nonlinear=float(e["tau_nonlinear"]), ay_linear=float(e["ay_linear"]),
                    disagreement=float(e["disagreement"]), beta_max=float(e["beta_max"]),
                    v_min=float(cfg["reference"].get("v_min", 3.0)),
-                   roll_gain=float(e.get("roll_gain", 0.0)))
+                   roll_gain=float(e.get("roll_gain", 0.0)),
+                   fault_c_scale=float(e.get("fault_c_scale", 0.6)))
 
 
 class SlipAngleEstimator:
@@ -59,11 +61,11 @@ class SlipAngleEstimator:
     def reset(self):
         self.beta = 0.0
 
-    def beta_linear(self, v, yaw_rate, ay):
+    def beta_linear(self, v, yaw_rate, ay, c_scale=1.0):
         p = self.p
-        return p.lr * yaw_rate / v - p.mass * p.lf * ay / ((p.lf + p.lr) * p.c_r)
+        return p.lr * yaw_rate / v - p.mass * p.lf * ay / ((p.lf + p.lr) * p.c_r * c_scale)
 
-    def update(self, v, yaw_rate, ax, ay, dt, flags):
+    def update(self, v, yaw_rate, ax, ay, dt, flags, fault_axle=None, steer=0.0):
         p = self.p
         if p.roll_gain:
             ay = ay / (1.0 + p.roll_gain)   # body roll: the sensor sees g sin(phi) ~ roll_gain a_y on top
@@ -73,7 +75,10 @@ class SlipAngleEstimator:
                                                                     self.beta_linear(v, yaw_rate, ay)))
             return self.beta
         b = self.beta
-        lin = self.beta_linear(v, yaw_rate, ay)
+        # a rear tyre fault (burst / flat): the rear-axle observer with the damaged axle's
+        # stiffness (fault_c_scale C_r); a front fault leaves the rear-axle observer valid
+        scale = p.fault_c_scale if fault_axle == "rear" else 1.0
+        lin = self.beta_linear(v, yaw_rate, ay, scale)
         tau = p.tau_linear if (abs(ay) < p.ay_linear and abs(lin - b) < p.disagreement) else p.tau_nonlinear
         rate = (ay * math.cos(b) - ax * math.sin(b)) / v - yaw_rate + (lin - b) / tau
         b += rate * dt

@@ -23,6 +23,7 @@ from iesp_common.validate import wheel_speeds_or_nan, finite_or
 
 from .dispenser import dispense
 from .estimator import EstimatorParams, SlipAngleEstimator
+from .fault import FaultParams, TyreFaultDetector, driven_wheels
 from .reference import ReferenceParams, reference
 
 DEFAULT_CONFIG = config_file("iesp_controller", "iesp.yaml")
@@ -53,6 +54,12 @@ class StabilityController:
         self.beta_est = SlipAngleEstimator(EstimatorParams.from_config(cfg))
         wo = e.get("wheel_outlier")
         self.wheel_outlier = None if wo is None else float(wo)
+        fd = cfg.get("fault_detector")
+        self.fault = None if fd is None else TyreFaultDetector(
+            FaultParams.from_config(cfg), self.wheel_radius, self.track_front, self.track_rear,
+            driven_wheels(cfg))
+        self.brake_gate = float((fd or {}).get("brake_gate", 20.0))
+        self._last_brake = ZERO4
 
     def _reject_outliers(self, wheels, flags):
         """Leave out of the speed estimate (as NaN) a wheel whose spin rate is more than
@@ -79,6 +86,9 @@ class StabilityController:
     def reset(self):
         self.speed.reset()
         self.beta_est.reset()
+        self._last_brake = ZERO4
+        if self.fault is not None:
+            self.fault.reset()
 
     def _control(self, e_beta, e_psi_dot, limit, dt, flags):
         """Corrective yaw moment (N m, CCW +) and engine torque cut (%)."""
@@ -97,7 +107,15 @@ class StabilityController:
         steer_meas = finite_or(sensors.road_wheel_angle, 0.0, "road_wheel_angle_meas", flags)
         steer = finite_or(driver.road_wheel_angle, steer_meas, "road_wheel_angle_cmd", flags)
         wheels = wheel_speeds_or_nan(sensors.wheel_speeds, flags)
-        if self.wheel_outlier is not None:
+        faulty = None
+        if self.fault is not None and math.isfinite(yaw):
+            pedal = finite_or(driver.brake_pedal, 0.0, "brake_pedal", flags)
+            braked = tuple(pedal > 0.0 or abs(b) > self.brake_gate for b in self._last_brake)
+            faulty = self.fault.update(wheels, yaw, ax, steer_meas, self.speed.v, dt, flags, braked)
+            if faulty is not None:   # a burst / flat tyre's wheel says nothing about the car's speed
+                wheels = list(wheels)
+                wheels[faulty] = math.nan
+        if self.wheel_outlier is not None and faulty is None:
             wheels = self._reject_outliers(wheels, flags)
         if math.isnan(yaw) or math.isnan(ay):
             # no meaningful estimate or error: hold the estimators, command nothing
@@ -105,8 +123,9 @@ class StabilityController:
                                                 beta_est=self.beta_est.beta,
                                                 flags=tuple(flags) + ("command_zeroed",))
         v = self.speed.update(wheels, yaw, ax, steer_meas, dt, flags)
-        ref = reference(steer, v, self.ref_params)
-        beta = self.beta_est.update(v, yaw, ax, ay, dt, flags)
+        ref = reference(steer, v, self.ref_params, fault=faulty is not None)
+        axle = None if faulty is None else ("rear" if self.fault.rear else "front")
+        beta = self.beta_est.update(v, yaw, ax, ay, dt, flags, fault_axle=axle, steer=steer_meas)
         e_beta = beta - ref.beta_ref                    # eq. 15
         e_psi = yaw - ref.psi_dot_target                # eq. 16
         if v < self.ref_params.v_min:
@@ -124,6 +143,7 @@ class StabilityController:
                              self.track_front, self.track_rear, self.wheel_radius)
         else:
             brake = ZERO4
+        self._last_brake = tuple(brake)
         cmd = EspCommand(brake_delta=tuple(brake), engine_torque_cut=cut, delta_m_yaw=dm)
         diag = EspDiagnostics(beta_est=beta, beta_ref=ref.beta_ref, psi_dot_ref=ref.psi_dot_ref,
                               psi_dot_limit=ref.psi_dot_limit, psi_dot_target=ref.psi_dot_target,

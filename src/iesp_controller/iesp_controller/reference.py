@@ -25,13 +25,15 @@ class ReferenceParams:
     k_ps: float          # s^2
     mu_y_max: float
     v_min: float = 3.0   # m/s
+    mu_y_max_fault: float = None  # usable adherence with a burst / flat tyre (None: mu_y_max)
 
     @classmethod
     def from_config(cls, cfg):
         v, r = cfg["vehicle"], cfg["reference"]
         return cls(wheelbase=float(v["lf"]) + float(v["lr"]), b=float(v["lr"]),
                    k_us=float(r["k_us"]), k_ps=float(r["k_ps"]), mu_y_max=float(r["mu_y_max"]),
-                   v_min=float(r.get("v_min", 3.0)))
+                   v_min=float(r.get("v_min", 3.0)),
+                   mu_y_max_fault=None if r.get("mu_y_max_fault") is None else float(r["mu_y_max_fault"]))
 
 
 @dataclass(frozen=True)
@@ -44,13 +46,16 @@ class Reference:
     limit: float           # eq. 17
 
 
-def reference(delta, v, p):
-    """Reference yaw rate and slip angle for road-wheel angle ``delta`` (rad) at speed ``v``."""
+def reference(delta, v, p, fault=False):
+    """Reference yaw rate and slip angle for road-wheel angle ``delta`` (rad) at speed ``v``;
+    ``fault``: a tyre fault is latched, eq. 13-14 use ``mu_y_max_fault`` (a car on three sound
+    tyres and a flat one cannot reach the sound car's lateral limit)."""
+    mu = p.mu_y_max if not fault or p.mu_y_max_fault is None else p.mu_y_max_fault
     v_eff = max(v, p.v_min)
     t = math.tan(delta)
     kin = t / p.wheelbase * v                               # eq. 9
     ref = t / (p.wheelbase * (1.0 + p.k_us * v * v)) * v    # eq. 10
-    lim = p.mu_y_max * G / v_eff                          # eq. 14
+    lim = mu * G / v_eff                          # eq. 14
     mag = min(abs(kin), abs(ref), lim)
     target = math.copysign(mag, ref) if ref != 0.0 else 0.0
     beta_ref = target / v_eff * (p.b - p.k_ps * v * v)      # eq. 11, selected curvature
