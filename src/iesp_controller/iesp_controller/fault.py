@@ -2,11 +2,11 @@
 
 Each wheel's spin rate is brought to the CG's longitudinal speed with the same kinematics as the
 reference speed (``iesp_common.speed``: front wheels times cos(steer), the yaw-rate track term
-removed) and compared with the median of the four. A deflating tyre's rolling radius drops
+removed) and compared with the other wheel of its axle. A deflating tyre's rolling radius drops
 (about 0.05 m when flat on the saloon, 16 %), so its wheel spins *faster* than the others; a
 flat tyre with its rolling resistance multiplied and little grip then slows down and stops
-(the wheel reads *zero*). The relative deviation d_i = v_i / median - 1 is low-pass filtered
-(time constant ``tau``) and a wheel is declared faulty when
+(the wheel reads *zero*). The relative deviation d_i = (v_i - v_partner) / median of the four is
+low-pass filtered (time constant ``tau``) and a wheel is declared faulty when
 
 * filtered d_i > ``over_read`` (rolling radius lost; ``over_read_driven`` on the driven axle,
   whose inner wheel over-reads by its traction slip: 5 % at 0.7 g and 1.3 m/s^2 on the FWD
