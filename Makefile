@@ -1,5 +1,5 @@
 # IESP workspace. `make test` and `make demo` set up whatever is missing first (see scripts/setup.sh).
-.PHONY: setup test demo clean
+.PHONY: setup test demo bench clean
 
 setup:
 	@bash scripts/setup.sh
@@ -15,3 +15,7 @@ clean:
 ## 6 s, mu_burst 0.05) through the node graph with the IESP off and on, and compare them
 demo: setup
 	@bash scripts/run_scenario.sh --quiet --compare-plot scenarios/paper_bend100_rr_burst_none.yaml scenarios/paper_bend100_rr_burst_iesp.yaml
+
+## make bench: set up, then run every benchmark of bench/ and write bench/results.md
+bench: setup
+	@bash -c 'source scripts/env.sh && python bench/run_all.py'

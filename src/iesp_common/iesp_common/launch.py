@@ -151,6 +151,7 @@ class NodeResult:
     returncode: int | None
     exited_by_itself: bool
     forced: str | None = None  # "SIGTERM" or "SIGKILL" when SIGINT was not enough
+    peak_rss_kb: int | None = None  # VmHWM of the node's process when the graph was stopped (None: gone by then)
 
     @property
     def failed(self) -> bool:
@@ -170,6 +171,19 @@ class _Proc:
     reader: threading.Thread | None = None
     exited_by_itself: bool = False
     forced: str | None = None
+    peak_rss_kb: int | None = None
+
+
+def peak_rss_kb(pid: int) -> int | None:
+    """Peak resident set size (VmHWM, kB) of a live process, None if it is gone."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except (OSError, ValueError):
+        pass
+    return None
 
 
 class Graph:
@@ -248,6 +262,9 @@ class Graph:
             if p.popen.poll() is not None and not self._stopping:
                 p.exited_by_itself = True
         self._stopping = True
+        for p in self.procs:
+            if p.popen.poll() is None:
+                p.peak_rss_kb = peak_rss_kb(p.popen.pid)
         for name in first:
             for p in self.procs:
                 if p.spec.name == name and p.popen.poll() is None:
@@ -281,7 +298,8 @@ class Graph:
             pass
 
     def results(self) -> list[NodeResult]:
-        return [NodeResult(p.spec.name, p.popen.pid, p.popen.poll(), p.exited_by_itself, p.forced) for p in self.procs]
+        return [NodeResult(p.spec.name, p.popen.pid, p.popen.poll(), p.exited_by_itself, p.forced, p.peak_rss_kb)
+                for p in self.procs]
 
 
 def describe(results: list[NodeResult]) -> str:

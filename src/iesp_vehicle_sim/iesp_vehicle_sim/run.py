@@ -126,6 +126,9 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
     summary = json.loads(summary_file.read_text()) if summary_file.exists() else None
     if summary is not None and (run_dir / "bag" / "metadata.yaml").exists():
         summary["bag"] = str(run_dir / "bag")
+    if summary is not None:
+        summary["processes"] = [{"name": r.name, "returncode": r.returncode, "peak_rss_kb": r.peak_rss_kb}
+                                for r in results]
     return code, run_dir, summary
 
 

@@ -1,0 +1,122 @@
+"""What the node graph costs, all measured in this one run (no assertions: it prints figures).
+
+1. The DDS limit: median round-trip time of a message between two rclpy processes on this machine
+   (this process <-> an echo node), reliable keep-all as in the lockstep chain.
+2. The full graph in lockstep (plant, autopilot, IESP, ABS, scenario, recorder, each its own
+   process) on the paper's headline scenario: real-time factor over the stepping phase (wall-clock
+   receive times of the first and last ground-truth sample in the run's bag), and that factor as a
+   fraction of the limit of the chain's hops: per period the plant -> autopilot -> IESP -> ABS ->
+   plant chain makes 4 sequential one-way hops, so at best T / (4 * RTT/2) times real time.
+3. The in-process mode on the same scenario: real-time factor and peak RSS.
+4. Peak RSS of every node process of the graph run.
+
+Run inside the workspace environment: source scripts/env.sh; python bench/bench_graph.py
+"""
+import argparse
+import platform
+import resource
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+HEADLINE = ROOT / "scenarios" / "paper_bend100_rr_burst_iesp.yaml"
+
+
+def dds_round_trip(n: int = 2000, warmup: int = 200) -> list:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
+    from iesp_common.ros import CHAIN_QOS
+    from iesp_msgs.msg import WheelSpeeds
+
+    echo = ROOT / "tests" / "integration" / "echo_node.py"
+    with DomainLease() as lease, tempfile.TemporaryDirectory() as logs:
+        g = Graph([parse_node(f"cmd(echo): {sys.executable} {echo}")], graph_env(lease.domain_id), Path(logs)).start()
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx, domain_id=lease.domain_id)
+        node = rclpy.create_node("bench_ping", context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        got = []
+        pub = node.create_publisher(WheelSpeeds, "/rt/in/WheelSpeeds", CHAIN_QOS)
+        sub = node.create_subscription(WheelSpeeds, "/rt/out/WheelSpeeds", lambda m: got.append(time.perf_counter()), CHAIN_QOS)
+        deadline = time.monotonic() + 60
+        while (pub.get_subscription_count() < 1 or sub.get_publisher_count() < 1) and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.02)
+        rtts = []
+        for i in range(n + warmup):
+            k = len(got)
+            t0 = time.perf_counter()
+            pub.publish(WheelSpeeds(omega=[float(i)] * 4))
+            while len(got) == k:
+                ex.spin_once(timeout_sec=1.0)
+            if i >= warmup:
+                rtts.append(got[-1] - t0)
+        ex.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+        g.stop()
+    return rtts
+
+
+def graph_run(out: Path):
+    from mcap.reader import make_reader
+    from iesp_vehicle_sim.run import run
+
+    code, run_dir, record = run(str(HEADLINE), out, quiet=True)
+    if code != 0:
+        raise SystemExit(f"bench_graph: the graph run failed (code {code}); logs in {run_dir}/logs")
+    end_ns = round(record["summary"]["duration"] * 1e9)   # the chain runs on a little after the end
+    stamps = []
+    for path in sorted((run_dir / "bag").glob("*.mcap")):
+        with open(path, "rb") as f:
+            for _schema, channel, msg in make_reader(f).iter_messages(topics=["/vehicle/ground_truth"]):
+                if msg.log_time <= end_ns:
+                    stamps.append((msg.log_time, msg.publish_time))
+    stamps.sort()
+    sim = (stamps[-1][0] - stamps[0][0]) * 1e-9
+    wall = (stamps[-1][1] - stamps[0][1]) * 1e-9
+    return sim, wall, record, run_dir
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--round-trips", type=int, default=2000)
+    args = ap.parse_args()
+    from iesp_vehicle_sim.inprocess import run_scenario
+    from iesp_vehicle_sim.scenario import load_scenario
+
+    print(f"bench_graph on {platform.machine()}, {platform.processor() or 'cpu'}, "
+          f"python {platform.python_version()}, {platform.platform()}")
+    rtts = dds_round_trip(args.round_trips)
+    rtt = statistics.median(rtts)
+    print(f"DDS round trip between two rclpy processes: median {rtt * 1e6:.0f} us, "
+          f"p90 {sorted(rtts)[int(0.9 * len(rtts))] * 1e6:.0f} us over {len(rtts)} (reliable, keep all)")
+
+    sc = load_scenario(HEADLINE)
+    T = sc.control_period
+    limit = T / (4 * rtt / 2)
+    with tempfile.TemporaryDirectory() as out:
+        sim, wall, record, _ = graph_run(Path(out))
+    rtf = sim / wall
+    print(f"full graph, lockstep, {HEADLINE.name}: {sim:.2f} s simulated in {wall:.2f} s of stepping: "
+          f"real-time factor {rtf:.2f} (target 5)")
+    print(f"  DDS-bound limit: T / (4 hops x RTT/2) = {T * 1e3:g} ms / {2 * rtt * 1e3:.2f} ms = {limit:.1f} x real time; "
+          f"the graph reaches {100 * rtf / limit:.0f} % of it (target 50 %)")
+    for p in record.get("processes", []):
+        rss = "n/a (exited before the stop)" if p["peak_rss_kb"] is None else f"{p['peak_rss_kb'] / 1024:.0f} MiB"
+        print(f"  peak RSS {p['name']:<10} {rss}")
+
+    res = run_scenario(sc, record=False)
+    rss_self = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"in-process mode, same scenario: {res.summary.duration:.1f} s in {res.wall_time:.2f} s: real-time factor "
+          f"{res.real_time_factor:.1f} (target 20); peak RSS of this process {rss_self:.0f} MiB")
+    print(f"in-process vs graph: {res.real_time_factor / rtf:.1f} x faster; same summary: "
+          f"{abs(res.summary.max_abs_beta_deg - record['summary']['max_abs_beta_deg']) == 0.0}")
+
+
+if __name__ == "__main__":
+    main()
