@@ -8,7 +8,8 @@
 Bends: t = 0 at the beginning of the bend (start of the clothoid entry), burst at 6 s, as the
 paper's example. Straight road: burst at 3 s, then braking from 4 s and a 3 m pull-over to the
 right (4 clothoids over 100 m starting where the car is at about t = 4.2 s). Deflation 3 s.
-Bend speeds above the car's steady lateral limit (about 0.69 g) are skipped unless --all-speeds.
+Bend speeds above the car's steady lateral limit (0.805 g at 95 km/h on mu 0.9, front-axle
+limited: tests/unit/test_vehicle_model.py) are skipped unless --all-speeds.
 
     python scenarios/generate_matrix.py OUT_DIR [--speeds-kmh 60 80 95 ...] [--controllers iesp none linear]
 """
@@ -23,7 +24,7 @@ WHEELS = ("FL", "FR", "RL", "RR")
 MU_BURST = (0.8, 0.6, 0.4, 0.2, 0.05)
 TRAJECTORIES = ("straight", "bend100", "bend50")
 DEFAULT_SPEEDS = {"straight": (95, 130, 160, 200, 250), "bend100": (60, 80, 95), "bend50": (50, 60, 65)}
-LAT_LIMIT = 0.69 * 9.80665
+LAT_LIMIT = 0.805 * 9.80665   # m/s^2, the saloon's measured steady limit (test_vehicle_model.py)
 
 
 def trajectory(kind, v):
@@ -71,7 +72,7 @@ def generate(out_dir, speeds=None, controllers=("iesp", "none"), torques=(None,)
         for v_kmh in (speeds or DEFAULT_SPEEDS[kind]):
             if kind != "straight" and not all_speeds:
                 r = 100.0 if kind == "bend100" else 50.0
-                if (v_kmh / 3.6) ** 2 / r > 1.05 * LAT_LIMIT:
+                if (v_kmh / 3.6) ** 2 / r > LAT_LIMIT:
                     continue
             for wheel, mu, ctrl, tq in itertools.product(WHEELS, MU_BURST, controllers, torques):
                 name, data = scenario(kind, v_kmh, wheel, mu, ctrl, tq)
