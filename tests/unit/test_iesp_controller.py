@@ -125,3 +125,19 @@ def test_dataclass_contract():
     cmd, diag = Iesp(CFG).step(sensors(), DriverInput(), 0.005)
     assert isinstance(cmd, EspCommand) and isinstance(diag, EspDiagnostics)
     assert len(cmd.brake_delta) == 4 and diag.flags == ()
+
+
+def test_iesp_passive_inside_activation_dead_band():
+    """Errors inside the activation bands (normal cornering: |e_beta| < 0.01 rad, |e_psi_dot| <
+    0.04 rad/s, Limit < 0.1 rad/s) give exactly no moment, no brake and no torque cut."""
+    a = CFG["activation"]
+    c = Iesp(CFG)
+    v, steer = 25.0, 0.02
+    for _ in range(5):
+        cmd, diag = c.step(sensors(v=v, yaw=0.0), DriverInput(road_wheel_angle=steer), 0.005)
+    tgt = diag.psi_dot_target
+    c = Iesp(CFG)
+    for _ in range(5):
+        cmd, diag = c.step(sensors(v=v, yaw=tgt + 0.5 * a["psi_dot_err"]), DriverInput(road_wheel_angle=steer), 0.005)
+    assert abs(diag.e_beta) < a["beta_err"] and abs(diag.e_psi_dot) < a["psi_dot_err"]
+    assert cmd == EspCommand()

@@ -102,3 +102,19 @@ def test_cli_prints_summary_and_plots(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
     bad.write_text("controller: iesp\n")
     assert main([str(bad)]) == 2
+
+
+def test_f_iesp_stays_passive_in_normal_cornering_no_limit_cycle():
+    """No burst: the IESP must not intervene in the driver's normal, stable cornering (0.71 g,
+    |e_beta| <= 0.8 deg, |e_psi_dot| <= 2.2 deg/s with the driver alone) nor make the yaw rate
+    oscillate with the driver's steering (a 2 Hz, +-8 deg/s limit cycle and 2700 N m moments
+    without the activation dead bands)."""
+    on = result("bend100_no_burst", "iesp").history
+    off = result("bend100_no_burst", "none").history
+    after_entry = on["t"] > 3.5      # the 80 m clothoid ends at 3.0 s
+    assert np.abs(on["delta_m_yaw"][after_entry]).max() < 1000.0
+    assert np.abs(on["delta_m_yaw"]).max() < 1000.0
+    dev = np.degrees(np.abs(on["yaw_rate"] - off["yaw_rate"]))
+    assert dev.max() < 2.0, dev.max()                     # deg/s
+    assert np.abs(on["torque_cut"]).max() < 5.0           # no torque cut below the adherence limit
+    assert result("bend100_no_burst", "iesp").summary.max_trajectory_error < 0.3

@@ -42,6 +42,13 @@ control:
   dt_nominal: 0.005         # s, control period (used when a tick brings an invalid dt)
   delta_m_yaw_max: 5000.0   # N m, saturation of the corrective yaw moment (all controllers)
 
+activation:                 # production-ESC dead bands (iesp.py ActivationParams): the fuzzy controllers see
+                            # the errors beyond them, so the IESP is passive (0 N m, no cut) in normal driving
+  beta_err: 0.01            # rad
+  psi_dot_err: 0.04         # rad/s
+  limit: 0.1                # rad/s, eq. 17
+  fault_scale: 0.0          # band multiplier once a tyre fault is latched (0: no dead band, the paper's IESP)
+
 fuzzy:
   delta_m_yaw:
     type: mamdani
@@ -128,7 +135,8 @@ fuzzy:
       - [B, B]
 
 fault_detector:             # tyre burst / deflation from the wheel speeds (fault.py)
-  over_read: 0.04           # an undriven wheel > 4 % faster than its axle partner: rolling radius lost
+  over_read: 0.02           # an undriven wheel > 2 % faster than its axle partner: rolling radius lost (sound
+                            #   rear pair in the 0.71 g bend: < 0.03 %; a deflating RR passes 2 % 0.7 s after the burst)
   over_read_driven: 0.12    # the same on the driven axle (inner-wheel traction slip reaches 8 % at 0.7 g)
   over_read_max: 0.25       # beyond it the partner is the slow (faulty) one
   under_read: 0.3           # a wheel > 30 % slower than its partner: flat tyre stopping

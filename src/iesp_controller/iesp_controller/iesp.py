@@ -12,7 +12,7 @@ to the measured road-wheel angle then 0, an invalid dt to the nominal period; ev
 substitution is named in ``diagnostics.flags``.
 """
 import math
-
+from dataclasses import dataclass
 
 from iesp_common import fuzzy
 from iesp_common.config import config_file, read_yaml
@@ -60,6 +60,7 @@ class StabilityController:
             driven_wheels(cfg))
         self.brake_gate = float((fd or {}).get("brake_gate", 20.0))
         self._last_brake = ZERO4
+        self.fault_latched = False   # set by ``step`` before ``_control``: a tyre fault is latched
 
     def _reject_outliers(self, wheels, flags):
         """Leave out of the speed estimate (as NaN) a wheel whose spin rate is more than
@@ -87,6 +88,7 @@ class StabilityController:
         self.speed.reset()
         self.beta_est.reset()
         self._last_brake = ZERO4
+        self.fault_latched = False
         if self.fault is not None:
             self.fault.reset()
 
@@ -128,6 +130,7 @@ class StabilityController:
         beta = self.beta_est.update(v, yaw, ax, ay, dt, flags, fault_axle=axle, steer=steer_meas)
         e_beta = beta - ref.beta_ref                    # eq. 15
         e_psi = yaw - ref.psi_dot_target                # eq. 16
+        self.fault_latched = faulty is not None
         if v < self.ref_params.v_min:
             if "low_speed" not in flags:
                 flags.append("low_speed")
@@ -152,8 +155,32 @@ class StabilityController:
         return cmd, diag
 
 
+def dead_band(e, db):
+    """Soft threshold: 0 inside +-db, e shifted towards 0 by db outside (continuous, no step)."""
+    return math.copysign(abs(e) - db, e) if abs(e) > db else 0.0
+
+
+@dataclass(frozen=True)
+class ActivationParams:
+    """Production-ESC activation thresholds (config ``activation``): the fuzzy inputs are the
+    errors beyond a dead band that covers the reference's accuracy in normal, stable driving,
+    so the IESP stays passive (exactly 0 N m, no torque cut) there. ``fault_scale`` multiplies
+    the bands once a tyre fault is latched (0: the paper's band-less controller)."""
+    beta_err: float = 0.0      # rad
+    psi_dot_err: float = 0.0   # rad/s
+    limit: float = 0.0         # rad/s (eq. 17)
+    fault_scale: float = 0.0
+
+    @classmethod
+    def from_config(cls, cfg):
+        a = cfg.get("activation") or {}
+        return cls(beta_err=float(a.get("beta_err", 0.0)), psi_dot_err=float(a.get("psi_dot_err", 0.0)),
+                   limit=float(a.get("limit", 0.0)), fault_scale=float(a.get("fault_scale", 0.0)))
+
+
 class Iesp(StabilityController):
-    """The paper's IESP: fuzzy DeltaMyaw (BetaErr, PsidotErr) and Sugeno engine torque cut."""
+    """The paper's IESP: fuzzy DeltaMyaw (BetaErr, PsidotErr) and Sugeno engine torque cut,
+    fed with the errors beyond the activation dead bands (``ActivationParams``)."""
     name = "iesp"
 
     def __init__(self, cfg=None):
@@ -161,10 +188,19 @@ class Iesp(StabilityController):
         defs = self.cfg["fuzzy"]
         self.fis_dm = fuzzy.compile_fis(defs["delta_m_yaw"])
         self.fis_cut = fuzzy.compile_fis(defs["engine_torque_cut"])
+        self.activation = ActivationParams.from_config(self.cfg)
 
     def _control(self, e_beta, e_psi_dot, limit, dt, flags):
-        dm, f1 = self.fis_dm.evaluate(e_beta, e_psi_dot)
-        cut, f2 = self.fis_cut.evaluate(limit)
+        a = self.activation
+        k = a.fault_scale if self.fault_latched else 1.0
+        eb = dead_band(e_beta, k * a.beta_err)
+        ep = dead_band(e_psi_dot, k * a.psi_dot_err)
+        if eb == 0.0 and ep == 0.0:
+            dm, f1 = 0.0, None             # inside both bands: passive (the FIS would give ~1e-15)
+        else:
+            dm, f1 = self.fis_dm.evaluate(eb, ep)
+        lim_db = k * a.limit
+        cut, f2 = self.fis_cut.evaluate(limit - lim_db if limit > lim_db else min(limit, 0.0))
         if f1:
             flags.extend("delta_m_yaw_fis_" + n for n in fuzzy.flag_names(f1))
         if f2:
