@@ -26,6 +26,7 @@ setup(
             "recorder = iesp_vehicle_sim.recorder_node:main",
             "replay = iesp_vehicle_sim.replay_node:main",
             "iesp-bag = iesp_vehicle_sim.bag_cli:main",
+            "iesp-campaign = iesp_vehicle_sim.campaign:main",
         ],
     },
 )

@@ -1,0 +1,586 @@
+"""Campaigns: a YAML file that expands into many scenarios, run in parallel, resumable, with a report.
+
+    iesp-campaign run campaigns/paper.yaml [--workers N] [--mode graph|inprocess] [--out DIR]
+    iesp-campaign report DIR
+
+A campaign file (see ``campaigns/README.md``)::
+
+    name: paper                              # ? default: the file's stem
+    description: ...                         # ?
+    base: ../scenarios/paper_bend100_rr_burst_iesp.yaml   # relative to the campaign file
+    timeout: 600                             # ? s, wall-clock limit of one graph run
+    vary:                                    # every key optional; the product of all lists
+      burst_wheel: [FL, FR, RL, RR]          # or "none" (no burst)
+      mu_burst: [0.8, 0.05]                  # sets burst.mu_long_burst and burst.mu_trasv_burst
+      trajectory: [straight, bend100, bend50]   # or "none" (the base file's path and pedals)
+      speed_kmh: [95, 130]                   # or per trajectory: {straight: [95, 250], bend100: [60, 95]}
+      max_engine_torque: [null, 200]         # N m; null = the car file's
+      controller: [iesp, linear, none]
+      seed: [0]
+
+Trajectories (as ``scenarios/generate_matrix.py``, t = 0 at the start of the path):
+``straight``: burst at 3 s, brake pedal 0.25 from 4 s to 5 s on, and a 3 m pull-over to the right
+(4 clothoids over 4 s of travel, at least 100 m, from where the car is at about 4.2 s: 0.15 g at
+most), end at 20 s or below 0.5 m/s;
+``bend100`` / ``bend50``: right bend of that radius (0.8 R clothoid entry, arc), burst at 6 s,
+throttle held after the burst, 20 s. A speed holder keeps the speed until the burst.
+
+The expanded scenarios are written to ``DIR/scenarios/<name>.yaml`` (each can be run alone with
+``scripts/run_scenario.sh``) and all validated before the first run. Results go to
+``DIR/results.sqlite`` (table ``results``, one row per scenario, keyed by its name, which encodes
+its parameters, and with the parameters as columns) as each run finishes, and to
+``DIR/results.csv``. A rerun skips every scenario whose row is ``ok`` for the same scenario file
+content (sha256), mode and code (``code_sha``: sha256 of the packages' Python and config files);
+a killed campaign loses only its runs in flight. Table ``events`` logs
+each run's start and end with the invocation (``session``). Graph runs keep their directory
+(params, logs, summary.json, bag) under ``DIR/runs/``.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import fcntl
+import hashlib
+import itertools
+import json
+import math
+import os
+import signal
+import sqlite3
+import sys
+import threading
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+import yaml
+
+from .scenario import BUILTIN_CONTROLLERS, WHEELS, ScenarioError, parse_scenario
+
+TRAJECTORIES = ("none", "straight", "bend100", "bend50")
+VARY_KEYS = ("burst_wheel", "mu_burst", "trajectory", "speed_kmh", "max_engine_torque", "controller", "seed")
+PARAMS = ("trajectory", "speed_kmh", "burst_wheel", "mu_burst", "max_engine_torque", "controller", "seed")
+METRICS = ("duration", "max_abs_beta_deg", "spin", "spin_time", "max_trajectory_error", "mean_trajectory_error",
+           "max_yaw_rate_error_deg_s", "final_speed", "distance")
+COLUMNS = ("name",) + PARAMS + ("status", "exit_code", "mode") + METRICS + (
+    "error", "wall_time", "run_dir", "scenario_sha", "code_sha", "session", "finished_at")
+#: the packages whose code and calibration files make a result (their fingerprint is in every row)
+CODE_PACKAGES = ("iesp_common", "iesp_vehicle_sim", "iesp_autopilot", "iesp_abs", "iesp_controller")
+
+
+class CampaignError(ValueError):
+    """An invalid campaign: ``<file>: field '<path>' = <value>: <why>``."""
+
+
+# ------------------------------------------------------------------------------------ expansion
+
+@dataclass
+class Item:
+    name: str
+    params: dict          # PARAMS -> value
+    data: dict            # the scenario mapping
+    path: Path | None = None
+    sha: str = ""
+
+
+def _fail(src, path, value, why):
+    raise CampaignError(f"{src}: field '{path}' = {value!r}: {why}")
+
+
+def _values(src, key, raw, check):
+    if not isinstance(raw, list) or not raw:
+        _fail(src, f"vary.{key}", raw, "must be a non-empty list")
+    out = [check(f"vary.{key}[{i}]", x) for i, x in enumerate(raw)]
+    if len(set(map(repr, out))) != len(out):
+        _fail(src, f"vary.{key}", raw, "has duplicate values")
+    return out
+
+
+def _number(src, lo, hi, lo_open=False, allow_none=False):
+    def check(path, x):
+        if x is None and allow_none:
+            return None
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            _fail(src, path, x, "must be a number" + (" or null" if allow_none else ""))
+        if x < lo or x > hi or (lo_open and x == lo):
+            _fail(src, path, x, f"must be in {'(' if lo_open else '['}{lo:g}, {hi:g}]")
+        return float(x)
+    return check
+
+
+def _choice(src, options):
+    def check(path, x):
+        if x not in options:
+            _fail(src, path, x, f"must be one of {', '.join(options)}")
+        return x
+    return check
+
+
+def _controller(src):
+    def check(path, x):
+        if not isinstance(x, str) or not (x in BUILTIN_CONTROLLERS or (x.count("/") == 1 and all(x.split("/")))):
+            _fail(src, path, x, "must be iesp, linear, none or '<package>/<executable>'")
+        return x
+    return check
+
+
+def _seed(src):
+    def check(path, x):
+        if isinstance(x, bool) or not isinstance(x, int) or x < 0:
+            _fail(src, path, x, "must be an integer >= 0")
+        return x
+    return check
+
+
+#: s of travel over which the straight preset pulls over 3 m: the 4 clothoids' peak curvature is
+#: 8 d / L^2, so the peak lateral acceleration is 8 d / T^2 = 1.5 m/s^2 (0.15 g) at every speed
+#: (a fixed 100 m, as scenarios/generate_matrix.py, would ask 0.76 g at 200 km/h and 1.18 g at 250)
+STOP_ASIDE_TIME = 4.0
+
+
+def trajectory_preset(kind: str, v: float) -> dict:
+    """Segments, pedals, burst time and end of a trajectory preset at speed v (m/s)."""
+    if kind == "straight":
+        return {"segments": [{"kind": "straight", "length": round(max(50.0, v * 4.2), 3)},
+                             {"kind": "lateral_shift", "length": round(max(100.0, v * STOP_ASIDE_TIME), 1),
+                              "offset": -3.0},
+                             {"kind": "straight", "length": round(v * 25.0 + 100.0, 1)}],
+                "pedals": {"speed_holder": {"speed": round(v, 4), "until": 3.0, "after": "schedule"},
+                           "schedule": [[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [5.0, 0.0, 0.25]]},
+                "burst_time": 3.0, "end": {"duration": 20.0, "stop_below_speed": 0.5}}
+    r = {"bend100": 100.0, "bend50": 50.0}[kind]
+    return {"segments": [{"kind": "clothoid", "length": 0.8 * r, "curvature_start": 0.0, "curvature_end": -1.0 / r},
+                         {"kind": "arc", "length": round(v * 22.0, 1), "radius": -r},
+                         {"kind": "clothoid", "length": 0.8 * r, "curvature_start": -1.0 / r, "curvature_end": 0.0},
+                         {"kind": "straight", "length": 300.0}],
+            "pedals": {"speed_holder": {"speed": round(v, 4), "until": 6.0, "after": "hold"}},
+            "burst_time": 6.0, "end": {"duration": 20.0}}
+
+
+def scenario_name(p: dict, base_name: str) -> str:
+    traj = base_name if p["trajectory"] == "none" else p["trajectory"]
+    wheel = "noburst" if p["burst_wheel"] == "none" else f"{p['burst_wheel'].lower()}_mu{p['mu_burst']:g}"
+    name = f"{traj}_{p['speed_kmh']:g}kmh_{wheel}_{p['controller'].replace('/', '-')}"
+    if p["max_engine_torque"] is not None:
+        name += f"_T{p['max_engine_torque']:g}"
+    return name + (f"_s{p['seed']}" if p["seed"] else "")
+
+
+def load_campaign(path) -> tuple[dict, list[Item]]:
+    """Read and validate a campaign file; (campaign mapping, expanded scenarios, each validated)."""
+    path = Path(path)
+    src = str(path)
+    try:
+        top = yaml.safe_load(path.read_text())
+    except OSError as e:
+        raise CampaignError(f"{src}: cannot read: {e.strerror}") from None
+    except yaml.YAMLError as e:
+        raise CampaignError(f"{src}: not valid YAML: {e}") from None
+    if not isinstance(top, dict):
+        _fail(src, "<top>", top, "must be a mapping")
+    for k in top:
+        if k not in ("name", "description", "base", "timeout", "vary"):
+            _fail(src, k, top[k], "unknown key (allowed: base, description, name, timeout, vary)")
+    if "base" not in top:
+        _fail(src, "base", None, "missing required field (the base scenario file)")
+    name = top.get("name", path.stem)
+    if not isinstance(name, str) or not name or "/" in name:
+        _fail(src, "name", name, "must be a non-empty string without '/'")
+    if not isinstance(top.get("description", ""), str):
+        _fail(src, "description", top["description"], "must be a string")
+    timeout = top.get("timeout")
+    if timeout is not None:
+        timeout = _number(src, 0.0, 1e6, lo_open=True)("timeout", timeout)
+    if not isinstance(top["base"], str) or not top["base"]:
+        _fail(src, "base", top["base"], "must be a scenario file name")
+    base_path = (path.parent / top["base"]).resolve()
+    try:
+        base = yaml.safe_load(base_path.read_text())
+    except (OSError, yaml.YAMLError) as e:
+        _fail(src, "base", top["base"], f"cannot read the base scenario {base_path}: {e}")
+    try:
+        base_sc = parse_scenario(base, str(base_path), base_path.parent)
+    except ScenarioError as e:
+        _fail(src, "base", top["base"], f"invalid base scenario: {e}")
+    vary = top.get("vary") or {}
+    if not isinstance(vary, dict):
+        _fail(src, "vary", vary, "must be a mapping")
+    for k in vary:
+        if k not in VARY_KEYS:
+            _fail(src, f"vary.{k}", vary[k], f"unknown key (allowed: {', '.join(VARY_KEYS)})")
+
+    b = base.get("burst") or {}
+    lists = {
+        "burst_wheel": _values(src, "burst_wheel", vary["burst_wheel"], _choice(src, WHEELS + ("none",)))
+        if "burst_wheel" in vary else [b.get("wheel", "none")],
+        "mu_burst": _values(src, "mu_burst", vary["mu_burst"], _number(src, 0.0, 1.2, lo_open=True))
+        if "mu_burst" in vary else [b.get("mu_long_burst")],
+        "trajectory": _values(src, "trajectory", vary["trajectory"], _choice(src, TRAJECTORIES))
+        if "trajectory" in vary else ["none"],
+        "max_engine_torque": _values(src, "max_engine_torque", vary["max_engine_torque"],
+                                     _number(src, 0.0, 5000.0, allow_none=True))
+        if "max_engine_torque" in vary else [(base.get("car") or {}).get("max_engine_torque")],
+        "controller": _values(src, "controller", vary["controller"], _controller(src))
+        if "controller" in vary else [base_sc.controller],
+        "seed": _values(src, "seed", vary["seed"], _seed(src)) if "seed" in vary else [base_sc.seed],
+    }
+    speeds = vary.get("speed_kmh")
+    check_v = _number(src, 0.0, 430.0)
+    if speeds is None:
+        speed_of = {t: [round(base_sc.initial_speed * 3.6, 3)] for t in lists["trajectory"]}
+    elif isinstance(speeds, dict):
+        for t in speeds:
+            if t not in lists["trajectory"]:
+                _fail(src, f"vary.speed_kmh.{t}", speeds[t],
+                      f"not a trajectory of vary.trajectory ({', '.join(lists['trajectory'])})")
+        speed_of = {}
+        for t in lists["trajectory"]:
+            if t not in speeds:
+                _fail(src, f"vary.speed_kmh.{t}", None, "missing: give the speeds of every trajectory")
+            speed_of[t] = _values(src, f"speed_kmh.{t}", speeds[t], check_v)
+    else:
+        v = _values(src, "speed_kmh", speeds, check_v)
+        speed_of = {t: v for t in lists["trajectory"]}
+    if "burst" not in base or base["burst"] is None:
+        if any(w != "none" for w in lists["burst_wheel"]) and lists["mu_burst"] == [None]:
+            _fail(src, "vary.mu_burst", None, "the base scenario has no burst: give mu_burst")
+
+    items, seen = [], {}
+    for traj in lists["trajectory"]:
+        for wheel, mu, v_kmh, torque, ctrl, seed in itertools.product(
+                lists["burst_wheel"], lists["mu_burst"], speed_of[traj], lists["max_engine_torque"],
+                lists["controller"], lists["seed"]):
+            p = {"trajectory": traj, "speed_kmh": float(v_kmh), "burst_wheel": wheel,
+                 "mu_burst": None if wheel == "none" or mu is None else float(mu),
+                 "max_engine_torque": torque, "controller": ctrl, "seed": seed}
+            nm = scenario_name(p, base_sc.name)
+            if nm in seen:
+                if p == seen[nm]:
+                    continue    # e.g. burst_wheel none x several mu: one run
+                _fail(src, "vary", vary, f"two scenarios would be named {nm}")
+            seen[nm] = p
+            items.append(Item(nm, p, expand(base, base_path, p, nm, top.get("description", ""))))
+    for it in items:
+        try:
+            parse_scenario(it.data, f"{src}: scenario {it.name} ({params_text(it.params)})", base_path.parent)
+        except ScenarioError as e:
+            raise CampaignError(str(e)) from None
+    return {"name": name, "description": top.get("description", ""), "timeout": timeout, "source": src,
+            "base": str(base_path)}, items
+
+
+def params_text(p: dict) -> str:
+    return ", ".join(f"{k}={p[k]}" for k in PARAMS)
+
+
+def expand(base: dict, base_path: Path, p: dict, name: str, description: str) -> dict:
+    """The scenario mapping of one point of the campaign."""
+    d = json.loads(json.dumps(base))     # deep copy
+    d["name"] = name
+    d["description"] = f"campaign {description!r}: {params_text(p)}".strip()
+    car = d["car"]
+    pf = Path(car["params_file"])
+    if not pf.is_absolute() and (base_path.parent / pf).is_file():
+        car["params_file"] = str((base_path.parent / pf).resolve())   # the expanded file lives elsewhere
+    if p["max_engine_torque"] is None:
+        car.pop("max_engine_torque", None)
+    else:
+        car["max_engine_torque"] = p["max_engine_torque"]
+    v = round(p["speed_kmh"] / 3.6, 4)
+    burst_time = (d.get("burst") or {}).get("time", 6.0)
+    if p["trajectory"] == "none":
+        d["initial_speed"] = v
+        sh = (d.get("pedals") or {}).get("speed_holder")
+        if sh is not None:
+            sh["speed"] = v
+    else:
+        pre = trajectory_preset(p["trajectory"], v)
+        d["trajectory"] = {"start": {"x": 0.0, "y": 0.0, "yaw": 0.0}, "segments": pre["segments"]}
+        d["pedals"], d["end"], d["initial_speed"] = pre["pedals"], pre["end"], v
+        burst_time = pre["burst_time"]
+    if p["burst_wheel"] == "none":
+        d["burst"] = None
+    else:
+        d["burst"] = {"wheel": p["burst_wheel"], "time": burst_time,
+                      "deflation_duration": (d.get("burst") or {}).get("deflation_duration", 3.0),
+                      "mu_long_burst": p["mu_burst"], "mu_trasv_burst": p["mu_burst"]}
+    d["controller"], d["seed"] = p["controller"], p["seed"]
+    return d
+
+
+def write_scenarios(items: list[Item], out: Path):
+    """Write each expanded scenario as DIR/scenarios/<name>.yaml (unchanged files are not rewritten)."""
+    sdir = out / "scenarios"
+    sdir.mkdir(parents=True, exist_ok=True)
+    for it in items:
+        text = yaml.safe_dump(it.data, sort_keys=False)
+        it.path, it.sha = sdir / f"{it.name}.yaml", hashlib.sha256(text.encode()).hexdigest()
+        if not it.path.exists() or it.path.read_text() != text:
+            it.path.write_text(text)
+
+
+# ------------------------------------------------------------------------------------ results
+
+def open_db(path: Path) -> sqlite3.Connection:
+    db = sqlite3.connect(str(path), timeout=30)
+    cols = ", ".join(f"{c} {'TEXT PRIMARY KEY' if c == 'name' else ''}" for c in COLUMNS)
+    db.execute(f"CREATE TABLE IF NOT EXISTS results ({cols})")
+    have = {r[1] for r in db.execute("PRAGMA table_info(results)")}
+    for c in COLUMNS:
+        if c not in have:     # a table of an older version of this module
+            db.execute(f"ALTER TABLE results ADD COLUMN {c}")
+    db.execute("CREATE TABLE IF NOT EXISTS events (name TEXT, session TEXT, event TEXT, time REAL, info TEXT)")
+    db.commit()
+    return db
+
+
+def code_fingerprint() -> str:
+    """sha256 of the Python files and config/*.yaml of the packages that compute a result, as this
+    process imports them (the campaign's own modules excepted: a report change reruns nothing)."""
+    import importlib
+    from iesp_common.config import config_file
+    h = hashlib.sha256()
+    for pkg in CODE_PACKAGES:
+        d = Path(importlib.import_module(pkg).__file__).resolve().parent
+        files = [f for f in sorted(d.rglob("*.py")) if not f.name.startswith("campaign")]
+        files += sorted(config_file(pkg, "x").parent.glob("*.yaml"))
+        for f in files:
+            h.update(f"{pkg}/{f.relative_to(d) if f.is_relative_to(d) else 'config/' + f.name}\0".encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def finished(db, items: list[Item], mode: str, code: str | None = None) -> set:
+    """Names of the scenarios already run to their end with the same file content, mode and code."""
+    done = {(n, s, m, c) for n, s, m, c in
+            db.execute("SELECT name, scenario_sha, mode, code_sha FROM results WHERE status = 'ok'")}
+    return {it.name for it in items if (it.name, it.sha, mode, code) in done}
+
+
+def record(db, row: dict):
+    db.execute(f"INSERT OR REPLACE INTO results ({', '.join(COLUMNS)}) VALUES ({', '.join('?' * len(COLUMNS))})",
+               [row.get(c) for c in COLUMNS])
+    db.execute("INSERT INTO events VALUES (?, ?, 'end', ?, ?)", (row["name"], row["session"], time.time(), row["status"]))
+    db.commit()
+
+
+def read_results(db) -> list[dict]:
+    cur = db.execute(f"SELECT {', '.join(COLUMNS)} FROM results ORDER BY name")
+    return [dict(zip(COLUMNS, r)) for r in cur]
+
+
+def export_csv(db, path: Path):
+    tmp = path.with_suffix(".csv.tmp")
+    with tmp.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(COLUMNS)
+        for r in read_results(db):
+            w.writerow([r[c] for c in COLUMNS])
+    os.replace(tmp, path)
+
+
+# ------------------------------------------------------------------------------------ running
+
+def run_one(task: dict) -> dict:
+    """Run one scenario (in a worker process); a result row without the campaign's columns."""
+    t0 = time.perf_counter()
+    if task["mode"] == "inprocess":
+        from .inprocess import run_scenario
+        from .scenario import load_scenario
+        s = run_scenario(load_scenario(task["path"]), record=False).summary.as_dict()
+        code, run_dir = 0, None
+    else:
+        from .run import run
+        code, run_dir, rec = run(task["path"], Path(task["runs_dir"]), timeout=task["timeout"], quiet=True)
+        s = (rec or {}).get("summary") or {}
+        run_dir = str(run_dir)
+    row = {k: s.get(k) for k in METRICS}
+    if isinstance(row["spin_time"], float) and math.isnan(row["spin_time"]):
+        row["spin_time"] = None
+    row["spin"] = None if row["spin"] is None else int(bool(row["spin"]))
+    status = "ok" if code == 0 and s else ("interrupted" if code == 130 else "failed")
+    row.update(exit_code=code, status=status, run_dir=run_dir, wall_time=time.perf_counter() - t0,
+               error=None if status == "ok" else f"exit code {code}" + (f"; logs in {run_dir}/logs" if run_dir else ""))
+    return row
+
+
+def _worker_init():
+    # Ctrl-C reaches the whole process group: the campaign process decides and stops the workers
+    # (SIGTERM; a graph run then stops its nodes cleanly). run() installs its own handlers.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_orphan_watch, args=(os.getppid(),), daemon=True).start()
+
+
+def _orphan_watch(parent: int):
+    """A worker whose campaign process died (SIGKILL) stops its run (SIGTERM: a graph run stops its
+    nodes) and exits: its result could not be recorded anyway."""
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(30.0)
+    os._exit(1)
+
+
+def _clock(s: float) -> str:
+    if not math.isfinite(s):
+        return "--:--"
+    s = int(s)
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+class Progress:
+    def __init__(self, total: int, skipped: int, stream=sys.stdout):
+        self.total, self.done, self.failed, self.new = total, skipped, 0, 0
+        self.t0, self.stream, self.tty = time.monotonic(), stream, stream.isatty()
+
+    def line(self) -> str:
+        el = time.monotonic() - self.t0
+        eta = el / self.new * (self.total - self.done) if self.new else math.inf
+        return f"{self.done}/{self.total} done, {self.failed} failed, elapsed {_clock(el)}, ETA {_clock(eta)}"
+
+    def update(self, name: str, status: str, wall: float):
+        self.done += 1
+        self.new += 1
+        self.failed += status != "ok"
+        if self.tty:
+            n = int(30 * self.done / max(self.total, 1))
+            self.stream.write(f"\r[{'#' * n}{'.' * (30 - n)}] {self.line()}  ")
+            if status != "ok":
+                self.stream.write(f"\n{name}: {status}\n")
+        else:
+            self.stream.write(f"{self.line()}  ({name}: {status}, {wall:.1f} s)\n")
+        self.stream.flush()
+
+
+def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode: str = "graph",
+                 stream=sys.stdout) -> int:
+    """Expand, validate, write and run a campaign; 0 when every scenario ran, 1 on failures, 130 when stopped."""
+    meta, items = load_campaign(campaign_file)
+    out = Path(out) if out is not None else Path("runs/campaigns") / (meta["name"] + ("-inprocess" if mode == "inprocess" else ""))
+    if mode == "inprocess":
+        bad = [it for it in items if it.params["controller"] not in BUILTIN_CONTROLLERS]
+        if bad:
+            raise CampaignError(f"{meta['source']}: field 'vary.controller' = {bad[0].params['controller']!r}: "
+                                f"an external controller cannot run in-process (use --mode graph)")
+    out.mkdir(parents=True, exist_ok=True)
+    lock = (out / ".lock").open("w")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        raise CampaignError(f"{out}: another iesp-campaign is running in this directory") from None
+    write_scenarios(items, out)
+    (out / "campaign.json").write_text(json.dumps({**meta, "mode": mode, "scenarios": len(items)}, indent=1))
+    db = open_db(out / "results.sqlite")
+    code = code_fingerprint()
+    skip = finished(db, items, mode, code)
+    other = db.execute("SELECT count(*) FROM results WHERE status = 'ok' AND code_sha IS NOT ?", (code,)).fetchone()[0]
+    todo = [it for it in items if it.name not in skip]
+    session = f"{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
+    timeout = meta["timeout"] or None
+    stream.write(f"campaign {meta['name']}: {len(items)} scenarios in {out} ({mode}, {workers} worker(s)); "
+                 f"{len(skip)} already done, {len(todo)} to run\n")
+    if other:
+        stream.write(f"  ({other} earlier results were made with other code (code_sha): those are run again)\n")
+    stream.flush()
+    prog = Progress(len(items), len(skip), stream)
+    stop = []
+    old = {s: signal.signal(s, lambda signum, _f: stop.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
+    new_pool = lambda: ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init)
+    pool = new_pool()
+    running = {}
+    try:
+        queue = iter(todo)
+        while True:
+            while not stop and len(running) < workers:
+                it = next(queue, None)
+                if it is None:
+                    break
+                task = {"mode": mode, "path": str(it.path), "runs_dir": str(out / "runs"),
+                        "timeout": timeout or 20.0 * it.data["end"]["duration"] + 120.0}
+                try:
+                    fut = pool.submit(run_one, task)
+                except BrokenProcessPool:     # a worker died (e.g. killed by the OOM killer): a new pool
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    pool = new_pool()
+                    fut = pool.submit(run_one, task)
+                running[fut] = it
+                db.execute("INSERT INTO events VALUES (?, ?, 'start', ?, NULL)", (it.name, session, time.time()))
+                db.commit()
+            if not running or stop:
+                break
+            done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
+            for fut in done:
+                it = running.pop(fut)
+                try:
+                    row = fut.result()
+                except Exception as e:   # noqa: BLE001 - a worker's crash is a failed run, not the campaign's
+                    if stop:
+                        continue     # killed by the stop: in flight, lost
+                    row = {"status": "failed", "exit_code": None, "run_dir": None, "wall_time": None,
+                           "error": f"{type(e).__name__}: {e}"}
+                    stream.write(f"\n{it.name}: worker error {row['error']}\n")
+                if row["status"] == "interrupted":
+                    continue     # lost with the campaign: run again next time
+                row.update(name=it.name, **it.params, mode=mode, scenario_sha=it.sha, code_sha=code, session=session,
+                           finished_at=time.strftime("%Y-%m-%dT%H:%M:%S"))
+                record(db, row)
+                export_csv(db, out / "results.csv")
+                prog.update(it.name, row["status"], row["wall_time"] or 0.0)
+    finally:
+        if stop or running:
+            # stop the runs in flight: the graph runs stop their nodes on SIGTERM
+            for p in list(getattr(pool, "_processes", {}).values()):
+                try:
+                    p.terminate()
+                except Exception:   # noqa: BLE001
+                    pass
+        pool.shutdown(wait=True, cancel_futures=True)
+        for s, h in old.items():
+            signal.signal(s, h)
+        export_csv(db, out / "results.csv")
+        db.close()
+    if prog.tty:
+        stream.write("\n")
+    if stop:
+        stream.write(f"campaign stopped: {prog.line()}; rerun the same command to resume\n")
+        return 130
+    stream.write(f"campaign {meta['name']}: {prog.line()}; results in {out / 'results.sqlite'} and "
+                 f"{out / 'results.csv'}; report: iesp-campaign report {out}\n")
+    return 1 if prog.failed else 0
+
+
+# ------------------------------------------------------------------------------------ CLI
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="iesp-campaign", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run", help="expand and run a campaign file (resumes where it stopped)")
+    r.add_argument("campaign", help="campaign YAML (campaigns/*.yaml)")
+    r.add_argument("--workers", type=int, default=1, help="runs at once (default 1)")
+    r.add_argument("--mode", choices=("graph", "inprocess"), default="graph",
+                   help="graph: every node its own process over DDS (default); inprocess: the same cores in one process")
+    r.add_argument("--out", type=Path, help="campaign directory (default runs/campaigns/<name>[-inprocess])")
+    p = sub.add_parser("report", help="write DIR/report.md with figures from a campaign's results")
+    p.add_argument("dir", type=Path, help="campaign directory")
+    a = ap.parse_args(argv)
+    try:
+        if a.cmd == "run":
+            if a.workers < 1:
+                raise CampaignError(f"--workers = {a.workers}: must be >= 1")
+            return run_campaign(a.campaign, a.out, a.workers, a.mode)
+        from .campaign_report import write_report
+        path = write_report(a.dir)
+        print(f"report: {path}")
+        return 0
+    except (CampaignError, ScenarioError) as e:
+        print(f"iesp-campaign: {e}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:     # output piped into e.g. head: the runs in flight were stopped
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

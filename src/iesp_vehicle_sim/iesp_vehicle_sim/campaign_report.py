@@ -1,0 +1,265 @@
+"""``iesp-campaign report DIR``: report.md with figures from a campaign's results table.
+
+The conclusions of the paper (sections 5-6) are checked one by one by :func:`conclusions`, a plain
+function of the result rows (dicts with the columns of ``campaign.COLUMNS``), so that it can be
+tested on synthetic rows. Only rows with status ``ok`` count. A claim with no matching runs in the
+campaign is ``n/a``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+from collections import defaultdict
+from pathlib import Path
+
+from .campaign import CampaignError, open_db, read_results, export_csv
+
+WHEEL_ORDER = ("FL", "FR", "RL", "RR")
+FRONT, REAR = ("FL", "FR"), ("RL", "RR")
+HEADLINE = {"trajectory": "bend100", "speed_kmh": 95.0, "burst_wheel": "RR", "mu_burst": 0.05}
+
+
+def _pairs(rows, pred, a="iesp", b="none"):
+    """(row with controller a, row with controller b) of the same parameters otherwise."""
+    key = lambda r: (r["trajectory"], r["speed_kmh"], r["burst_wheel"], r["mu_burst"], r["max_engine_torque"], r["seed"])
+    other = {key(r): r for r in rows if r["controller"] == b and pred(r)}
+    return [(r, other[key(r)]) for r in rows if r["controller"] == a and pred(r) and key(r) in other]
+
+
+def _check(claim, paper, ok, measured, n):
+    return {"claim": claim, "paper": paper, "verdict": "n/a" if n == 0 else ("PASS" if ok else "FAIL"),
+            "measured": measured if n else "no such runs in this campaign"}
+
+
+def conclusions(rows: list[dict]) -> list[dict]:
+    rows = [r for r in rows if r["status"] == "ok"]
+    out = []
+    front_iesp = [r for r in rows if r["burst_wheel"] in FRONT and r["controller"] == "iesp"]
+    front_none = [r for r in rows if r["burst_wheel"] in FRONT and r["controller"] == "none"]
+    spins = [r for r in front_iesp if r["spin"]]
+    out.append(_check("front burst: IESP avoids the spin", "no spin", not spins,
+                      f"{len(spins)}/{len(front_iesp)} front-burst runs spin with IESP "
+                      f"(without: {sum(1 for r in front_none if r['spin'])}/{len(front_none)})"
+                      + (f"; e.g. {spins[0]['name']}" if spins else ""), len(front_iesp)))
+    for only_big, label in ((False, "every matched pair"), (True, "pairs where the no-IESP error exceeds 1 m")):
+        pairs = _pairs(rows, lambda r: r["burst_wheel"] in FRONT)
+        if only_big:
+            pairs = [(a, b) for a, b in pairs if b["max_trajectory_error"] > 1.0]
+        ratios = sorted(a["max_trajectory_error"] / b["max_trajectory_error"] if b["max_trajectory_error"] > 0 else math.inf
+                        for a, b in pairs)
+        halved = sum(1 for x in ratios if x <= 0.5)
+        worst = max(pairs, key=lambda p: p[0]["max_trajectory_error"] / max(p[1]["max_trajectory_error"], 1e-12), default=None)
+        out.append(_check(f"front burst: IESP at least halves the max trajectory error ({label})", "halved",
+                          bool(ratios) and halved == len(ratios),
+                          f"halved in {halved}/{len(ratios)} pairs; ratio IESP/none median "
+                          f"{ratios[len(ratios) // 2]:.2f}, worst {ratios[-1]:.2f} "
+                          f"({worst[0]['name']}: {worst[0]['max_trajectory_error']:.2f} m vs "
+                          f"{worst[1]['max_trajectory_error']:.2f} m)" if ratios else "", len(ratios)))
+    rear = [r for r in rows if r["burst_wheel"] in REAR and r["controller"] == "iesp"]
+    rs = [r for r in rear if r["spin"]]
+    out.append(_check("rear burst: IESP avoids the spin", "no spin", not rs,
+                      f"{len(rs)}/{len(rear)} rear-burst runs spin with IESP"
+                      + (f"; e.g. {rs[0]['name']}" if rs else ""), len(rear)))
+    st = [r for r in rear if r["trajectory"] == "straight" and r["speed_kmh"] < 250.0]
+    over = sorted((r for r in st if r["max_trajectory_error"] > 1.0), key=lambda r: -r["max_trajectory_error"])
+    worst = max(st, key=lambda r: r["max_trajectory_error"], default=None)
+    out.append(_check("rear burst, straight road below 250 km/h: IESP keeps the trajectory error within 1 m",
+                      "<= 1 m", not over,
+                      f"{len(st) - len(over)}/{len(st)} runs within 1 m; worst {worst['max_trajectory_error']:.2f} m "
+                      f"({worst['name']})" if worst else "", len(st)))
+
+    def head(ctrl):
+        return [r for r in rows if r["controller"] == ctrl and all(r[k] == v for k, v in HEADLINE.items())]
+    hi, hn = head("iesp"), head("none")
+    if hi:
+        b = max(r["max_abs_beta_deg"] for r in hi)
+        e = max(r["max_trajectory_error"] for r in hi)
+        out.append(_check("headline case (100 m bend, 95 km/h, RR, mu 0.05), IESP: max |beta| < 2.5 deg", "< 2.5 deg",
+                          b < 2.5, f"{b:.2f} deg", 1))
+        out.append(_check("headline case, IESP: max trajectory error < 0.8 m", "0.8 m", e < 0.8, f"{e:.2f} m", 1))
+    else:
+        out.append(_check("headline case (100 m bend, 95 km/h, RR, mu 0.05), IESP", "beta < 2.5 deg, error 0.8 m",
+                          False, "", 0))
+    out.append(_check("headline case, without IESP: the car spins", "spins (beta to about 700 deg)",
+                      all(r["spin"] for r in hn),
+                      ", ".join(f"{'spins' if r['spin'] else 'no spin'} (max |beta| {r['max_abs_beta_deg']:.0f} deg)"
+                                for r in hn), len(hn)))
+    return out
+
+
+# ------------------------------------------------------------------------------------ figures
+
+def _grid(rows, metric, ctrl, traj, mus):
+    """Worst case (max over speeds, torques, seeds) of a metric per wheel (rows) x mu_burst (cols)."""
+    import numpy as np
+    g = np.full((len(WHEEL_ORDER), len(mus)), np.nan)
+    for r in rows:
+        if r["controller"] == ctrl and r["trajectory"] == traj and r["burst_wheel"] in WHEEL_ORDER:
+            i, j = WHEEL_ORDER.index(r["burst_wheel"]), mus.index(r["mu_burst"])
+            v = float(r[metric])
+            g[i, j] = v if math.isnan(g[i, j]) else max(g[i, j], v)
+    return g
+
+
+def _trajs(rows):
+    order = ("straight", "bend100", "bend50", "none")
+    return sorted({r["trajectory"] for r in rows}, key=lambda t: order.index(t) if t in order else 9)
+
+
+def heatmaps(rows, metric, label, path, log=False):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+    import numpy as np
+    ctrls = sorted({r["controller"] for r in rows}, key=lambda c: ("iesp", "linear", "none").index(c) if c in ("iesp", "linear", "none") else 9)
+    trajs = _trajs(rows)
+    mus = sorted({r["mu_burst"] for r in rows if r["mu_burst"] is not None}, reverse=True)
+    grids = {(c, t): _grid(rows, metric, c, t, mus) for c in ctrls for t in trajs}
+    vals = np.concatenate([g[np.isfinite(g)] for g in grids.values()] or [np.array([1.0])])
+    lo, hi = max(float(vals.min()), 1e-2), max(float(vals.max()), 1e-1)
+    norm = LogNorm(lo, hi) if log else None
+    fig, axes = plt.subplots(len(ctrls), len(trajs), figsize=(3.8 * len(trajs) + 1.2, 2.9 * len(ctrls) + 0.6),
+                             squeeze=False, layout="constrained")
+    for i, c in enumerate(ctrls):
+        for j, t in enumerate(trajs):
+            ax, g = axes[i][j], grids[(c, t)]
+            im = ax.imshow(np.clip(g, lo, None) if log else g, cmap="viridis", norm=norm,
+                           vmin=None if log else 0, vmax=None if log else hi, aspect="auto")
+            for (a, b), v in np.ndenumerate(g):
+                if np.isfinite(v):
+                    ax.text(b, a, f"{v:.0f}" if v >= 100 else f"{v:.3g}", ha="center", va="center", fontsize=7,
+                            color="white" if (norm(v) if log else v / hi) < 0.5 else "black")
+            ax.set_xticks(range(len(mus)), [f"{m:g}" for m in mus], fontsize=8)
+            ax.set_yticks(range(len(WHEEL_ORDER)), WHEEL_ORDER, fontsize=8)
+            ax.set_title(f"{t}, {c}", fontsize=9)
+            if i == len(ctrls) - 1:
+                ax.set_xlabel("mu_burst")
+    fig.colorbar(im, ax=axes, shrink=0.6, label=label)
+    fig.suptitle(f"{label}: worst case over speeds, per burst wheel and mu_burst")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def spin_bars(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ctrls = sorted({r["controller"] for r in rows})
+    trajs = _trajs(rows)
+    fig, axes = plt.subplots(1, len(trajs), figsize=(4 * len(trajs), 3.2), squeeze=False, sharey=True)
+    w = 0.8 / max(len(ctrls), 1)
+    for j, t in enumerate(trajs):
+        ax = axes[0][j]
+        for k, c in enumerate(ctrls):
+            rates = []
+            for wh in WHEEL_ORDER:
+                sel = [r for r in rows if r["trajectory"] == t and r["controller"] == c and r["burst_wheel"] == wh]
+                rates.append(100.0 * sum(1 for r in sel if r["spin"]) / len(sel) if sel else 0.0)
+            ax.bar([x + k * w for x in range(len(WHEEL_ORDER))], rates, w, label=c)
+        ax.set_xticks([x + w * (len(ctrls) - 1) / 2 for x in range(len(WHEEL_ORDER))], WHEEL_ORDER)
+        ax.set_title(t)
+        ax.set_ylim(0, 105)
+    axes[0][0].set_ylabel("runs that spin [%]")
+    axes[0][-1].legend(fontsize=8)
+    fig.suptitle("spin rate (|beta| > 90 deg) per burst wheel, over mu_burst and speeds")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def straight_rear_error(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for c in sorted({r["controller"] for r in rows}):
+        pts = defaultdict(float)
+        for r in rows:
+            if r["trajectory"] == "straight" and r["burst_wheel"] in REAR and r["controller"] == c:
+                pts[r["speed_kmh"]] = max(pts[r["speed_kmh"]], r["max_trajectory_error"])
+        if pts:
+            xs = sorted(pts)
+            ax.plot(xs, [pts[x] for x in xs], "o-", label=c)
+    ax.axhline(1.0, color="k", ls="--", lw=0.8, label="paper: 1 m")
+    ax.set_yscale("log")
+    ax.set_xlabel("speed [km/h]")
+    ax.set_ylabel("max trajectory error [m]")
+    ax.set_title("straight road, rear burst: worst case over wheel and mu_burst", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+# ------------------------------------------------------------------------------------ report
+
+def _table(header, lines):
+    esc = lambda x: str(x).replace("|", "\\|")
+    return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+                     + ["| " + " | ".join(esc(x) for x in line) + " |" for line in lines])
+
+
+def write_report(campaign_dir) -> Path:
+    d = Path(campaign_dir)
+    if not (d / "results.sqlite").is_file():
+        raise CampaignError(f"{d}: no results.sqlite here (not a campaign directory, or nothing has run yet)")
+    try:
+        db = open_db(d / "results.sqlite")
+        rows = read_results(db)
+        export_csv(db, d / "results.csv")
+        db.close()
+    except sqlite3.Error as e:
+        raise CampaignError(f"{d / 'results.sqlite'}: {e}") from None
+    meta = json.loads((d / "campaign.json").read_text()) if (d / "campaign.json").is_file() else {}
+    ok = [r for r in rows if r["status"] == "ok"]
+    if not ok:
+        raise CampaignError(f"{d}: no finished run in results.sqlite")
+    figs = [("max_beta.png", "max |beta| [deg]"), ("max_error.png", "max trajectory error [m]"),
+            ("spin_rate.png", "spin rate"), ("straight_rear_error.png", "rear burst on the straight")]
+    heatmaps(ok, "max_abs_beta_deg", "max |beta| [deg]", d / figs[0][0], log=True)
+    heatmaps(ok, "max_trajectory_error", "max trajectory error [m]", d / figs[1][0], log=True)
+    spin_bars(ok, d / figs[2][0])
+    straight_rear_error(ok, d / figs[3][0])
+    checks = conclusions(rows)
+    failed = [r for r in rows if r["status"] != "ok"]
+    total = meta.get("scenarios", len(rows))
+    walls = [r["wall_time"] for r in ok if r["wall_time"]]
+    codes = {r.get("code_sha") for r in ok}
+    L = [f"# Campaign report: {meta.get('name', d.name)}", "",
+         f"{meta.get('description', '')}".strip(), "",
+         f"Campaign file `{meta.get('source', '?')}`, base scenario `{meta.get('base', '?')}`, mode "
+         f"{meta.get('mode', '?')}. {len(ok)} of {total} scenarios finished, {len(failed)} failed or not finished"
+         + (f"; run wall time per scenario median {sorted(walls)[len(walls) // 2]:.1f} s, sum {sum(walls) / 60:.1f} min"
+            if walls else "") + ". Results: `results.sqlite` (table `results`), `results.csv`.", "",
+         *([f"**Warning: these results come from {len(codes)} versions of the code (column `code_sha`); "
+            f"rerun the campaign to bring them to one.**", ""] if len(codes) > 1 else []),
+         "## The paper's conclusions, checked", "",
+         _table(("claim", "paper", "measured here", "verdict"),
+                [(c["claim"], c["paper"], c["measured"], c["verdict"]) for c in checks]), ""]
+    diff = [c for c in checks if c["verdict"] == "FAIL"]
+    L += ["## Where this project differs from the paper", ""]
+    if diff:
+        L += [f"- **{c['claim']}**: the paper says {c['paper']}; this project measures {c['measured']}." for c in diff]
+    else:
+        L.append("Nowhere among the claims checked above" + (" (some could not be checked: n/a)." if any(
+            c["verdict"] == "n/a" for c in checks) else "."))
+    L += ["", "## Figures", ""] + [f"![{t}]({f})\n" for f, t in figs]
+    L += ["## Per controller", "",
+          _table(("controller", "runs", "spin", "median max abs(beta) [deg]", "median max error [m]", "worst max error [m]"),
+                 [_ctrl_line(ok, c) for c in sorted({r["controller"] for r in ok})]), ""]
+    if failed:
+        L += ["## Runs that did not finish", "",
+              _table(("scenario", "status", "exit code", "run dir"),
+                     [(r["name"], r["status"], r["exit_code"], r["run_dir"] or "") for r in failed]), ""]
+    path = d / "report.md"
+    path.write_text("\n".join(L))
+    return path
+
+
+def _ctrl_line(rows, c):
+    sel = [r for r in rows if r["controller"] == c]
+    med = lambda xs: sorted(xs)[len(xs) // 2]
+    return (c, len(sel), sum(1 for r in sel if r["spin"]), f"{med([r['max_abs_beta_deg'] for r in sel]):.2f}",
+            f"{med([r['max_trajectory_error'] for r in sel]):.2f}", f"{max(r['max_trajectory_error'] for r in sel):.2f}")

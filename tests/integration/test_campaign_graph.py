@@ -1,0 +1,90 @@
+"""A tiny campaign through the node graph: 2 workers at once, each run on its own leased domain;
+every graph summary equals the in-process summary of the same scenario file to the last bit (two
+runs whose topics crossed could not), the runs overlapped in time, and a campaign killed mid-way
+resumes without running a finished scenario again."""
+import math
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from conftest import HERE
+from iesp_vehicle_sim.inprocess import run_scenario
+from iesp_vehicle_sim.scenario import load_scenario
+
+ROOT = HERE.parents[1]
+BASE = ROOT / "campaigns" / "smoke_base.yaml"
+
+
+def tiny(tmp_path, vary):
+    p = tmp_path / "tiny.yaml"
+    p.write_text(yaml.safe_dump({"name": "tiny", "base": str(BASE), "timeout": 300, "vary": vary}))
+    return p
+
+
+def cli(*args):
+    return [sys.executable, "-m", "iesp_vehicle_sim.campaign", *map(str, args)]
+
+
+def results(out):
+    with sqlite3.connect(out / "results.sqlite") as db:
+        db.row_factory = sqlite3.Row
+        return [dict(r) for r in db.execute("SELECT * FROM results")], \
+            [dict(r) for r in db.execute("SELECT * FROM events ORDER BY time")]
+
+
+def test_two_concurrent_graph_runs_do_not_cross_talk(tmp_path):
+    out = tmp_path / "c"
+    # different controllers and bursts: crossed topics would change both runs' numbers
+    r = subprocess.run(cli("run", tiny(tmp_path, {"controller": ["iesp", "none"], "mu_burst": [0.05]}),
+                           "--workers", 2, "--out", out), capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    rows, events = results(out)
+    assert len(rows) == 2 and all(x["status"] == "ok" and x["mode"] == "graph" for x in rows)
+    starts = {e["name"]: e["time"] for e in events if e["event"] == "start"}
+    ends = {e["name"]: e["time"] for e in events if e["event"] == "end"}
+    assert max(starts.values()) < min(ends.values()), "the two runs did not overlap"
+    for x in rows:
+        sc = load_scenario(out / "scenarios" / f"{x['name']}.yaml")
+        ref = run_scenario(sc, record=False).summary.as_dict()
+        for k, v in ref.items():
+            got = x[k]
+            assert (got is None and math.isnan(v)) or got == v, f"{x['name']}: graph {k} = {got!r}, in-process {v!r}"
+        assert x["run_dir"].startswith(str(out / "runs")) and (Path(x["run_dir"]) / "summary.json").is_file()
+
+
+def test_graph_campaign_killed_mid_way_resumes(tmp_path):
+    out = tmp_path / "c"
+    camp = tiny(tmp_path, {"controller": ["iesp", "none"], "mu_burst": [0.05, 0.4]})   # 4 runs
+    p = subprocess.Popen(cli("run", camp, "--workers", 2, "--out", out), stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + 600
+    n = 0
+    while n < 1:
+        assert p.poll() is None and time.monotonic() < deadline, p.stdout.read() if p.poll() is not None else "slow"
+        time.sleep(0.2)
+        if (out / "results.sqlite").exists():
+            with sqlite3.connect(out / "results.sqlite") as db:
+                n = db.execute("SELECT count(*) FROM results").fetchone()[0]
+    p.send_signal(signal.SIGTERM)
+    text = p.communicate(timeout=120)[0]
+    assert p.returncode == 130, text
+    rows, _ = results(out)
+    first = {x["name"] for x in rows if x["status"] == "ok"}
+    assert 1 <= len(first) < 4, text
+    r = subprocess.run(cli("run", camp, "--workers", 2, "--out", out), capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert f"{len(first)} already done, {4 - len(first)} to run" in r.stdout
+    rows, events = results(out)
+    assert len(rows) == 4 and all(x["status"] == "ok" for x in rows)
+    second = events[-1]["session"]
+    assert not {e["name"] for e in events if e["session"] == second} & first    # nothing run twice
+    ends = [e["name"] for e in events if e["event"] == "end"]
+    assert sorted(ends) == sorted(set(ends))                                     # each finished once
+    # no node left running from the killed campaign
+    left = subprocess.run(["pgrep", "-f", str(out / "runs")], capture_output=True, text=True).stdout.split()
+    assert not left, left

@@ -1,0 +1,299 @@
+"""Campaigns: expansion, validation errors, the SQLite resume logic, the report's conclusions table
+(on synthetic results) and an in-process campaign killed mid-way and resumed."""
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from iesp_vehicle_sim.campaign import (CampaignError, Item, finished, load_campaign, main, open_db, read_results,
+                                       record, write_scenarios)
+from iesp_vehicle_sim.campaign_report import conclusions, write_report
+from iesp_vehicle_sim.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+CAMPAIGNS = ROOT / "campaigns"
+
+
+def campaign(tmp_path, vary, base=str(CAMPAIGNS / "smoke_base.yaml"), **top):
+    p = tmp_path / "c.yaml"
+    p.write_text(yaml.safe_dump({"name": "t", "base": base, "vary": vary, **top}))
+    return p
+
+
+# ------------------------------------------------------------------ expansion
+
+def test_paper_campaign_expands_into_the_section_5_matrix():
+    meta, items = load_campaign(CAMPAIGNS / "paper.yaml")
+    assert meta["name"] == "paper" and len(items) == 4 * 5 * (5 + 3 + 3) * 3
+    assert len({it.name for it in items}) == len(items)
+    speeds = {(it.params["trajectory"], it.params["speed_kmh"]) for it in items}
+    assert ("straight", 250.0) in speeds and ("bend100", 95.0) in speeds and ("bend50", 65.0) in speeds
+    assert ("bend100", 250.0) not in speeds
+    # lateral acceleration asked by every bend speed below the car's limit (about 0.8 g)
+    for traj, v in speeds:
+        if traj != "straight":
+            r = 100.0 if traj == "bend100" else 50.0
+            assert (v / 3.6) ** 2 / r < 0.72 * 9.81, (traj, v)
+    head = next(it for it in items if it.name == "bend100_95kmh_rr_mu0.05_iesp")
+    assert head.data["burst"] == {"wheel": "RR", "time": 6.0, "deflation_duration": 3.0,
+                                  "mu_long_burst": 0.05, "mu_trasv_burst": 0.05}
+    assert head.data["initial_speed"] == pytest.approx(26.3889)
+    # the stop aside: 3 m in 4 s of travel, at least 100 m: peak lateral acceleration 8 d / L^2 v^2 <= 0.16 g
+    for it in items:
+        if it.params["trajectory"] == "straight":
+            shift = it.data["trajectory"]["segments"][1]
+            v = it.data["initial_speed"]
+            assert shift["kind"] == "lateral_shift" and shift["length"] >= 100.0
+            assert 8 * 3.0 / shift["length"] ** 2 * v ** 2 < 0.16 * 9.81, it.name
+
+
+def test_written_scenarios_run_alone_and_equal_the_expansion(tmp_path):
+    _, items = load_campaign(CAMPAIGNS / "smoke.yaml")
+    assert [it.name for it in items] == ["smoke_95kmh_rr_mu0.05_iesp", "smoke_95kmh_rr_mu0.05_none",
+                                         "smoke_95kmh_rr_mu0.4_iesp", "smoke_95kmh_rr_mu0.4_none"]
+    write_scenarios(items, tmp_path)
+    for it in items:
+        sc = load_scenario(it.path)        # reproducible alone: a valid scenario file in the campaign dir
+        assert sc.name == it.name and sc.controller == it.params["controller"]
+        assert sc.burst.mu_long_burst == sc.burst.mu_trasv_burst == it.params["mu_burst"]
+        assert sc.duration == 4.0 and sc.trajectory_spec["segments"][1]["curvature_start"] == -0.01  # base path kept
+        assert len(it.sha) == 64
+
+
+def test_speeds_per_trajectory_torque_seed_and_no_burst(tmp_path):
+    _, items = load_campaign(campaign(tmp_path, {
+        "trajectory": ["straight", "bend50"], "speed_kmh": {"straight": [100, 250], "bend50": [40]},
+        "burst_wheel": ["FL", "none"], "mu_burst": [0.2, 0.8], "max_engine_torque": [None, 200], "seed": [0, 3]}))
+    # straight 2 speeds + bend50 1 speed; wheels: FL x 2 mu + none (once); 2 torques; 2 seeds
+    assert len(items) == 3 * (2 + 1) * 2 * 2
+    byname = {it.name: it for it in items}
+    it = byname["straight_250kmh_noburst_iesp_T200_s3"]
+    assert it.data["burst"] is None and it.data["car"]["max_engine_torque"] == 200.0 and it.data["seed"] == 3
+    assert it.data["end"] == {"duration": 20.0, "stop_below_speed": 0.5}
+    assert it.data["trajectory"]["segments"][1]["kind"] == "lateral_shift"
+    assert "max_engine_torque" not in byname["bend50_40kmh_fl_mu0.2_iesp"].data["car"]
+    assert byname["bend50_40kmh_fl_mu0.2_iesp"].data["burst"]["time"] == 6.0
+
+
+# ------------------------------------------------------------------ validation
+
+@pytest.mark.parametrize("vary, field, value", [
+    ({"burst_wheel": ["FL", "XX"]}, "vary.burst_wheel[1]", "'XX'"),
+    ({"mu_burst": [0.5, 2.0]}, "vary.mu_burst[1]", "2.0"),
+    ({"mu_burst": []}, "vary.mu_burst", "[]"),
+    ({"mu_burst": [0.2, 0.2]}, "vary.mu_burst", "[0.2, 0.2]"),
+    ({"trajectory": ["bend75"]}, "vary.trajectory[0]", "'bend75'"),
+    ({"trajectory": ["straight", "bend50"], "speed_kmh": {"straight": [90]}}, "vary.speed_kmh.bend50", "None"),
+    ({"speed_kmh": {"bend100": [90]}}, "vary.speed_kmh.bend100", "[90]"),
+    ({"speed_kmh": ["fast"]}, "vary.speed_kmh[0]", "'fast'"),
+    ({"controller": ["iesp", 3]}, "vary.controller[1]", "3"),
+    ({"seed": [-1]}, "vary.seed[0]", "-1"),
+    ({"speeds": [90]}, "vary.speeds", "[90]"),
+])
+def test_invalid_campaign_names_file_field_and_value(tmp_path, vary, field, value):
+    p = campaign(tmp_path, vary)
+    with pytest.raises(CampaignError) as e:
+        load_campaign(p)
+    assert str(e.value).startswith(f"{p}: field '{field}' = {value}"), str(e.value)
+
+
+def test_an_invalid_expanded_scenario_names_the_campaign_the_scenario_and_the_field(tmp_path):
+    # the campaign's own check lets 'pkg/ exe' through; the scenario validator refuses it
+    p = campaign(tmp_path, {"controller": ["iesp", "my_pkg/ my_exe"]})
+    with pytest.raises(CampaignError) as e:
+        load_campaign(p)
+    assert str(e.value).startswith(f"{p}: scenario smoke_95kmh_rr_mu0.05_my_pkg- my_exe (trajectory=none, ")
+    assert "field 'controller' = 'my_pkg/ my_exe'" in str(e.value)
+    p = campaign(tmp_path, {"mu_burst": [0.3]}, base="missing.yaml")
+    with pytest.raises(CampaignError, match=r"c.yaml: field 'base' = 'missing.yaml': cannot read"):
+        load_campaign(p)
+    base = yaml.safe_load((CAMPAIGNS / "smoke_base.yaml").read_text())
+    base["initial_speed"] = 500.0
+    (tmp_path / "b.yaml").write_text(yaml.safe_dump(base))
+    with pytest.raises(CampaignError, match=r"field 'base' = 'b.yaml': invalid base scenario: .*b.yaml: "
+                                            r"field 'initial_speed' = 500.0"):
+        load_campaign(campaign(tmp_path, {}, base="b.yaml"))
+
+
+def test_the_cli_refuses_bad_input_without_a_traceback(tmp_path, capsys):
+    p = campaign(tmp_path, {"burst_wheel": ["LF"]})
+    assert main(["run", str(p), "--mode", "inprocess", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"iesp-campaign: {p}: field 'vary.burst_wheel[0]' = 'LF'") and "Traceback" not in err
+    assert not (tmp_path / "out").exists()          # nothing written before the campaign is valid
+    assert main(["run", str(tmp_path / "nope.yaml")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+    assert main(["report", str(tmp_path)]) == 2
+    assert "no results.sqlite" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ resume logic
+
+def row(name, sha, status="ok", mode="inprocess", **kw):
+    base = {"name": name, "trajectory": "none", "speed_kmh": 95.0, "burst_wheel": "RR", "mu_burst": 0.05,
+            "max_engine_torque": None, "controller": "iesp", "seed": 0, "status": status, "exit_code": 0,
+            "mode": mode, "scenario_sha": sha, "session": "s1", "max_abs_beta_deg": 1.0, "spin": 0,
+            "max_trajectory_error": 0.1}
+    return {**base, **kw}
+
+
+def test_finished_means_ok_with_the_same_file_and_mode(tmp_path):
+    db = open_db(tmp_path / "r.sqlite")
+    items = [Item(f"s{i}", {}, {}, sha=f"h{i}") for i in range(5)]
+    record(db, row("s0", "h0"))
+    record(db, row("s1", "h1", status="failed", exit_code=1))     # failed: run again
+    record(db, row("s2", "OLD"))                                   # the scenario file changed: run again
+    record(db, row("s3", "h3", mode="graph"))                      # another mode: run again
+    assert finished(db, items, "inprocess") == {"s0"}
+    assert finished(db, items, "graph") == {"s3"}
+    assert finished(db, items, "inprocess", code="another code version") == set()   # code changed: rerun all
+    record(db, row("s1", "h1"))                                    # a rerun replaces the row
+    assert finished(db, items, "inprocess") == {"s0", "s1"}
+    assert len(read_results(db)) == 4
+    db.close()
+    db = open_db(tmp_path / "r.sqlite")                            # persisted, reopened
+    assert finished(db, items, "inprocess") == {"s0", "s1"}
+
+
+# ------------------------------------------------------------------ conclusions table
+
+def synthetic(**over):
+    """Result rows for which every claim of the paper holds; ``over`` = {name: changes}."""
+    rows = []
+    for wheel in ("FL", "FR", "RL", "RR"):
+        for traj, v in (("straight", 160.0), ("straight", 250.0), ("bend100", 95.0)):
+            for ctrl in ("iesp", "none"):
+                spin = ctrl == "none" and (wheel in ("RL", "RR") or traj == "bend100")
+                err = {"iesp": 0.5, "none": 5.0}[ctrl]
+                name = f"{traj}_{v:g}_{wheel}_{ctrl}"
+                r = row(name, "h", trajectory=traj, speed_kmh=v, burst_wheel=wheel, controller=ctrl, spin=int(spin),
+                        max_abs_beta_deg=200.0 if spin else 2.0, max_trajectory_error=err)
+                r.update(over.get(name, {}))
+                rows.append(r)
+    return rows
+
+
+def verdicts(rows):
+    return {c["claim"].split(":")[0] + ":" + c["claim"].split(":")[1][:30]: c["verdict"] for c in conclusions(rows)}
+
+
+def test_conclusions_all_pass_on_results_that_match_the_paper():
+    checks = conclusions(synthetic())
+    assert [c["verdict"] for c in checks] == ["PASS"] * len(checks), checks
+    assert len(checks) == 8
+
+
+@pytest.mark.parametrize("name, change, claim", [
+    ("bend100_95_FL_iesp", {"spin": 1}, "front burst: IESP avoids the spin"),
+    ("straight_160_FR_iesp", {"max_trajectory_error": 2.6}, "front burst: IESP at least halves"),   # both rows
+    ("straight_160_FR_none", {"max_trajectory_error": 0.9}, "front burst: IESP at least halves the max trajectory error (every"),
+    ("straight_160_RL_iesp", {"spin": 1}, "rear burst: IESP avoids the spin"),
+    ("straight_160_RR_iesp", {"max_trajectory_error": 1.2}, "rear burst, straight road below 250"),
+    ("bend100_95_RR_iesp", {"max_abs_beta_deg": 5.2}, "headline case (100 m bend, 95 km/h, RR, mu 0.05), IESP: max |beta|"),
+    ("bend100_95_RR_iesp", {"max_trajectory_error": 0.8}, "headline case, IESP: max trajectory error"),
+    ("bend100_95_RR_none", {"spin": 0}, "headline case, without IESP"),
+])
+def test_each_claim_fails_alone_on_the_result_that_breaks_it(name, change, claim):
+    checks = conclusions(synthetic(**{name: change}))
+    failed = [c["claim"] for c in checks if c["verdict"] == "FAIL"]
+    assert failed and all(f.startswith(claim) for f in failed), failed
+    assert len(failed) == 1 or claim == "front burst: IESP at least halves"
+
+
+def test_conclusions_ignore_250kmh_on_the_straight_failed_runs_and_say_na():
+    rows = synthetic(**{"straight_250_RR_iesp": {"max_trajectory_error": 9.0},
+                        "straight_160_RL_iesp": {"status": "failed", "max_trajectory_error": 9.0}})
+    assert all(c["verdict"] == "PASS" for c in conclusions(rows))
+    rear_straight = next(c for c in conclusions(rows) if c["claim"].startswith("rear burst, straight"))
+    assert rear_straight["measured"].startswith("1/1 runs within 1 m")     # RR 160 only: RL 160 failed, 250 excluded
+    only_rear = [r for r in synthetic() if r["burst_wheel"] in ("RL", "RR") and r["trajectory"] == "straight"]
+    v = {c["claim"]: c["verdict"] for c in conclusions(only_rear)}
+    assert v["front burst: IESP avoids the spin"] == "n/a"
+    assert v["rear burst: IESP avoids the spin"] == "PASS"
+
+
+def test_report_is_written_with_figures_and_says_where_it_differs(tmp_path):
+    db = open_db(tmp_path / "results.sqlite")
+    for r in synthetic(bend100_95_RR_iesp={"max_abs_beta_deg": 5.2}):
+        record(db, r)
+    db.close()
+    path = write_report(tmp_path)
+    text = path.read_text()
+    assert "| headline case (100 m bend, 95 km/h, RR, mu 0.05), IESP: max abs" not in text  # '|' escaped
+    assert "5.20 deg | FAIL |" in text
+    assert "## Where this project differs from the paper" in text and "this project measures 5.20 deg" in text
+    for png in ("max_beta.png", "max_error.png", "spin_rate.png", "straight_rear_error.png"):
+        assert (tmp_path / png).stat().st_size > 1000 and f"]({png})" in text
+    assert (tmp_path / "results.csv").read_text().count("\n") == 1 + 24
+
+
+# ------------------------------------------------------------------ in-process campaign: kill and resume
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_inprocess_campaign_killed_mid_way_resumes_without_running_anything_twice(tmp_path, sig):
+    out = tmp_path / "c"
+    cmd = [sys.executable, "-m", "iesp_vehicle_sim.campaign", "run", str(CAMPAIGNS / "smoke.yaml"),
+           "--mode", "inprocess", "--workers", "1", "--out", str(out)]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src" / p) for p in os.listdir(ROOT / "src")]
+                                                        + [os.environ.get("PYTHONPATH", "")])}
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    deadline = time.monotonic() + 120
+    n = 0
+    while n < 1:                       # kill once the first result is in
+        assert p.poll() is None and time.monotonic() < deadline, p.stdout.read() if p.poll() is not None else "slow"
+        time.sleep(0.1)
+        if (out / "results.sqlite").exists():
+            with sqlite3.connect(out / "results.sqlite") as db:
+                n = db.execute("SELECT count(*) FROM results").fetchone()[0]
+    p.send_signal(sig)
+    text = p.communicate(timeout=60)[0]
+    if sig == signal.SIGTERM:
+        assert p.returncode == 130 and "rerun the same command to resume" in text, text
+    with sqlite3.connect(out / "results.sqlite") as db:
+        first = {r[0] for r in db.execute("SELECT name FROM results WHERE status = 'ok'")}
+    assert 1 <= len(first) < 4
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert f"{len(first)} already done, {4 - len(first)} to run" in r.stdout
+    with sqlite3.connect(out / "results.sqlite") as db:
+        rows = db.execute("SELECT name, session FROM results WHERE status = 'ok'").fetchall()
+        ends = db.execute("SELECT name, count(*) FROM events WHERE event = 'end' GROUP BY name").fetchall()
+        sessions = [s for (s,) in db.execute("SELECT DISTINCT session FROM events ORDER BY time")]
+        second_starts = {n for (n,) in db.execute("SELECT name FROM events WHERE event = 'start' AND session = ?",
+                                                   (sessions[-1],))}
+    assert len(rows) == 4 and all(c == 1 for _, c in ends), ends       # each scenario finished exactly once
+    assert f"4 already done, 0 to run" in subprocess.run(cmd, capture_output=True, text=True, env=env).stdout
+    assert not (second_starts & first)                                  # nothing finished was run again
+    assert (out / "results.csv").read_text().count("\n") == 5
+
+
+def test_a_second_campaign_in_the_same_directory_is_refused(tmp_path, capsys):
+    import fcntl
+    out = tmp_path / "c"
+    out.mkdir()
+    with (out / ".lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert main(["run", str(CAMPAIGNS / "smoke.yaml"), "--mode", "inprocess", "--out", str(out)]) == 2
+    assert "another iesp-campaign is running in this directory" in capsys.readouterr().err
+
+
+def test_the_code_fingerprint_is_stable_and_sees_a_source_change(tmp_path, monkeypatch):
+    from iesp_vehicle_sim import campaign as c
+    a = c.code_fingerprint()
+    assert a == c.code_fingerprint() and len(a) == 64
+    # a copy of iesp_abs with one byte changed is another code version
+    import shutil, importlib
+    pkg = Path(importlib.import_module("iesp_abs").__file__).resolve().parent
+    shutil.copytree(pkg.parent, tmp_path / "abs", ignore=shutil.ignore_patterns("__pycache__"))
+    f = tmp_path / "abs" / "iesp_abs" / "abs.py"
+    f.write_text(f.read_text() + "\n# changed\n")
+    monkeypatch.syspath_prepend(str(tmp_path / "abs"))
+    for m in [m for m in sys.modules if m.startswith("iesp_abs")]:
+        monkeypatch.delitem(sys.modules, m)
+    assert c.code_fingerprint() != a
