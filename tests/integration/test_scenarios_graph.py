@@ -76,3 +76,10 @@ def test_an_invalid_scenario_is_refused_before_any_node_starts(tmp_path):
     assert r.returncode == 2, r.stdout + r.stderr
     assert f"{bad}: field 'burst.wheel' = 'RX'" in r.stderr, r.stderr
     assert not (tmp_path / "runs").exists()
+
+
+def test_straight_burst_with_stop_aside(tmp_path_factory):
+    """The straight-road burst: brake and pull over 3 m to the right; the car stops on the shoulder."""
+    s = graph_run(tmp_path_factory, "straight_rr_burst_stop_aside.yaml")
+    assert not s["spin"], s
+    assert s["final_speed"] < 1.0 and s["max_trajectory_error"] < 1.0, s
