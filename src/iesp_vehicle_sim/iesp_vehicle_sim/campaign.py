@@ -18,7 +18,7 @@ A campaign file (see ``campaigns/README.md``)::
       controller: [iesp, linear, none]
       seed: [0]
 
-Trajectories (as ``scenarios/generate_matrix.py``, t = 0 at the start of the path):
+Trajectories (t = 0 at the start of the path; ``scenarios/generate_matrix.py`` writes this expansion as files):
 ``straight``: burst at 3 s, brake pedal 0.25 from 4 s to 5 s on, and a 3 m pull-over to the right
 (4 clothoids over 4 s of travel, at least 100 m, from where the car is at about 4.2 s: 0.15 g at
 most), end at 20 s or below 0.5 m/s;
@@ -57,6 +57,8 @@ from multiprocessing import get_context
 from pathlib import Path
 
 import yaml
+
+from iesp_common.config import read_yaml
 
 from .scenario import BUILTIN_CONTROLLERS, WHEELS, ScenarioError, parse_scenario
 
@@ -137,7 +139,7 @@ def _seed(src):
 
 #: s of travel over which the straight preset pulls over 3 m: the 4 clothoids' peak curvature is
 #: 8 d / L^2, so the peak lateral acceleration is 8 d / T^2 = 1.5 m/s^2 (0.15 g) at every speed
-#: (a fixed 100 m, as scenarios/generate_matrix.py, would ask 0.76 g at 200 km/h and 1.18 g at 250)
+#: (a fixed 100 m would ask 0.76 g at 200 km/h and 1.18 g at 250)
 STOP_ASIDE_TIME = 4.0
 
 
@@ -173,14 +175,7 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
     """Read and validate a campaign file; (campaign mapping, expanded scenarios, each validated)."""
     path = Path(path)
     src = str(path)
-    try:
-        top = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise CampaignError(f"{src}: cannot read: {e.strerror}") from None
-    except yaml.YAMLError as e:
-        raise CampaignError(f"{src}: not valid YAML: {e}") from None
-    if not isinstance(top, dict):
-        _fail(src, "<top>", top, "must be a mapping")
+    top = read_yaml(path, CampaignError)
     for k in top:
         if k not in ("name", "description", "base", "timeout", "vary"):
             _fail(src, k, top[k], "unknown key (allowed: base, description, name, timeout, vary)")
