@@ -141,14 +141,22 @@ class LockstepEcu(Node):
             self._hold_timer = None
 
 
-def spin_node(factory, args=None, name="node") -> int:
-    """main() of a node: construct (a bad parameter exits 2 with the reason), spin, shut down cleanly."""
-    rclpy.init(args=args)
+def construct(factory, name):
+    """The node ``factory()`` builds, or None after printing why it refuses to start (a bad
+    parameter or file: ValueError) and shutting rclpy down; the caller then exits with code 2."""
     try:
-        node = factory()
+        return factory()
     except ValueError as e:
         print(f"{name}: refusing to start: {e}", file=sys.stderr)
         rclpy.try_shutdown()
+        return None
+
+
+def spin_node(factory, args=None, name="node") -> int:
+    """main() of a node: construct (a bad parameter exits 2 with the reason), spin, shut down cleanly."""
+    rclpy.init(args=args)
+    node = construct(factory, name)
+    if node is None:
         return 2
     code = 0
     try:

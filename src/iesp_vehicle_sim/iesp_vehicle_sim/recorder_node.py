@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import importlib
 import signal
-import sys
 import time
 from functools import partial
 
@@ -31,7 +30,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, construct, describe
 
 from .bag import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED_TOPICS, BagError, BagWriter
 
@@ -105,11 +104,8 @@ class Recorder(Node):
 def main(args=None):
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
-    try:
-        node = Recorder()
-    except ValueError as e:
-        print(f"recorder: refusing to start: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
+    node = construct(Recorder, "recorder")
+    if node is None:
         return 2
 
     def on_signal(signum, _frame):

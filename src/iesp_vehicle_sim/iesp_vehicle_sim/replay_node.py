@@ -21,14 +21,13 @@ graph (``exit_when_done``); 1 if an answer timed out.
 """
 from __future__ import annotations
 
-import sys
 import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, parse_counts
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, construct, describe, parse_counts
 
 from .bag import LATCHED_TOPICS, BagError, open_bag, stamp_ns
 from .recorder_node import message_class
@@ -132,11 +131,8 @@ class Replay(Node):
 
 def main(args=None):
     rclpy.init(args=args)
-    try:
-        node = Replay()
-    except ValueError as e:
-        print(f"replay: refusing to start: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
+    node = construct(Replay, "replay")
+    if node is None:
         return 2
     executor = SingleThreadedExecutor()
     executor.add_node(node)
