@@ -165,6 +165,12 @@ def spin_node(factory, args=None, name="node") -> int:
         code = int(e.code or 0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # SIGINT shuts the context down from rclpy's signal handler; a message take in progress at
+        # that moment raises a RuntimeError from the C layer instead of ExternalShutdownException
+        # (seen in CI, about once in a hundred stops): a clean stop, not a failure
+        if node.context.ok():
+            raise
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
