@@ -52,6 +52,9 @@ def node_parameters(sc: Scenario, summary_file: Path) -> dict:
             "initial_x": tr["x0"], "initial_y": tr["y0"], "initial_yaw": tr["psi0"],
             "max_engine_torque": -1.0 if sc.max_engine_torque is None else float(sc.max_engine_torque),
             "wait_for_burst": sc.burst is not None, "noise_seed": sc.seed,
+            # a scenario run is a measurement: a period must not fall back to the fail-safe because
+            # a loaded machine was slow (a node that dies ends the run anyway: the graph stops)
+            "command_timeout": 30.0,
             # the lockstep start: every reader of the plant's topics must be matched first
             # (+1 everywhere: the recorder)
             "expected_subscribers": ["/vehicle/imu=3", "/vehicle/wheel_speeds=3", "/vehicle/steering=3",
