@@ -41,6 +41,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from iesp_common.wheels import WHEEL_NAMES
+
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 DEFAULT_CHUNK_SIZE = 128 * 1024
 DEFAULT_FLUSH_PERIOD = 1.0
@@ -625,7 +627,7 @@ def analyse(bag: Bag, label: str | None = None) -> Run:
         series[key + "_t"], series[key] = np.array(ts), np.array(vs)
     burst = bag.first("/scenario/burst")
     burst_t = None if burst is None else stamp_ns_msg(burst.start_time) / 1e9
-    wheel = None if burst is None else ("FL", "FR", "RL", "RR")[burst.wheel] if burst.wheel < 4 else str(burst.wheel)
+    wheel = None if burst is None else WHEEL_NAMES[burst.wheel] if burst.wheel < 4 else str(burst.wheel)
     if label is None:
         label = f"{sc.name} ({sc.controller})" if sc is not None else Path(bag.path).name
     return Run(bag, label, metrics.summary(), series, burst_t, wheel, traj, sc)
@@ -674,6 +676,16 @@ def plot(runs: list, out_dir, prefix: str = "") -> list:
                     a.axvline(r.burst_time, color="r", ls=":", lw=1)
                 axes[0].text(r.burst_time, axes[0].get_ylim()[1], f" {r.burst_wheel} burst", color="r", va="top")
 
+    def finish(fig, ax, ylabels, name, **legend):
+        """Labels, grid, legend and the burst mark of a two-row time-series figure, then save it."""
+        for a, label in zip(ax, ylabels):
+            a.set_ylabel(label)
+            a.grid(True, alpha=0.3)
+            a.legend(loc="best", **{"fontsize": 8, **legend})
+        ax[-1].set_xlabel("t (s)")
+        mark_burst(ax)
+        save(fig, name)
+
     def save(fig, name):
         fig.suptitle(title)
         fig.tight_layout()
@@ -690,28 +702,14 @@ def plot(runs: list, out_dir, prefix: str = "") -> list:
     if len(runs) == 1:
         s = runs[0].series
         ax[1].plot(s["t"], np.degrees(s["yaw_rate"] - s["yaw_rate_error"]), "k--", lw=1, label="path V kappa")
-    ax[0].set_ylabel("beta (deg, unwrapped)")
-    ax[1].set_ylabel("psi_dot (deg/s)")
-    ax[1].set_xlabel("t (s)")
-    for a in ax:
-        a.grid(True, alpha=0.3)
-        a.legend(loc="best", fontsize=8)
-    mark_burst(ax)
-    save(fig, "beta_yaw_rate")
+    finish(fig, ax, ("beta (deg, unwrapped)", "psi_dot (deg/s)"), "beta_yaw_rate")
 
     fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
     for r in runs:
         s = r.series
         ax[0].plot(s["t"], s["medium_error"], label=f"{r.label}: mean {r.summary.mean_trajectory_error:.2f} m")
         ax[1].plot(s["t"], s["trajectory_error"], label=f"{r.label}: max |e| {r.summary.max_trajectory_error:.2f} m")
-    ax[0].set_ylabel("medium trajectory error (m)")
-    ax[1].set_ylabel("instantaneous error (m, + left)")
-    ax[1].set_xlabel("t (s)")
-    for a in ax:
-        a.grid(True, alpha=0.3)
-        a.legend(loc="best", fontsize=8)
-    mark_burst(ax)
-    save(fig, "trajectory_error")
+    finish(fig, ax, ("medium trajectory error (m)", "instantaneous error (m, + left)"), "trajectory_error")
 
     fig, a = plt.subplots(1, 1, figsize=(8, 8))
     traj = runs[0].trajectory
@@ -735,37 +733,26 @@ def plot(runs: list, out_dir, prefix: str = "") -> list:
     save(fig, "path")
 
     fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-    names = ("FL", "FR", "RL", "RR")
     styles = ("-", "--", ":", "-.")
     for j, r in enumerate(runs):
         s = r.series
         bt = s["brake_torque"].reshape(-1, 4) if s["brake_torque"].size else np.zeros((0, 4))
         for w in range(4):
-            ax[0].plot(s["t"], bt[:, w], ls=styles[j % 4], color=f"C{w}", label=f"{names[w]}" + (f" {r.label}" if len(runs) > 1 else ""))
+            ax[0].plot(s["t"], bt[:, w], ls=styles[j % 4], color=f"C{w}", label=f"{WHEEL_NAMES[w]}" + (f" {r.label}" if len(runs) > 1 else ""))
         ax[1].plot(s["torque_cut_t"], s["torque_cut"], ls=styles[j % 4], label=r.label)
-    ax[0].set_ylabel("brake torque (N m, actual)")
-    ax[1].set_ylabel("engine torque cut (%)")
-    ax[1].set_xlabel("t (s)")
-    for a in ax:
-        a.grid(True, alpha=0.3)
-        a.legend(loc="best", fontsize=7, ncol=2)
-    mark_burst(ax)
-    save(fig, "brakes")
+    finish(fig, ax, ("brake torque (N m, actual)", "engine torque cut (%)"), "brakes", fontsize=7, ncol=2)
     return files
 
 
 # ---------------------------------------------------------------------------------- export
 
 def _field_names(obj, prefix=""):
-    import numpy as np
     out = []
     for name in getattr(obj, "__dataclass_fields__", {}):
         v = getattr(obj, name)
         p = f"{prefix}{name}"
         if hasattr(v, "__dataclass_fields__"):
             out.extend(_field_names(v, p + "."))
-        elif isinstance(v, (list, tuple, np.ndarray)):
-            out.append(p)
         else:
             out.append(p)
     return out

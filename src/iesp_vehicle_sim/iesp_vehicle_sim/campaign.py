@@ -60,7 +60,9 @@ import yaml
 
 from iesp_common.config import read_yaml
 
-from .scenario import BUILTIN_CONTROLLERS, WHEELS, ScenarioError, parse_scenario
+from iesp_common.wheels import WHEEL_NAMES
+
+from .scenario import BUILTIN_CONTROLLERS, ScenarioError, parse_scenario
 
 TRAJECTORIES = ("none", "straight", "bend100", "bend50")
 VARY_KEYS = ("burst_wheel", "mu_burst", "trajectory", "speed_kmh", "max_engine_torque", "controller", "seed")
@@ -209,7 +211,7 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
 
     b = base.get("burst") or {}
     lists = {
-        "burst_wheel": _values(src, "burst_wheel", vary["burst_wheel"], _choice(src, WHEELS + ("none",)))
+        "burst_wheel": _values(src, "burst_wheel", vary["burst_wheel"], _choice(src, WHEEL_NAMES + ("none",)))
         if "burst_wheel" in vary else [b.get("wheel", "none")],
         "mu_burst": _values(src, "mu_burst", vary["mu_burst"], _number(src, 0.0, 1.2, lo_open=True))
         if "mu_burst" in vary else [b.get("mu_long_burst")],

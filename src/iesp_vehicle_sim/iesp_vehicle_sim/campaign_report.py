@@ -13,9 +13,10 @@ import sqlite3
 from collections import defaultdict
 from pathlib import Path
 
+from iesp_common.wheels import WHEEL_NAMES
+
 from .campaign import CampaignError, open_db, read_results, export_csv
 
-WHEEL_ORDER = ("FL", "FR", "RL", "RR")
 FRONT, REAR = ("FL", "FR"), ("RL", "RR")
 HEADLINE = {"trajectory": "bend100", "speed_kmh": 95.0, "burst_wheel": "RR", "mu_burst": 0.05}
 
@@ -93,10 +94,10 @@ def conclusions(rows: list[dict]) -> list[dict]:
 def _grid(rows, metric, ctrl, traj, mus):
     """Worst case (max over speeds, torques, seeds) of a metric per wheel (rows) x mu_burst (cols)."""
     import numpy as np
-    g = np.full((len(WHEEL_ORDER), len(mus)), np.nan)
+    g = np.full((len(WHEEL_NAMES), len(mus)), np.nan)
     for r in rows:
-        if r["controller"] == ctrl and r["trajectory"] == traj and r["burst_wheel"] in WHEEL_ORDER:
-            i, j = WHEEL_ORDER.index(r["burst_wheel"]), mus.index(r["mu_burst"])
+        if r["controller"] == ctrl and r["trajectory"] == traj and r["burst_wheel"] in WHEEL_NAMES:
+            i, j = WHEEL_NAMES.index(r["burst_wheel"]), mus.index(r["mu_burst"])
             v = float(r[metric])
             g[i, j] = v if math.isnan(g[i, j]) else max(g[i, j], v)
     return g
@@ -132,7 +133,7 @@ def heatmaps(rows, metric, label, path, log=False):
                     ax.text(b, a, f"{v:.0f}" if v >= 100 else f"{v:.3g}", ha="center", va="center", fontsize=7,
                             color="white" if (norm(v) if log else v / hi) < 0.5 else "black")
             ax.set_xticks(range(len(mus)), [f"{m:g}" for m in mus], fontsize=8)
-            ax.set_yticks(range(len(WHEEL_ORDER)), WHEEL_ORDER, fontsize=8)
+            ax.set_yticks(range(len(WHEEL_NAMES)), WHEEL_NAMES, fontsize=8)
             ax.set_title(f"{t}, {c}", fontsize=9)
             if i == len(ctrls) - 1:
                 ax.set_xlabel("mu_burst")
@@ -154,11 +155,11 @@ def spin_bars(rows, path):
         ax = axes[0][j]
         for k, c in enumerate(ctrls):
             rates = []
-            for wh in WHEEL_ORDER:
+            for wh in WHEEL_NAMES:
                 sel = [r for r in rows if r["trajectory"] == t and r["controller"] == c and r["burst_wheel"] == wh]
                 rates.append(100.0 * sum(1 for r in sel if r["spin"]) / len(sel) if sel else 0.0)
-            ax.bar([x + k * w for x in range(len(WHEEL_ORDER))], rates, w, label=c)
-        ax.set_xticks([x + w * (len(ctrls) - 1) / 2 for x in range(len(WHEEL_ORDER))], WHEEL_ORDER)
+            ax.bar([x + k * w for x in range(len(WHEEL_NAMES))], rates, w, label=c)
+        ax.set_xticks([x + w * (len(ctrls) - 1) / 2 for x in range(len(WHEEL_NAMES))], WHEEL_NAMES)
         ax.set_title(t)
         ax.set_ylim(0, 105)
     axes[0][0].set_ylabel("runs that spin [%]")

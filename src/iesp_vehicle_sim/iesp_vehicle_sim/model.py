@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from iesp_common.constants import G
-from iesp_common.wheels import FL, FR, RL, RR, N_WHEELS, wheel_index
+from iesp_common.wheels import FL, FR, RL, RR, N_WHEELS, WHEEL_NAMES, wheel_index
 
 from .params import ROAD_CONDITIONS, ParameterError
 from .tyre import MagicCurve, deflated_mu, inflated_mu, lateral_load_factor, slips
@@ -23,9 +23,9 @@ MAX_BURST_MU = 1.2  # upper bound accepted for the burst tyre's mu_long / mu_tra
 
 STATE_NAMES = (
     ("x", "y", "psi", "u", "v", "r", "z", "w", "phi", "p", "theta", "q")
-    + tuple(f"omega_{n}" for n in ("FL", "FR", "RL", "RR"))
-    + tuple(f"zw_{n}" for n in ("FL", "FR", "RL", "RR"))
-    + tuple(f"brake_{n}" for n in ("FL", "FR", "RL", "RR"))
+    + tuple(f"omega_{n}" for n in WHEEL_NAMES)
+    + tuple(f"zw_{n}" for n in WHEEL_NAMES)
+    + tuple(f"brake_{n}" for n in WHEEL_NAMES)
 )
 
 

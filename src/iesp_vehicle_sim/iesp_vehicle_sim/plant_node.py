@@ -15,6 +15,7 @@ from sensor_msgs.msg import Imu
 
 from iesp_common.config import config_file
 from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, parse_counts, seconds_of, spin_node, stamp_of
+from iesp_common.wheels import WHEEL_NAMES
 from iesp_msgs.msg import ActuatorCommand, BurstEvent, DriverCommand, PlantStatus, Steering, VehicleState, WheelSpeeds
 from rclpy.node import Node
 
@@ -197,7 +198,7 @@ class PlantNode(Node):
             return
         self.burst_received = True
         late = self.vehicle.t - t0
-        self.get_logger().info(f"burst of wheel {'FL FR RL RR'.split()[msg.wheel]} at t = {t0:g} s, deflation "
+        self.get_logger().info(f"burst of wheel {WHEEL_NAMES[msg.wheel]} at t = {t0:g} s, deflation "
                                f"{msg.deflation_duration:g} s, mu {msg.mu_long_burst:g}/{msg.mu_trasv_burst:g}"
                                + (f" (received {late:.3f} s late)" if late > 0 else ""))
 

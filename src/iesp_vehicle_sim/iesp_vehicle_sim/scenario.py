@@ -59,11 +59,11 @@ from typing import Optional
 
 
 from iesp_common.config import config_file, read_yaml
+from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_autopilot_config
 from iesp_autopilot.trajectory import Segment, Trajectory, lateral_shift
 
-WHEELS = ("FL", "FR", "RL", "RR")
 ROADS = ("dry", "wet", "snow", "ice")
 BUILTIN_CONTROLLERS = ("iesp", "linear", "none")
 
@@ -300,7 +300,7 @@ def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
     if top.get("burst") is not None:
         b = v.mapping("burst", top["burst"], ("wheel", "time", "mu_long_burst", "mu_trasv_burst"),
                       ("deflation_duration",))
-        wheel = v.choice("burst.wheel", b["wheel"], WHEELS)
+        wheel = v.choice("burst.wheel", b["wheel"], WHEEL_NAMES)
         bt = v.number("burst.time", b["time"], 0.0, duration)
         dd = v.number("burst.deflation_duration", b.get("deflation_duration", 3.0), 0.0, 600.0)
         burst = Burst(wheel, bt, dd, v.number("burst.mu_long_burst", b["mu_long_burst"], 0.0, 1.2, lo_open=True),
