@@ -1,12 +1,17 @@
 """What the node graph costs, all measured in this one run (no assertions: it prints figures).
 
 1. The DDS limit: median round-trip time of a message between two rclpy processes on this machine
-   (this process <-> an echo node), reliable keep-all as in the lockstep chain.
+   (this process <-> an echo node), reliable keep-all as in the lockstep chain; once with rclpy's
+   SingleThreadedExecutor at both ends and once with the graph's DirectExecutor.
 2. The full graph in lockstep (plant, autopilot, IESP, ABS, scenario, recorder, each its own
    process) on the paper's headline scenario: real-time factor over the stepping phase (wall-clock
    receive times of the first and last ground-truth sample in the run's bag), and that factor as a
    fraction of the limit of the chain's hops: per period the plant -> autopilot -> IESP -> ABS ->
-   plant chain makes 4 sequential one-way hops, so at best T / (4 * RTT/2) times real time.
+   plant chain makes 4 sequential one-way hops, so at best T / (4 * RTT/2) times real time (RTT
+   with the DirectExecutor: the graph's own). Then the CPU time each node process used per
+   period while stepping (the run minus a shorter run of the same scenario): the chain is
+   (nearly) sequential, so T / (the chain nodes' CPU per period) is about what the graph can
+   reach, whatever the number of cores.
 3. The in-process mode on the same scenario: real-time factor and peak RSS.
 4. Peak RSS of every node process of the graph run.
 
@@ -21,24 +26,30 @@ import tempfile
 import time
 from pathlib import Path
 
+import yaml
+
 ROOT = Path(__file__).resolve().parents[1]
 HEADLINE = ROOT / "scenarios" / "paper_bend100_rr_burst_iesp.yaml"
+#: the lockstep chain's nodes (each waits for the one before it within a period)
+CHAIN = ("plant", "autopilot", "iesp", "abs")
+SHORT = 8.0  # [s] simulated by the short run that measures start-up CPU
 
 
-def dds_round_trip(n: int = 2000, warmup: int = 200) -> list:
+def dds_round_trip(n: int = 2000, warmup: int = 200, direct: bool = True) -> list:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
-    from iesp_common.ros import CHAIN_QOS
+    from iesp_common.ros import CHAIN_QOS, DirectExecutor
     from iesp_msgs.msg import WheelSpeeds
 
     echo = ROOT / "tests" / "integration" / "echo_node.py"
     with DomainLease() as lease, tempfile.TemporaryDirectory() as logs:
-        g = Graph([parse_node(f"cmd(echo): {sys.executable} {echo}")], graph_env(lease.domain_id), Path(logs)).start()
+        g = Graph([parse_node(f"cmd(echo): {sys.executable} {echo}{' --direct' if direct else ''}")],
+                  graph_env(lease.domain_id), Path(logs)).start()
         ctx = rclpy.Context()
         rclpy.init(context=ctx, domain_id=lease.domain_id)
         node = rclpy.create_node("bench_ping", context=ctx)
-        ex = SingleThreadedExecutor(context=ctx)
+        ex = (DirectExecutor if direct else SingleThreadedExecutor)(context=ctx)
         ex.add_node(node)
         got = []
         pub = node.create_publisher(WheelSpeeds, "/rt/in/WheelSpeeds", CHAIN_QOS)
@@ -62,11 +73,11 @@ def dds_round_trip(n: int = 2000, warmup: int = 200) -> list:
     return rtts
 
 
-def graph_run(out: Path):
+def graph_run(scenario: Path, out: Path):
     from mcap.reader import make_reader
     from iesp_vehicle_sim.run import run
 
-    code, run_dir, record = run(str(HEADLINE), out, quiet=True)
+    code, run_dir, record = run(str(scenario), out, quiet=True)
     if code != 0:
         raise SystemExit(f"bench_graph: the graph run failed (code {code}); logs in {run_dir}/logs")
     end_ns = round(record["summary"]["duration"] * 1e9)   # the chain runs on a little after the end
@@ -82,6 +93,10 @@ def graph_run(out: Path):
     return sim, wall, record, run_dir
 
 
+def cpu_by_node(record) -> dict:
+    return {p["name"]: p["cpu_s"] for p in record.get("processes", []) if p["cpu_s"] is not None}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--round-trips", type=int, default=2000)
@@ -91,24 +106,46 @@ def main():
 
     print(f"bench_graph on {platform.machine()}, {platform.processor() or 'cpu'}, "
           f"python {platform.python_version()}, {platform.platform()}")
-    rtts = dds_round_trip(args.round_trips)
-    rtt = statistics.median(rtts)
-    print(f"DDS round trip between two rclpy processes: median {rtt * 1e6:.0f} us, "
-          f"p90 {sorted(rtts)[int(0.9 * len(rtts))] * 1e6:.0f} us over {len(rtts)} (reliable, keep all)")
+    for direct in (False, True):
+        rtts = dds_round_trip(args.round_trips, direct=direct)
+        rtt = statistics.median(rtts)
+        print(f"DDS round trip between two rclpy processes, {'DirectExecutor' if direct else 'SingleThreadedExecutor'} "
+              f"at both ends: median {rtt * 1e6:.0f} us, p90 {sorted(rtts)[int(0.9 * len(rtts))] * 1e6:.0f} us over "
+              f"{len(rtts)} (reliable, keep all)")
 
     sc = load_scenario(HEADLINE)
     T = sc.control_period
     limit = T / (4 * rtt / 2)
     with tempfile.TemporaryDirectory() as out:
-        sim, wall, record, _ = graph_run(Path(out))
+        sim, wall, record, _ = graph_run(HEADLINE, Path(out))
+        # the same run cut short: the difference of the CPU times is the stepping's, start-up excluded
+        short = Path(out) / "short.yaml"
+        doc = yaml.safe_load(HEADLINE.read_text())
+        doc["end"]["duration"] = SHORT
+        short.write_text(yaml.safe_dump(doc))
+        sim_short, _, record_short, _ = graph_run(short, Path(out))
     rtf = sim / wall
     print(f"full graph, lockstep, {HEADLINE.name}: {sim:.2f} s simulated in {wall:.2f} s of stepping: "
           f"real-time factor {rtf:.2f} (target 5)")
     print(f"  DDS-bound limit: T / (4 hops x RTT/2) = {T * 1e3:g} ms / {2 * rtt * 1e3:.2f} ms = {limit:.1f} x real time; "
           f"the graph reaches {100 * rtf / limit:.0f} % of it (target 50 %)")
+    cpu, cpu_short = cpu_by_node(record), cpu_by_node(record_short)
+    periods = (sim - sim_short) / T
+    print(f"  per node process: peak RSS; CPU time per period of {T * 1e3:g} ms while stepping (the {sim:g} s run "
+          f"minus a {sim_short:g} s one)")
+    chain_cpu = 0.0
     for p in record.get("processes", []):
-        rss = "n/a (exited before the stop)" if p["peak_rss_kb"] is None else f"{p['peak_rss_kb'] / 1024:.0f} MiB"
-        print(f"  peak RSS {p['name']:<10} {rss}")
+        if p["name"] not in cpu or p["name"] not in cpu_short:
+            print(f"  {p['name']:<10} n/a (exited before the stop)")
+            continue
+        per = (cpu[p["name"]] - cpu_short[p["name"]]) / periods
+        chain_cpu += per if p["name"] in CHAIN else 0.0
+        print(f"  {p['name']:<10} {p['peak_rss_kb'] / 1024:4.0f} MiB  {per * 1e6:6.0f} us/period"
+              + ("  (chain)" if p["name"] in CHAIN else ""))
+    print(f"  the chain's nodes ({', '.join(CHAIN)}) use {chain_cpu * 1e6:.0f} us of CPU per period "
+          f"({100 * chain_cpu / T:.0f} % of T): were they strictly one after another, T / that = {T / chain_cpu:.1f} x "
+          f"real time on any number of cores; measured {rtf:.2f} x (a node starts on its first input while the one "
+          f"before it still publishes)")
 
     res = run_scenario(sc, record=False)
     rss_self = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

@@ -1,4 +1,8 @@
-"""Test double: republishes every message type of iesp_msgs from /rt/in/<Type> to /rt/out/<Type>."""
+"""Test double: republishes every message type of iesp_msgs from /rt/in/<Type> to /rt/out/<Type>.
+
+``--direct``: spin with the graph's ``DirectExecutor`` instead of rclpy's default executor."""
+import sys
+
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -24,7 +28,11 @@ def main():
     rclpy.init()
     node = Echo()
     try:
-        rclpy.spin(node)
+        if "--direct" in sys.argv:
+            from iesp_common.ros import DirectExecutor
+            rclpy.spin(node, DirectExecutor())
+        else:
+            rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

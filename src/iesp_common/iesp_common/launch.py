@@ -152,6 +152,7 @@ class NodeResult:
     exited_by_itself: bool
     forced: str | None = None  # "SIGTERM" or "SIGKILL" when SIGINT was not enough
     peak_rss_kb: int | None = None  # VmHWM of the node's process when the graph was stopped (None: gone by then)
+    cpu_s: float | None = None  # user + system CPU time of the node's process by then [s]
 
     @property
     def failed(self) -> bool:
@@ -172,6 +173,17 @@ class _Proc:
     exited_by_itself: bool = False
     forced: str | None = None
     peak_rss_kb: int | None = None
+    cpu_s: float | None = None
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time (s) of a live process, None if it is gone."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rpartition(")")[2].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def peak_rss_kb(pid: int) -> int | None:
@@ -265,6 +277,7 @@ class Graph:
         for p in self.procs:
             if p.popen.poll() is None:
                 p.peak_rss_kb = peak_rss_kb(p.popen.pid)
+                p.cpu_s = cpu_seconds(p.popen.pid)
         for name in first:
             for p in self.procs:
                 if p.spec.name == name and p.popen.poll() is None:
@@ -298,7 +311,8 @@ class Graph:
             pass
 
     def results(self) -> list[NodeResult]:
-        return [NodeResult(p.spec.name, p.popen.pid, p.popen.poll(), p.exited_by_itself, p.forced, p.peak_rss_kb)
+        return [NodeResult(p.spec.name, p.popen.pid, p.popen.poll(), p.exited_by_itself, p.forced, p.peak_rss_kb,
+                           p.cpu_s)
                 for p in self.procs]
 
 

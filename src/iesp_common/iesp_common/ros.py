@@ -8,6 +8,11 @@
   with ``publish``, which holds them (in order) until the output topic has the number of matched
   subscribers given by the ``expected_subscribers`` parameter (so no subscriber misses the first
   sample while the graph is still being discovered).
+* ``DirectExecutor``: a single-threaded executor that runs each ready callback in place (rclpy's
+  SingleThreadedExecutor costs about 3 times the CPU per message; see its doc). Every node of
+  the graph spins with it.
+* ``drop_qos_event_handlers``: once the chain runs, a node takes rclpy's default QoS-event
+  handlers out of its wait set (they cost a wait-set entry at every wake-up; see its doc).
 * 1:1 mappings between messages and the cores' dataclasses (``iesp_common.signals``): the node
   graph and the in-process mode see bit-identical values.
 """
@@ -19,9 +24,13 @@ from functools import partial
 import rclpy
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+from rclpy.subscription import Subscription
+from rclpy.utilities import timeout_sec_to_nsec
+from rclpy.waitable import NumberOfEntities
 
 from .signals import DriverInput, EspCommand, Sensors
 from .stampjoin import StampJoin
@@ -60,6 +69,123 @@ def driver_from(msg) -> DriverInput:
 def esp_from(msg) -> EspCommand:
     return EspCommand(brake_delta=tuple(float(b) for b in msg.brake_torque_request),
                       engine_torque_cut=msg.engine_torque_cut, delta_m_yaw=msg.delta_m_yaw)
+
+
+class DirectExecutor(Executor):
+    """Single-threaded executor: one wait, then every ready callback called directly, in the
+    order timers, subscriptions, services, guard conditions, other waitables (QoS events).
+
+    Why: rclpy's SingleThreadedExecutor wraps each callback in a Task, rebuilds the wait set in
+    Python from every entity with a context manager per handle, and triggers its guard condition
+    twice per callback, which costs a second wake-up per message. Measured on the 2-core machine
+    (a message ping-pong between two processes): 250 us of CPU per round trip with it, 74 us with
+    this loop; in the lockstep graph, where every period is about 30 such message events, this
+    is what bounds the real-time factor (bench/bench_graph.py prints the CPU per period).
+
+    Same callbacks, same results: plain (not coroutine) callbacks of subscriptions (message only,
+    or message and info), timers, services and guard conditions, and any Waitable. Not supported:
+    service clients and ``create_task`` futures (none of this project's nodes uses them; a node
+    that does is refused with ValueError) and concurrent callback groups (one thread)."""
+
+    def __init__(self, *, context=None):
+        super().__init__(context=context)
+        self._wait_set, self._wait_set_size = None, None
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        nodes = self.get_nodes()
+        subs = [e for n in nodes for e in n.subscriptions]
+        timers = [e for n in nodes for e in n.timers]
+        services = [e for n in nodes for e in n.services]
+        waitables = [e for n in nodes for e in n.waitables]
+        guards = [e for n in nodes for e in n.guards]
+        if any(True for n in nodes for _ in n.clients):
+            raise ValueError("DirectExecutor: a node has service clients; spin it with rclpy's SingleThreadedExecutor")
+        count = NumberOfEntities(len(subs), len(guards) + 2, len(timers), 0, len(services))
+        for w in waitables:
+            count += w.get_num_entities()
+        size = (count.num_subscriptions, count.num_guard_conditions, count.num_timers, count.num_clients,
+                count.num_services, count.num_events)
+        if size != self._wait_set_size:
+            self._wait_set, self._wait_set_size = _rclpy.WaitSet(*size, self._context.handle), size
+        ws = self._wait_set
+        ws.clear_entities()
+        for e in subs:
+            ws.add_subscription(e.handle)
+        for e in timers:
+            ws.add_timer(e.handle)
+        for e in services:
+            ws.add_service(e.handle)
+        for e in (*guards, self._guard, self._sigint_gc):
+            ws.add_guard_condition(e.handle)
+        for w in waitables:
+            w.add_to_wait_set(ws)
+        ws.wait(timeout_sec_to_nsec(timeout_sec))
+        if self._is_shutdown:
+            return
+        if not self._context.ok():
+            raise ExternalShutdownException()
+        ready = ws.get_ready_entities("timer")
+        for e in timers:
+            if e.handle.pointer in ready and e.handle.is_timer_ready():
+                e.handle.call_timer()
+                e.callback()
+        ready = ws.get_ready_entities("subscription")
+        for e in subs:
+            if e.handle.pointer in ready:
+                taken = e.handle.take_message(e.msg_type, e.raw)
+                if taken is not None:
+                    if e._callback_type is Subscription.CallbackType.MessageOnly:
+                        e.callback(taken[0])
+                    else:
+                        e.callback(*taken)
+        ready = ws.get_ready_entities("service")
+        for e in services:
+            if e.handle.pointer in ready:
+                request, header = e.handle.service_take_request(e.srv_type.Request)
+                if header is not None:
+                    e.send_response(e.callback(request, e.srv_type.Response()), header)
+        ready = ws.get_ready_entities("guard_condition")
+        for e in guards:
+            if e.handle.pointer in ready and e.callback is not None:
+                e.callback()
+        for w in waitables:
+            if w.is_ready(ws):
+                coroutine = w.execute(w.take_data())
+                try:
+                    coroutine.send(None)
+                except StopIteration:
+                    pass
+                else:
+                    raise ValueError(f"DirectExecutor: waitable {w!r} awaited something; it cannot run here")
+
+
+def drop_qos_event_handlers(node: Node) -> None:
+    """Take the default QoS-event handlers ("incompatible QoS" / "incompatible type" warnings, two
+    per publisher and per subscription) of ``node`` out of its executor's wait set; idempotent.
+
+    Called once a node's part of the chain runs (an ECU: a complete sample in, every output
+    matched to its expected subscribers; the plant: started), so by then discovery is over and
+    an incompatibility has been reported (or has kept the chain from starting). rclpy rebuilds the
+    wait set with every handler at every wake-up; in this graph they were about 20 % of each
+    node's CPU (bench_graph, before and after). An endpoint that joins later with an incompatible
+    QoS is still reported by its own handlers. ``restore_qos_event_handlers`` puts them back
+    before the node is destroyed (rclpy's destroy expects them)."""
+    if getattr(node, "_dropped_qos_handlers", None) is not None:
+        return
+    node._dropped_qos_handlers = []
+    for entity in (*node.publishers, *node.subscriptions):
+        handlers, entity.event_handlers = list(entity.event_handlers), []
+        for h in handlers:
+            node.remove_waitable(h)
+        node._dropped_qos_handlers.append((entity, handlers))
+
+
+def restore_qos_event_handlers(node: Node) -> None:
+    for entity, handlers in getattr(node, "_dropped_qos_handlers", None) or ():
+        entity.event_handlers = handlers
+        for h in handlers:
+            node.add_waitable(h)
+    node._dropped_qos_handlers = None
 
 
 def describe(description: str, unit: str = "") -> ParameterDescriptor:
@@ -117,6 +243,8 @@ class LockstepEcu(Node):
         """Publish now, or once the outputs have their subscribers (order kept)."""
         if not self._held and self._matched(publisher):
             publisher.publish(msg)
+            if len(self._released) == len(self.expected):   # inputs joined, outputs matched: running
+                drop_qos_event_handlers(self)
             return
         self._held.append((publisher, msg))
         if self._hold_timer is None:
@@ -160,7 +288,7 @@ def spin_node(factory, args=None, name="node") -> int:
         return 2
     code = 0
     try:
-        rclpy.spin(node)
+        rclpy.spin(node, DirectExecutor())
     except SystemExit as e:
         code = int(e.code or 0)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -172,6 +300,7 @@ def spin_node(factory, args=None, name="node") -> int:
         if node.context.ok():
             raise
     finally:
+        restore_qos_event_handlers(node)
         node.destroy_node()
         rclpy.try_shutdown()
     return code

@@ -72,6 +72,9 @@ METRICS = ("duration", "max_abs_beta_deg", "spin", "spin_time", "max_trajectory_
 COLUMNS = ("name",) + PARAMS + ("status", "exit_code", "mode") + METRICS + (
     "error", "wall_time", "run_dir", "scenario_sha", "code_sha", "session", "finished_at")
 #: the packages whose code and calibration files make a result (their fingerprint is in every row)
+#: how long a stopped campaign waits for a worker to end its run (a graph stops its nodes
+#: within about 3 x launch's grace period of 5 s) before killing it [s]
+WORKER_STOP_GRACE = 20.0
 CODE_PACKAGES = ("iesp_common", "iesp_vehicle_sim", "iesp_autopilot", "iesp_abs", "iesp_controller")
 
 
@@ -527,13 +530,21 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
                 export_csv(db, out / "results.csv")
                 prog.update(it.name, row["status"], row["wall_time"] or 0.0)
     finally:
+        workers = list(getattr(pool, "_processes", {}).values())
         if stop or running:
             # stop the runs in flight: the graph runs stop their nodes on SIGTERM
-            for p in list(getattr(pool, "_processes", {}).values()):
+            for p in workers:
                 try:
                     p.terminate()
                 except Exception:   # noqa: BLE001
                     pass
+            # a worker whose run was ending when SIGTERM came took it as that run's stop and went
+            # back to waiting for work: the pool would wait for it forever. A graph run stops
+            # its nodes within WORKER_STOP_GRACE; a worker still there after it is idle: kill it
+            for p in workers:
+                p.join(timeout=WORKER_STOP_GRACE)
+                if p.is_alive():
+                    p.kill()
         pool.shutdown(wait=True, cancel_futures=True)
         for s, h in old.items():
             signal.signal(s, h)

@@ -14,7 +14,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
 from iesp_common.config import config_file
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, parse_counts, seconds_of, spin_node, stamp_of
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, parse_counts, seconds_of,
+                             spin_node, stamp_of)
 from iesp_common.wheels import WHEEL_NAMES
 from iesp_msgs.msg import ActuatorCommand, BurstEvent, DriverCommand, PlantStatus, Steering, VehicleState, WheelSpeeds
 from rclpy.node import Node
@@ -97,7 +98,10 @@ class PlantNode(Node):
                                                 lambda m: self._on_command("actuators", actuator_command, m), CHAIN_QOS)
         self.create_subscription(BurstEvent, "/scenario/burst", self._on_burst, LATCHED_QOS)
         self.started = False
+        # lockstep: poll the start conditions every 2 ms, then only the command timeout (a sample
+        # advances as soon as its commands are in, not on this timer)
         self.timer = self.create_timer(self.T if self.realtime else 0.002, self._tick)
+        self.timeout_poll = min(0.05, p["command_timeout"] / 10)
         self.get_logger().info(
             f"{'real-time' if self.realtime else 'lockstep'} plant: {p['vehicle'].name}, road {p['road']} mu {p['road_mu']}, "
             f"period {self.T * 1e3:g} ms, step {p['integration_step'] * 1e3:g} ms, v0 {p['initial_speed']:g} m/s")
@@ -207,6 +211,9 @@ class PlantNode(Node):
         if not self.started:
             if self.realtime or self._graph_ready():
                 self.started = True
+                drop_qos_event_handlers(self)
+                if not self.realtime:
+                    self.timer.timer_period_ns = round(self.timeout_poll * 1e9)
                 self._publish_sample()
             return
         if self.realtime:

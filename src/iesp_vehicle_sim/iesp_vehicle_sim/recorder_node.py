@@ -26,15 +26,17 @@ import time
 from functools import partial
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, construct, describe
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, DirectExecutor, construct, describe, drop_qos_event_handlers,
+                             restore_qos_event_handlers)
 
 from .bag import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED_TOPICS, BagError, BagWriter
 
 #: subscription order (see the module doc): the plant's gated topics last, ground truth the very last
+#: the node's standing wake-up: signals and the drain's end are seen within this [s]
+WAKE_PERIOD = 0.02
 GATED_LAST = ("/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering", "/vehicle/ground_truth")
 
 
@@ -80,11 +82,14 @@ class Recorder(Node):
         for topic in subscription_order(topics):
             self.create_subscription(message_class(GRAPH_TOPICS[topic]), topic, partial(self._on_message, topic),
                                      LATCHED_QOS if topic in LATCHED_TOPICS else CHAIN_QOS, raw=True)
-        if flush_period:
-            self.create_timer(min(flush_period, 0.5), self.writer.poll)
+        # one standing timer wakes the loop in main() (signals, drain) and flushes the chunk in
+        # progress; spin_once(timeout_sec=...) would create and destroy a timer at every message
+        self.create_timer(WAKE_PERIOD, self.writer.poll)
         self.get_logger().info(f"recording {len(topics)} topics to {bag_path}")
 
     def _on_message(self, topic, raw):
+        if topic == "/vehicle/status":   # the plant has started the chain: discovery is over
+            drop_qos_event_handlers(self)
         if self.failed:
             return
         try:
@@ -113,23 +118,24 @@ def main(args=None):
 
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, on_signal)
-    executor = SingleThreadedExecutor()
+    executor = DirectExecutor()
     executor.add_node(node)
     code = 0
     try:
         while not stop and not node.failed:
-            executor.spin_once(timeout_sec=0.1)
+            executor.spin_once()
         if stop:   # drain what is still queued, then close
             t0 = stop[0][1]
             while len(stop) == 1 and not node.failed:
                 now = time.monotonic()
                 if now - max(node.last_message, t0) >= node.drain_quiet or now - t0 >= node.drain_max:
                     break
-                executor.spin_once(timeout_sec=0.02)
+                executor.spin_once()
         code = 1 if node.failed else 0
     finally:
         node.close()
         executor.shutdown()
+        restore_qos_event_handlers(node)
         node.destroy_node()
         rclpy.try_shutdown()
     return code

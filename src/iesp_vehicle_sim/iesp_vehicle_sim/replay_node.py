@@ -24,10 +24,10 @@ from __future__ import annotations
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, construct, describe, parse_counts
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, DirectExecutor, construct, describe, parse_counts
 
 from .bag import LATCHED_TOPICS, BagError, open_bag, stamp_ns
 from .recorder_node import message_class
@@ -134,7 +134,7 @@ def main(args=None):
     node = construct(Replay, "replay")
     if node is None:
         return 2
-    executor = SingleThreadedExecutor()
+    executor = DirectExecutor()
     executor.add_node(node)
     code = 0
     try:

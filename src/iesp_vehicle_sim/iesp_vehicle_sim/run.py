@@ -124,13 +124,17 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
         others = [r for r in results if r.name != "scenario" and (r.exited_by_itself or r.failed)]
         if others:
             code = 1
-    if code != 0 and not quiet:
-        print("run_scenario: the run did not complete\n" + describe(results), file=sys.stderr)
+    if code != 0:   # also kept with the node logs, for a quiet (campaign) run
+        why = "run_scenario: the run did not complete\n" + describe(results)
+        (run_dir / "logs" / "graph.txt").write_text(why + "\n")
+        if not quiet:
+            print(why, file=sys.stderr)
     summary = json.loads(summary_file.read_text()) if summary_file.exists() else None
     if summary is not None and (run_dir / "bag" / "metadata.yaml").exists():
         summary["bag"] = str(run_dir / "bag")
     if summary is not None:
-        summary["processes"] = [{"name": r.name, "returncode": r.returncode, "peak_rss_kb": r.peak_rss_kb}
+        summary["processes"] = [{"name": r.name, "returncode": r.returncode, "peak_rss_kb": r.peak_rss_kb,
+                                 "cpu_s": r.cpu_s}
                                 for r in results]
     return code, run_dir, summary
 

@@ -12,7 +12,7 @@ import json
 import math
 import os
 
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, nanoseconds, spin_node, stamp_of
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, nanoseconds, spin_node, stamp_of
 from iesp_common.wheels import wheel_index
 from iesp_msgs.msg import BurstEvent, Trajectory, TrajectorySegment, VehicleState
 from rclpy.node import Node
@@ -58,6 +58,7 @@ class ScenarioNode(Node):
         self.get_logger().info(f"scenario {sc.name}: {sc.description} ({sc.duration:g} s, controller {sc.controller})")
 
     def _on_truth(self, gt: VehicleState):
+        drop_qos_event_handlers(self)   # the chain runs: discovery is over
         k = round(nanoseconds(gt.header.stamp) / self.period_ns)
         t = k * self.T
         self.metrics.update(t, gt.pose.position.x, gt.pose.position.y, gt.yaw_rate, gt.speed, gt.beta)
