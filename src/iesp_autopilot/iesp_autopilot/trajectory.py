@@ -21,10 +21,14 @@ extended by straight lines along the end headings (curvature 0), so a projection
 the orthogonality condition, started from the previous call's s (local search, a few
 microseconds); a coarse global search over knots every ``GLOBAL_STEP`` m is used on the first call,
 after ``reset_projection()``, or when Newton does not converge / jumps more than
-``MAX_LOCAL_JUMP`` m. lateral_error > 0: the point is LEFT of the path.
+``MAX_LOCAL_JUMP`` m. lateral_error > 0: the point is LEFT of the path. A projection is a pure
+function of (x, y, starting s), so the last ``PROJECTION_MEMO_SIZE`` results are remembered, in a
+memo that ``twin()`` copies share: a driver projecting, with its reaction delay, the very points
+that the run's metrics projected before gets the same results without computing them again.
 """
 from __future__ import annotations
 
+import copy
 import math
 from bisect import bisect_right
 from dataclasses import dataclass, field
@@ -42,6 +46,7 @@ _GL_W = (0.1012285362903763, 0.2223810344533745, 0.3137066458778873, 0.362683783
 KNOT_STEP = 2.0        # m, clothoid knot spacing
 GLOBAL_STEP = 1.0      # m, coarse search spacing
 MAX_LOCAL_JUMP = 25.0  # m, a local projection moving further than this is re-checked globally
+PROJECTION_MEMO_SIZE = 256  # projections remembered (oldest forgotten first)
 
 
 @dataclass(frozen=True)
@@ -93,12 +98,13 @@ def _clothoid_delta(psi, k0, c, d):
 
 class _Piece:
     """A segment placed at its start pose (x, y, psi) and arc length s0."""
-    __slots__ = ("kind", "s0", "s1", "L", "x", "y", "psi", "k0", "c", "knots")
+    __slots__ = ("kind", "s0", "s1", "L", "x", "y", "psi", "cos_psi", "sin_psi", "k0", "c", "knots")
 
     def __init__(self, seg, s0, x, y, psi):
         self.kind, self.s0, self.L = seg.kind, s0, seg.length
         self.s1 = s0 + seg.length
         self.x, self.y, self.psi = x, y, psi
+        self.cos_psi, self.sin_psi = math.cos(psi), math.sin(psi)
         self.k0 = seg.curvature_start
         self.c = (seg.curvature_end - seg.curvature_start) / seg.length
         self.knots = None
@@ -122,15 +128,15 @@ class _Piece:
     def point(self, u):
         """(x, y) at local arc length u in [0, L] (also fine slightly outside)."""
         if self.kind == STRAIGHT:
-            return self.x + u * math.cos(self.psi), self.y + u * math.sin(self.psi)
+            return self.x + u * self.cos_psi, self.y + u * self.sin_psi
         if self.kind == ARC:
             k = self.k0
             if abs(k * u) < 1e-6:   # series: avoids cancellation for tiny angles
                 a = self.psi + 0.5 * k * u
                 return self.x + u * math.cos(a), self.y + u * math.sin(a)
             p1 = self.psi + k * u
-            return (self.x + (math.sin(p1) - math.sin(self.psi)) / k,
-                    self.y - (math.cos(p1) - math.cos(self.psi)) / k)
+            return (self.x + (math.sin(p1) - self.sin_psi) / k,
+                    self.y - (math.cos(p1) - self.cos_psi) / k)
         knots = self.knots
         n = len(knots) - 1
         step = self.L / n
@@ -176,16 +182,16 @@ class Trajectory:
         self._coarse = [(self.length * i / (n - 1),) + self.pose(self.length * i / (n - 1))[:2]
                         for i in range(n)]
         self._s_prev = None
+        self._projections = {}  # (x, y, starting s) -> (s, lateral_error, heading, curvature)
 
     # ------------------------------------------------------------------ evaluation
     def _piece(self, s):
-        i = bisect_right(self._starts, s) - 1
-        return self._pieces[min(max(i, 0), len(self._pieces) - 1)]
+        i = bisect_right(self._starts, s) - 1     # <= len - 1 always
+        return self._pieces[i if i > 0 else 0]
 
     def pose(self, s):
         """(x, y, heading, curvature) at arc length s; straight extensions outside [0, length]."""
         if s < 0.0:
-            p = self._pieces[0]
             return (self.x0 + s * math.cos(self.psi0), self.y0 + s * math.sin(self.psi0), self.psi0, 0.0)
         if s > self.length:
             x, y, psi = self.end_pose
@@ -208,6 +214,12 @@ class Trajectory:
     # ------------------------------------------------------------------ projection
     def reset_projection(self):
         self._s_prev = None
+
+    def twin(self):
+        """The same path for a second user: its own projection state, the memo of projections shared."""
+        t = copy.copy(self)
+        t.reset_projection()
+        return t
 
     def _newton(self, px, py, s):
         for _ in range(12):
@@ -254,15 +266,25 @@ class Trajectory:
         Local search from ``s_hint`` or the previous call's s; global search when there is none,
         when Newton fails, or when the local result jumps more than MAX_LOCAL_JUMP."""
         s0 = self._s_prev if s_hint is None else s_hint
-        res = None
-        if s0 is not None:
-            res = self._newton(x, y, s0)
-            if not res[4] or abs(res[0] - s0) > MAX_LOCAL_JUMP:
-                res = None
-        if res is None:
-            res = self._newton(x, y, self._global(x, y))
-        self._s_prev = res[0]
-        return res[0], res[1], res[2], res[3]
+        # memo key: not for signed zeros (0.0 == -0.0 as keys, but not necessarily as inputs)
+        key = (x, y, s0) if x and y and s0 != 0.0 else None
+        out = self._projections.get(key)
+        if out is None:
+            res = None
+            if s0 is not None:
+                res = self._newton(x, y, s0)
+                if not res[4] or abs(res[0] - s0) > MAX_LOCAL_JUMP:
+                    res = None
+            if res is None:
+                res = self._newton(x, y, self._global(x, y))
+            out = res[0], res[1], res[2], res[3]
+            if key is not None:
+                memo = self._projections
+                if len(memo) >= PROJECTION_MEMO_SIZE:
+                    del memo[next(iter(memo))]
+                memo[key] = out
+        self._s_prev = out[0]
+        return out
 
     # ------------------------------------------------------------------ messages / dicts
     def to_dict(self):

@@ -45,7 +45,10 @@ Semantics (those of scikit-fuzzy 0.5.0, ``control/controlsystem.py``):
 Guards (scikit-fuzzy pitfalls, see issue 4): an input outside its universe is clipped to it
 and reported with ``FLAG_SATURATED``; a NaN/inf input returns ``safe_value`` with
 ``FLAG_NAN``; no rule firing (zero area) returns ``safe_value`` with ``FLAG_NO_RULE``. The
-evaluator holds no per-call state, so it is shared freely and has no flush cycle.
+evaluator's only state is a bounded memo of Mamdani centroids keyed by the exact cut levels
+(the centroid is a pure function of them, and a few cut vectors, such as a single rule firing
+fully, recur all the time), so a result never depends on the call history: the evaluator is
+shared freely and has no flush cycle.
 """
 from bisect import bisect_left, bisect_right
 import math
@@ -56,6 +59,8 @@ FLAG_SATURATED = 1   # an input was outside its universe and was clipped to it
 FLAG_NAN = 2         # an input was NaN/inf: safe_value returned
 FLAG_NO_RULE = 4     # no rule fired (or zero output area): safe_value returned
 FLAG_NAMES = {FLAG_SATURATED: "saturated", FLAG_NAN: "nan_input", FLAG_NO_RULE: "no_rule"}
+
+CENTROID_MEMO_SIZE = 256  # centroids remembered per evaluator (the memo is emptied when full)
 
 
 def flag_names(flags):
@@ -224,7 +229,8 @@ def _unimodal_edges(x, m):
 
 
 class CompiledFis:
-    """Exact, fast, stateless evaluator of one fuzzy definition (see module docstring).
+    """Exact, fast evaluator of one fuzzy definition (see module docstring): results depend on
+    the inputs only (its one piece of state is a memo of centroids).
 
     ``evaluate(*inputs) -> (value, flags)``; never raises for float inputs.
     """
@@ -250,7 +256,7 @@ class CompiledFis:
             first = len(flat)
             for t in spec["terms"]:
                 flat[(j, t)] = len(flat)
-            self._in.append((u.tolist(), float(u[0]), float(u[-1]), base, slope, first, len(mfs)))
+            self._in.append((u.tolist(), float(u[0]), float(u[-1]), len(u) - 2, tuple(zip(slope, base)), first))
         self._n_mu = len(flat)
         if self.kind == "mamdani":
             out_terms = list(out["terms"])
@@ -258,8 +264,18 @@ class CompiledFis:
             out_terms = list(out["constants"])
             self._z = [float(out["constants"][t]) for t in out_terms]
         self.output_terms = tuple(out_terms)
-        self._rules = [(tuple(flat[a] for a in ants), out_terms.index(t))
-                       for ants, t in _rules(defn)]
+        self._n_out = len(out_terms)
+        # rules as (first antecedent's mu index, the other antecedents' indices, output term index)
+        self._rules = []
+        for ants, t in _rules(defn):
+            idx = tuple(flat[a] for a in ants)
+            self._rules.append((idx[0], idx[1:], out_terms.index(t)))
+        # the same grouped by first antecedent, for the Mamdani max (which the rule order cannot change):
+        # ((first antecedent, ((other antecedents, output term), ...)), ...)
+        groups = {}
+        for i0, rest, k in self._rules:
+            groups.setdefault(i0, []).append((rest, k))
+        self._rules_by_first = tuple((i0, tuple(g)) for i0, g in groups.items())
         if self.kind == "mamdani":
             self._compile_centroid(out)
             self.output_range = (float(self._u[0]), float(self._u[-1]))
@@ -286,13 +302,16 @@ class CompiledFis:
         self._supp = [(int(i[0]), int(i[-1]) + 1) if len(i) else (0, 0) for i in nz]
         self._edges = [_unimodal_edges(u, row) for row in m]
         self._y = np.zeros_like(u)
+        # per term: its support's views of the aggregate and of the sampled MF, a scratch row
+        self._clip = [(self._y[s:e], m[k, s:e], np.empty(e - s)) for k, (s, e) in enumerate(self._supp)]
+        self._centroid_memo = {}   # tuple of cut levels -> _centroid(cuts)
 
     # -- per call ------------------------------------------------------------------------
     def evaluate(self, *x):
         """Crisp output and flags for crisp inputs ``x`` (definition order)."""
         flags = 0
         mu = [0.0] * self._n_mu
-        for xi, (u, lo, hi, base, slope, first, n) in zip(x, self._in):
+        for xi, (u, lo, hi, i_max, terms, k) in zip(x, self._in):
             xi = float(xi)
             if not math.isfinite(xi):
                 return self.safe_value, FLAG_NAN
@@ -300,34 +319,48 @@ class CompiledFis:
                 flags |= FLAG_SATURATED
                 xi = lo if xi < lo else hi
             i = bisect_right(u, xi) - 1
-            if i >= len(u) - 1:
-                i = len(u) - 2
+            if i > i_max:
+                i = i_max
             d = xi - u[i]
-            for k in range(n):
-                mu[first + k] = slope[k][i] * d + base[k][i]
+            for slope, base in terms:      # the input's terms are mu[k], mu[k + 1], ...
+                mu[k] = slope[i] * d + base[i]
+                k += 1
         # rules: AND = min, accumulation = max (Mamdani) / per-rule weights (Sugeno)
         if self.kind == "sugeno":
             num = den = 0.0
             z = self._z
-            for idx, k in self._rules:
-                w = min([mu[i] for i in idx]) if len(idx) > 1 else mu[idx[0]]
+            for i0, rest, k in self._rules:
+                w = mu[i0]
+                for i in rest:
+                    if mu[i] < w:
+                        w = mu[i]
                 if w > 0.0:
                     num += w * z[k]
                     den += w
             if den <= 0.0:
                 return self.safe_value, flags | FLAG_NO_RULE
             return num / den, flags
-        cuts = [0.0] * len(self.output_terms)
-        for idx, k in self._rules:
-            w = mu[idx[0]]
-            if w <= 0.0:
+        cuts = [0.0] * self._n_out
+        for i0, group in self._rules_by_first:
+            w0 = mu[i0]
+            if w0 <= 0.0:
                 continue
-            for i in idx[1:]:
-                if mu[i] < w:
-                    w = mu[i]
-            if w > cuts[k]:
-                cuts[k] = w
-        value = self._centroid(cuts)
+            for rest, k in group:
+                w = w0
+                for i in rest:
+                    if mu[i] < w:
+                        w = mu[i]
+                if w > cuts[k]:
+                    cuts[k] = w
+        cuts = tuple(cuts)
+        memo = self._centroid_memo
+        if cuts in memo:
+            value = memo[cuts]
+        else:
+            value = self._centroid(cuts)
+            if len(memo) >= CENTROID_MEMO_SIZE:
+                memo.clear()
+            memo[cuts] = value
         if value is None:
             return self.safe_value, flags | FLAG_NO_RULE
         return value, flags
@@ -339,56 +372,66 @@ class CompiledFis:
             return None
         y = self._y
         y.fill(0.0)
-        M = self._M
-        for k in active:
-            s, e = self._supp[k]
-            seg = y[s:e]
-            np.maximum(seg, np.minimum(M[k, s:e], cuts[k]), out=seg)
+        clip = self._clip
+        seg, mf, _ = clip[active[0]]
+        np.minimum(mf, cuts[active[0]], out=seg)     # = max(0, that): the MFs are >= +0.0
+        for k in active[1:]:
+            seg, mf, scratch = clip[k]
+            np.maximum(seg, np.minimum(mf, cuts[k], out=scratch), out=seg)
         area = float(self._w @ y)
         mom = float(self._v @ y)
         # crossing points of each active term with its cut level (skfuzzy's upsampling)
         u = self._ul
-        pts = {}
+        pts = set()
         for k in active:
             c = cuts[k]
             rm, rx, fnm, fx = self._edges[k]
             i = bisect_left(rm, c) - 1
             if 0 <= i < len(rm) - 1:
-                pts.setdefault(rx[i] + (c - rm[i]) * (rx[i + 1] - rx[i]) / (rm[i + 1] - rm[i]), None)
+                pts.add(rx[i] + (c - rm[i]) * (rx[i + 1] - rx[i]) / (rm[i + 1] - rm[i]))
             i = bisect_right(fnm, -c) - 1
             if 0 <= i < len(fnm) - 1:
-                pts.setdefault(fx[i] + (-c - fnm[i]) * (fx[i + 1] - fx[i]) / (fnm[i + 1] - fnm[i]),
-                               None)
+                pts.add(fx[i] + (-c - fnm[i]) * (fx[i + 1] - fx[i]) / (fnm[i + 1] - fnm[i]))
         if pts:
-            Ml = self._Ml
-            by_interval = {}
+            # each universe interval holding crossing points is re-integrated through them:
+            # its chord taken off, the segments through the points (in order) added
+            Ml, supp = self._Ml, self._supp
+            # (sampled MF, cut, first and end interval where the MF is not 0 at both ends)
+            clipped = [(Ml[k], cuts[k], supp[k][0] - 1, supp[k][1]) for k in active]
+            j_last = len(u) - 2
+            j_open = -1
             for p in sorted(pts):
                 j = bisect_right(u, p) - 1
-                if j < 0 or j >= len(u) - 1 or p == u[j]:
+                if j < 0 or j > j_last or p == u[j]:
                     continue          # on a grid point (or outside): union1d adds nothing
                 t = (p - u[j]) / (u[j + 1] - u[j])
                 a = 0.0
-                for k in active:
-                    mk = Ml[k][j] + (Ml[k][j + 1] - Ml[k][j]) * t
-                    mk = cuts[k] if cuts[k] < mk else mk
-                    if mk > a:
-                        a = mk
-                by_interval.setdefault(j, []).append((p, a))
-            yl = None
-            for j, inner in by_interval.items():
-                if yl is None:
-                    yl = y  # numpy scalar access only for the few affected intervals
-                x0, x1 = u[j], u[j + 1]
-                y0, y1 = float(yl[j]), float(yl[j + 1])
-                da, dm = _segment(x0, x1, y0, y1)
-                area -= da
-                mom -= dm
-                xa, ya = x0, y0
-                for p, a in inner + [(x1, y1)]:
-                    da, dm = _segment(xa, p, ya, a)
-                    area += da
-                    mom += dm
-                    xa, ya = p, a
+                for row, c, j0, j1 in clipped:
+                    if j0 <= j < j1:      # elsewhere the term is exactly 0 on the interval
+                        mk = row[j] + (row[j + 1] - row[j]) * t
+                        mk = c if c < mk else mk
+                        if mk > a:
+                            a = mk
+                if j != j_open:
+                    if j_open >= 0:
+                        da, dm = _segment(xa, x1, ya, y1)
+                        area += da
+                        mom += dm
+                    j_open = j
+                    x0, x1 = u[j], u[j + 1]
+                    y0, y1 = y.item(j), y.item(j + 1)
+                    da, dm = _segment(x0, x1, y0, y1)
+                    area -= da
+                    mom -= dm
+                    xa, ya = x0, y0
+                da, dm = _segment(xa, p, ya, a)
+                area += da
+                mom += dm
+                xa, ya = p, a
+            if j_open >= 0:
+                da, dm = _segment(xa, x1, ya, y1)
+                area += da
+                mom += dm
         if area <= 0.0:
             return None
         return mom / area

@@ -3,7 +3,7 @@
 At sample k (t_k = k T, T = control period):
 
 1. the plant publishes sensors(t_k) (through the same seeded ``SensorModel`` as the plant node)
-   and ground truth(t_k);
+   and ground truth(t_k) (here only its planar motion, ``Vehicle.motion``, and the inflation);
 2. the autopilot answers ``DriverInput`` from the ground-truth view (t, x, y, yaw, yaw_rate, speed);
 3. the controller answers ``(EspCommand, EspDiagnostics)`` from (sensors, driver input);
 4. the ABS answers ``Actuators`` from (sensors, driver input, ESP command);
@@ -85,13 +85,13 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
                         mu_long_burst=b.mu_long_burst, mu_trasv_burst=b.mu_trasv_burst)
     sensor_model = SensorModel(SensorNoise(), seed=scenario.seed)
     pilot, esp, abs_ = make_ecus(scenario, controller, pilot_cfg, controller_cfg, abs_cfg)
-    metrics = RunMetrics(scenario.trajectory())
+    metrics = RunMetrics(pilot.trajectory.twin())  # shares the pilot's memo of projections
     rows = []
     k = 0
     while True:
         t = k * T
         s_raw = sensor_model.measure(veh.sensors())
-        gt = veh.ground_truth()
+        gt = veh.motion()
         sensors = EcuSensors(yaw_rate=s_raw.yaw_rate, ax=s_raw.ax, ay=s_raw.ay,
                              wheel_speeds=tuple(s_raw.wheel_speeds), road_wheel_angle=s_raw.road_wheel_angle)
         m = metrics.update(t, gt.x, gt.y, gt.yaw_rate, gt.speed, gt.beta)
@@ -102,7 +102,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
             rows.append((t, gt.x, gt.y, gt.yaw, m.beta, gt.yaw_rate, gt.speed, m.s, m.trajectory_error,
                          m.medium_error, m.yaw_rate_error, driver.road_wheel_angle, act.throttle,
                          driver.brake_pedal, tuple(act.brake_torque), cmd.engine_torque_cut, cmd.delta_m_yaw,
-                         diag.beta_est, tuple(gt.inflation)))
+                         diag.beta_est, tuple(veh.inflation)))
         if scenario.finished(k, gt.speed):
             break
         veh.step(Inputs(road_wheel_angle=driver.road_wheel_angle, throttle=act.throttle, clutch=driver.clutch,

@@ -85,6 +85,17 @@ class GroundTruth:
     suspension_travel: tuple  # per wheel, m from static equilibrium, + = compression
 
 
+class Motion(NamedTuple):
+    """The planar-motion fields of ``GroundTruth`` (same names and values), without the rest."""
+    t: float
+    x: float
+    y: float
+    yaw: float
+    yaw_rate: float
+    speed: float             # horizontal speed, m/s
+    beta: float              # atan2(vy, vx), rad
+
+
 class _Forces(NamedTuple):
     """Everything ``Vehicle._forces`` computes at one instant (yaw-frame body forces, per-wheel lists)."""
     fx: float            # N, tyre forces + aero drag, yaw frame
@@ -150,6 +161,11 @@ class Vehicle:
         else:
             f = P.awd_front_share
             self._drive_share = (0.5 * f, 0.5 * f, 0.5 * (1.0 - f), 0.5 * (1.0 - f))
+        # products of (frozen) parameters that _forces would otherwise recompute every call
+        self._zw_free = tuple(f / P.tyre_vertical_stiffness for f in self.static_loads)  # m, inflated tyre lifts off above
+        self._t_avail_max = P.max_overall_ratio * P.max_engine_torque   # N m at the wheels, below the power limit
+        self._rr_burst_gain = P.deflated_rolling_resistance_factor - 1.0
+        self._drag_gain = 0.5 * P.air_density * P.drag_area             # drag = this * |v| * v
         self.reset()
 
     def _check_regularisation(self, field_name, v_reg, k_max):
@@ -208,7 +224,7 @@ class Vehicle:
         if duration is not None and (n < 1 or abs(n * self.dt - duration) > 1e-9 * max(1.0, duration)):
             raise ValueError(f"duration {duration!r} s is not a whole number of dt = {self.dt} s steps")
         vals = (inputs.road_wheel_angle, inputs.throttle, inputs.clutch, *inputs.brake_torque)
-        if len(vals) != 7 or not all(math.isfinite(v) for v in vals):
+        if len(vals) != 7 or not all(map(math.isfinite, vals)):
             raise ValueError(f"inputs must be finite with four brake torques, got {inputs!r}")
         for _ in range(n):
             self._substep(inputs)
@@ -244,44 +260,49 @@ class Vehicle:
         kt = P.tyre_vertical_stiffness
         r0 = P.wheel_radius
         dr = P.deflated_radius_drop
-        J = P.wheel_inertia
         vmin = P.low_speed_velocity
         v_defl = self._v_defl
         cx, cy = self.curve_long, self.curve_trasv
         cx_mu, cx_t, cx_C, sig_p = cx.mu_peak, cx.t, cx.C, cx.x_peak
         cy_mu, cy_t, cy_C, alp_p = cy.mu_peak, cy.t, cy.C, cy.x_peak
         pky2, fz_nom = P.lateral_stiffness_load_sensitivity, P.nominal_load
-        ks, cs, karb, fz0 = self._ks, self._cs, self._karb, self.static_loads
+        ks, cs, karb, fz0, zw_free = self._ks, self._cs, self._karb, self.static_loads, self._zw_free
         omega, zw, tb = self.omega, self.zw, self.tb
 
         # --- suspension and vertical loads (massless wheel: tyre force = strut force)
         s = [0.0] * 4
-        zcd = [0.0] * 4
         fz = [0.0] * 4
         for i in range(4):
-            zc = z + ys[i] * phi - xs[i] * theta
-            zcd[i] = w + ys[i] * p - xs[i] * q
-            s[i] = zw[i] - zc
-            d = fz0[i] / kt - zw[i] - dr * (1.0 - infl[i])
-            fz[i] = kt * d if d > 0.0 else 0.0
+            s[i] = zw[i] - (z + ys[i] * phi - xs[i] * theta)
+            d = zw_free[i] - zw[i] - dr * (1.0 - infl[i])
+            if d > 0.0:
+                fz[i] = kt * d
         farb_f = karb[0] * (s[0] - s[1])
         farb_r = karb[2] * (s[2] - s[3])
         farb = (farb_f, -farb_f, farb_r, -farb_r)
-        zwd = [zcd[i] + (fz[i] - fz0[i] - ks[i] * s[i] - farb[i]) / cs[i] for i in range(4)]
+        zwd = [0.0] * 4
+        for i in range(4):
+            zwd[i] = (w + ys[i] * p - xs[i] * q) + (fz[i] - fz0[i] - ks[i] * s[i] - farb[i]) / cs[i]
 
         # --- powertrain: throttle -> engine torque (ideal gearbox, torque and power limits) -> open diff
         share = self._drive_share
         thr = min(max(inputs.throttle, 0.0), 1.0) * (1.0 - min(max(inputs.clutch, 0.0), 1.0))
         # power-weighted driven-wheel speed: sum(T_i omega_i) = t_axle * w_axle (shares sum to 1)
-        w_axle = sum(share[i] * omega[i] for i in range(4)) if thr > 0.0 else 0.0
-        t_avail = P.max_overall_ratio * P.max_engine_torque
+        w_axle = (share[0] * omega[0] + share[1] * omega[1] + share[2] * omega[2] + share[3] * omega[3]
+                  if thr > 0.0 else 0.0)
+        t_avail = self._t_avail_max
         if w_axle > 1.0 and P.max_power < t_avail * w_axle:
             t_avail = P.max_power / w_axle
         t_axle = thr * t_avail * P.driveline_efficiency
         self._engine_torque = thr * P.max_engine_torque
 
         # --- per wheel: brakes, tyre forces, wheel spin
+        spin = implicit_dt > 0.0
+        if spin:
+            tb_max, tb_rate, tau_b = self._tb_max, self._tb_rate, P.brake_time_constant
+            j_dt = P.wheel_inertia / implicit_dt
         breq = inputs.brake_torque
+        rr0, rr_gain = P.rolling_resistance, self._rr_burst_gain
         fxw = [0.0] * 4
         fyw = [0.0] * 4
         sig = [0.0] * 4
@@ -290,22 +311,28 @@ class Vehicle:
         fx_sum = fy_sum = mz = mx = my = 0.0
         h = P.cg_height + z
         for i in range(4):
-            if implicit_dt > 0.0:
+            om = omega[i]
+            if spin:
                 # hydraulic brake: first-order lag with rate limit, request saturated to [0, max]
-                req = min(max(breq[i], 0.0), self._tb_max[i])
-                rate = (req - tb[i]) / P.brake_time_constant
-                lim = self._tb_rate[i]
+                # (min(max(b, 0.0), max) spelled out: the same comparisons, no builtin calls)
+                req = breq[i]
+                req = 0.0 if 0.0 > req else req
+                req = tb_max[i] if tb_max[i] < req else req
+                rate = (req - tb[i]) / tau_b
+                lim = tb_rate[i]
                 rate = lim if rate > lim else (-lim if rate < -lim else rate)
                 tb_new = tb[i] + rate * implicit_dt
                 tb[i] = req if (rate > 0.0 and tb_new > req) or (rate < 0.0 and tb_new < req) else tb_new
-            vx = u - r * ys[i]
-            vy = v + r * xs[i]
+            xi, yi = xs[i], ys[i]
+            vx = u - r * yi
+            vy = v + r * xi
             if i < 2:
                 vx, vy = vx * cd + vy * sd, -vx * sd + vy * cd
             n = fz[i]
             iota = infl[i]
-            rad = r0 - dr * (1.0 - iota)
-            sg, al, den = slips(vx, vy, omega[i], rad, vmin)
+            lost = 1.0 - iota          # deflated share
+            rad = r0 - dr * lost
+            sg, al, den = slips(vx, vy, om, rad, vmin)
             sig[i], alp[i] = sg, al
             fx = fy = kx = 0.0
             if iota > 0.0:
@@ -316,19 +343,19 @@ class Vehicle:
                 kx = iota * n * gx * rad / (sig_p * den)
             if iota < 1.0:
                 b = bursts[i]
-                dmx, dmy, k = deflated_mu(vx - omega[i] * rad, vy, b[2], b[3], v_defl)
-                c = (1.0 - iota) * n
+                dmx, dmy, k = deflated_mu(vx - om * rad, vy, b[2], b[3], v_defl)
+                c = lost * n
                 fx += c * dmx
                 fy += c * dmy
                 kx += c * k * rad
-            rr = P.rolling_resistance * (1.0 + (P.deflated_rolling_resistance_factor - 1.0) * (1.0 - iota))
             td = share[i] * t_axle
             tdrive[i] = td
-            if implicit_dt > 0.0:
+            if spin:
                 # linearly implicit spin update with Coulomb brake + rolling-resistance torque (stick/slip)
-                a = J / implicit_dt + rad * kx
+                rr = rr0 * (1.0 + rr_gain * lost)
+                a = j_dt + rad * kx
                 t_fric = tb[i] + rr * n * rad
-                om_free = omega[i] + (td - rad * fx) / a
+                om_free = om + (td - rad * fx) / a
                 lim = t_fric / a
                 if om_free > lim:
                     om_new = om_free - lim
@@ -336,20 +363,20 @@ class Vehicle:
                     om_new = om_free + lim
                 else:
                     om_new = 0.0
-                fx += kx * (om_new - omega[i])
+                fx += kx * (om_new - om)
                 omega[i] = om_new
             fxw[i], fyw[i] = fx, fy
             if i < 2:
                 fx, fy = fx * cd - fy * sd, fx * sd + fy * cd
             fx_sum += fx
             fy_sum += fy
-            mz += xs[i] * fy - ys[i] * fx
-            mx += ys[i] * n
-            my -= xs[i] * n
+            mz += xi * fy - yi * fx
+            mx += yi * n
+            my -= xi * n
         mx += h * fy_sum
         my -= h * fx_sum
         vh = math.sqrt(u * u + v * v)
-        kd = 0.5 * P.air_density * P.drag_area * vh
+        kd = self._drag_gain * vh
         fx_body = fx_sum - kd * u
         fy_body = fy_sum - kd * v
         fz_sum = fz[0] + fz[1] + fz[2] + fz[3]
@@ -362,19 +389,20 @@ class Vehicle:
         m = P.mass
         u, v, r = self.u, self.v, self.r
         # semi-implicit (symplectic) Euler: velocities first, then positions with the new velocities
-        self.u = u + (fx / m + v * r) * dt
-        self.v = v + (fy / m - u * r) * dt
-        self.r = r + mz / P.inertia_yaw * dt
-        self.w += (fzs / m - G) * dt
-        self.p += mx / P.inertia_roll * dt
-        self.q += my / P.inertia_pitch * dt
-        c, s_ = math.cos(self.psi), math.sin(self.psi)
-        self.X += (self.u * c - self.v * s_) * dt
-        self.Y += (self.u * s_ + self.v * c) * dt
-        self.psi += self.r * dt
-        self.z += self.w * dt
-        self.phi += self.p * dt
-        self.theta += self.q * dt
+        self.u = u1 = u + (fx / m + v * r) * dt
+        self.v = v1 = v + (fy / m - u * r) * dt
+        self.r = r1 = r + mz / P.inertia_yaw * dt
+        self.w = w1 = self.w + (fzs / m - G) * dt
+        self.p = p1 = self.p + mx / P.inertia_roll * dt
+        self.q = q1 = self.q + my / P.inertia_pitch * dt
+        psi = self.psi
+        c, s_ = math.cos(psi), math.sin(psi)
+        self.X += (u1 * c - v1 * s_) * dt
+        self.Y += (u1 * s_ + v1 * c) * dt
+        self.psi = psi + r1 * dt
+        self.z += w1 * dt
+        self.phi += p1 * dt
+        self.theta += q1 * dt
         zw = self.zw
         for i in range(4):
             zw[i] += zwd[i] * dt
@@ -409,13 +437,18 @@ class Vehicle:
             ax=f1, ay=cph * fy + sph * f3, az=-sph * fy + cph * f3,
             wheel_speeds=tuple(self.omega), road_wheel_angle=self._out.road_wheel_angle)
 
+    def motion(self):
+        """The planar motion at the current time (``ground_truth()`` restricted to ``Motion``'s fields)."""
+        return Motion(self.t, self.X, self.Y, self.psi, self.r, math.hypot(self.u, self.v), math.atan2(self.v, self.u))
+
     def ground_truth(self):
         out = self._out
         fx, fy, _ = self._specific_force()
+        mo = self.motion()
         return GroundTruth(
             t=self.t, x=self.X, y=self.Y, z=self.z, roll=self.phi, pitch=self.theta, yaw=self.psi,
             vx=self.u, vy=self.v, vz=self.w, yaw_rate=self.r, roll_rate=self.p, pitch_rate=self.q,
-            beta=math.atan2(self.v, self.u), speed=math.hypot(self.u, self.v),
+            beta=mo.beta, speed=mo.speed,
             ax=fx, ay=fy, road_wheel_angle=out.road_wheel_angle,
             slip_ratio=tuple(out.slip_ratio), slip_angle=tuple(out.slip_angle), normal_force=tuple(out.normal_force),
             long_force=tuple(out.long_force), lat_force=tuple(out.lat_force), inflation=tuple(self.inflation),

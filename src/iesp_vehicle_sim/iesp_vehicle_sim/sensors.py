@@ -40,12 +40,13 @@ class SensorModel:
 
     def __init__(self, noise: SensorNoise, seed: int = 0):
         self.noise = noise
+        self._ideal = noise.ideal   # SensorNoise is frozen
         self._rng = np.random.Generator(np.random.PCG64(seed))
 
     def measure(self, s):
-        n = self.noise
-        if n.ideal:
+        if self._ideal:
             return s
+        n = self.noise
         e = self._rng.standard_normal(8)
         return replace(
             s,
