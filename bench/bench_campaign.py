@@ -1,0 +1,79 @@
+"""Campaign throughput, measured in this one run (no assertions: it prints figures).
+
+A slice of the paper's campaign (campaigns/paper.yaml's base scenario; FL and RR bursts at
+mu_burst 0.05, straight at 130 km/h and the 100 m bend at 95 km/h, IESP and no control: 8
+scenarios) is run by ``iesp-campaign`` with 1 and then 2 workers, in the graph mode (every node
+its own process over DDS) and in the in-process mode. Printed: scenarios per minute, simulated
+seconds per wall-clock second, the speed-up from 1 to 2 workers, and what that makes of the whole
+paper campaign (660 scenarios; its simulated time summed from the scenario files' durations, an
+upper bound: a run can end earlier). Last, whether the graph's and the in-process mode's results
+of the slice are the same to the last bit.
+
+Run inside the workspace environment: source scripts/env.sh; python bench/bench_campaign.py
+"""
+import io
+import os
+import sqlite3
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "campaigns" / "paper.yaml"
+SLICE = {"burst_wheel": ["FL", "RR"], "mu_burst": [0.05], "trajectory": ["straight", "bend100"],
+         "speed_kmh": {"straight": [130], "bend100": [95]}, "controller": ["iesp", "none"]}
+
+
+def run(campaign: Path, out: Path, workers: int, mode: str):
+    from iesp_vehicle_sim.campaign import run_campaign
+
+    t0 = time.perf_counter()
+    code = run_campaign(campaign, out, workers=workers, mode=mode, stream=io.StringIO())
+    wall = time.perf_counter() - t0
+    if code != 0:
+        raise SystemExit(f"bench_campaign: the {mode} campaign with {workers} worker(s) failed (code {code}); see {out}")
+    with sqlite3.connect(out / "results.sqlite") as db:
+        n, sim = db.execute("SELECT count(*), sum(duration) FROM results WHERE status = 'ok'").fetchone()
+    return n, sim, wall
+
+
+METRICS = ("duration", "max_abs_beta_deg", "spin", "spin_time", "max_trajectory_error", "mean_trajectory_error",
+           "max_yaw_rate_error_deg_s", "final_speed", "distance")
+
+
+def results(out: Path) -> dict:
+    with sqlite3.connect(out / "results.sqlite") as db:
+        return {r[0]: r[1:] for r in db.execute(f"SELECT name, {', '.join(METRICS)} FROM results")}
+
+
+def main():
+    from iesp_vehicle_sim.campaign import load_campaign
+
+    _, paper_items = load_campaign(PAPER)
+    paper_sim = sum(it.data["end"]["duration"] for it in paper_items)
+    print(f"bench_campaign on {os.cpu_count()} CPUs: a slice of {PAPER.name} ({', '.join(f'{k}={v}' for k, v in SLICE.items())})")
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        camp = tmp / "slice.yaml"
+        paper = yaml.safe_load(PAPER.read_text())
+        camp.write_text(yaml.safe_dump({"name": "slice", "base": str((PAPER.parent / paper["base"]).resolve()),
+                                        "vary": SLICE}))
+        for mode in ("graph", "inprocess"):
+            rate = {}
+            for workers in (1, 2):
+                n, sim, wall = run(camp, tmp / f"{mode}-{workers}", workers, mode)
+                rate[workers] = sim / wall
+                print(f"{mode:<9} {workers} worker(s): {n} scenarios ({sim:.0f} s simulated) in {wall:.1f} s: "
+                      f"{60 * n / wall:5.1f} scenarios/min, {sim / wall:5.1f} simulated s per s")
+            print(f"{mode:<9} 1 -> 2 workers: x{rate[2] / rate[1]:.2f}; the paper's campaign ({len(paper_items)} "
+                  f"scenarios, at most {paper_sim:.0f} s simulated) would take about {paper_sim / rate[2] / 60:.0f} min "
+                  f"with 2 workers")
+        graph, inproc = results(tmp / "graph-2"), results(tmp / "inprocess-2")
+        same = [n for n in graph if graph[n] == inproc.get(n)]
+        print(f"graph == in-process, every metric to the last bit: {len(same)} of {len(graph)} scenarios")
+
+
+if __name__ == "__main__":
+    main()
