@@ -39,17 +39,8 @@ def run(campaign: Path, out: Path, workers: int, mode: str):
     return n, sim, wall
 
 
-METRICS = ("duration", "max_abs_beta_deg", "spin", "spin_time", "max_trajectory_error", "mean_trajectory_error",
-           "max_yaw_rate_error_deg_s", "final_speed", "distance")
-
-
-def results(out: Path) -> dict:
-    with sqlite3.connect(out / "results.sqlite") as db:
-        return {r[0]: r[1:] for r in db.execute(f"SELECT name, {', '.join(METRICS)} FROM results")}
-
-
 def main():
-    from iesp_vehicle_sim.campaign import load_campaign
+    from iesp_vehicle_sim.campaign import compare, load_campaign
 
     _, paper_items = load_campaign(PAPER)
     paper_sim = sum(it.data["end"]["duration"] for it in paper_items)
@@ -70,9 +61,8 @@ def main():
             print(f"{mode:<9} 1 -> 2 workers: x{rate[2] / rate[1]:.2f}; the paper's campaign ({len(paper_items)} "
                   f"scenarios, at most {paper_sim:.0f} s simulated) would take about {paper_sim / rate[2] / 60:.0f} min "
                   f"with 2 workers")
-        graph, inproc = results(tmp / "graph-2"), results(tmp / "inprocess-2")
-        same = [n for n in graph if graph[n] == inproc.get(n)]
-        print(f"graph == in-process, every metric to the last bit: {len(same)} of {len(graph)} scenarios")
+        print("graph vs in-process (iesp-campaign compare): ", end="")
+        compare(tmp / "graph-2", tmp / "inprocess-2")
 
 
 if __name__ == "__main__":

@@ -55,6 +55,12 @@ def test_two_concurrent_graph_runs_do_not_cross_talk(tmp_path):
             got = x[k]
             assert (got is None and math.isnan(v)) or got == v, f"{x['name']}: graph {k} = {got!r}, in-process {v!r}"
         assert x["run_dir"].startswith(str(out / "runs")) and (Path(x["run_dir"]) / "summary.json").is_file()
+    # the same campaign in-process, compared with the CLI users have for it
+    r = subprocess.run(cli("run", tmp_path / "tiny.yaml", "--mode", "inprocess", "--out", tmp_path / "i"),
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    r = subprocess.run(cli("compare", out, tmp_path / "i"), capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and "2 runs finished in both" in r.stdout and "2 identical" in r.stdout, r.stdout + r.stderr
 
 
 def test_graph_campaign_killed_mid_way_resumes(tmp_path):

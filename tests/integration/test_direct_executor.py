@@ -6,6 +6,7 @@ import time
 import pytest
 import rclpy
 from rcl_interfaces.srv import GetParameters
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from conftest import RELIABLE
@@ -58,6 +59,22 @@ def test_subscriptions_timers_and_qos_handlers(context):
     ex.shutdown()
     node.destroy_node()   # rclpy's destroy finds the handlers it expects
     sender.destroy_node()
+
+
+def test_a_wait_without_work_ends_so_that_a_missed_shutdown_wake_up_cannot_hang_a_node(context):
+    node = Node("direct_idle", context=context)
+    ex = DirectExecutor(context=context)
+    ex.add_node(node)
+    ex.spin_once(timeout_sec=0)   # the executor's own wake-up from add_node
+    t0 = time.monotonic()
+    ex.spin_once()                # nothing to do and no timeout given: still returns
+    assert time.monotonic() - t0 < 2.0
+    context.try_shutdown()        # a shutdown whose wake-up nobody sees ...
+    with pytest.raises(ExternalShutdownException):
+        for _ in range(20):       # ... is seen at the next wait's end
+            ex.spin_once()
+    ex.shutdown()
+    node.destroy_node()
 
 
 def test_a_node_with_a_service_client_is_refused(context):

@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from iesp_vehicle_sim.campaign import (CampaignError, Item, finished, load_campaign, main, open_db, read_results,
-                                       record, write_scenarios)
+from iesp_vehicle_sim.campaign import (CampaignError, Item, compare, finished, load_campaign, main, open_db,
+                                       read_results, record, write_scenarios)
 from iesp_vehicle_sim.campaign_report import conclusions, write_report
 from iesp_vehicle_sim.scenario import load_scenario
 
@@ -159,6 +159,23 @@ def test_finished_means_ok_with_the_same_file_and_mode(tmp_path):
     db.close()
     db = open_db(tmp_path / "r.sqlite")                            # persisted, reopened
     assert finished(db, items, "inprocess") == {"s0", "s1"}
+
+
+def test_compare_is_exact_and_names_what_differs(tmp_path, capsys):
+    for d, beta in (("a", 2.25), ("b", 2.25 + 2**-50)):     # one ulp-sized difference in one run
+        (tmp_path / d).mkdir()
+        db = open_db(tmp_path / d / "results.sqlite")
+        record(db, row("s0", "h0", max_abs_beta_deg=1.5))
+        record(db, row("s1", "h1", max_abs_beta_deg=beta))
+        record(db, row("s2", "h2", status="failed", exit_code=1))   # not finished: not compared
+        db.close()
+    assert compare(tmp_path / "a", tmp_path / "a") == 0
+    assert "2 runs finished in both" in capsys.readouterr().out
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 1
+    out = capsys.readouterr().out
+    assert "1 identical in every metric" in out and "s1: max_abs_beta_deg 2.25 vs 2.250000000000001" in out
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "nowhere")]) == 2
+    assert "nowhere: no results.sqlite" in capsys.readouterr().err
 
 
 # ------------------------------------------------------------------ conclusions table

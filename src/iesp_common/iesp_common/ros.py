@@ -71,6 +71,10 @@ def esp_from(msg) -> EspCommand:
                       engine_torque_cut=msg.engine_torque_cut, delta_m_yaw=msg.delta_m_yaw)
 
 
+#: DirectExecutor's longest wait: how late, at worst, a node sees that its context was shut down
+MAX_WAIT_NS = 100_000_000
+
+
 class DirectExecutor(Executor):
     """Single-threaded executor: one wait, then every ready callback called directly, in the
     order timers, subscriptions, services, guard conditions, other waitables (QoS events).
@@ -81,6 +85,12 @@ class DirectExecutor(Executor):
     (a message ping-pong between two processes): 250 us of CPU per round trip with it, 74 us with
     this loop; in the lockstep graph, where every period is about 30 such message events, this
     is what bounds the real-time factor (bench/bench_graph.py prints the CPU per period).
+
+    A wait lasts at most ``MAX_WAIT_NS`` (spin_once may return without having run anything; rclpy's
+    spin loops): on SIGINT rclpy triggers the executors' guard condition and then shuts the context
+    down, so a loop woken in between found the context still running and, with nothing else to
+    wake it, would wait for ever (seen: an ABS node that ignored SIGINT and SIGTERM until SIGKILL,
+    once in ~80 campaign runs).
 
     Same callbacks, same results: plain (not coroutine) callbacks of subscriptions (message only,
     or message and info), timers, services and guard conditions, and any Waitable. Not supported:
@@ -119,7 +129,8 @@ class DirectExecutor(Executor):
             ws.add_guard_condition(e.handle)
         for w in waitables:
             w.add_to_wait_set(ws)
-        ws.wait(timeout_sec_to_nsec(timeout_sec))
+        timeout_ns = timeout_sec_to_nsec(timeout_sec)
+        ws.wait(MAX_WAIT_NS if timeout_ns < 0 or timeout_ns > MAX_WAIT_NS else timeout_ns)
         if self._is_shutdown:
             return
         if not self._context.ok():

@@ -71,10 +71,10 @@ METRICS = ("duration", "max_abs_beta_deg", "spin", "spin_time", "max_trajectory_
            "max_yaw_rate_error_deg_s", "final_speed", "distance")
 COLUMNS = ("name",) + PARAMS + ("status", "exit_code", "mode") + METRICS + (
     "error", "wall_time", "run_dir", "scenario_sha", "code_sha", "session", "finished_at")
-#: the packages whose code and calibration files make a result (their fingerprint is in every row)
 #: how long a stopped campaign waits for a worker to end its run (a graph stops its nodes
 #: within about 3 x launch's grace period of 5 s) before killing it [s]
 WORKER_STOP_GRACE = 20.0
+#: the packages whose code and calibration files make a result (their fingerprint is in every row)
 CODE_PACKAGES = ("iesp_common", "iesp_vehicle_sim", "iesp_autopilot", "iesp_abs", "iesp_controller")
 
 
@@ -382,6 +382,33 @@ def export_csv(db, path: Path):
     os.replace(tmp, path)
 
 
+def compare(dir_a: Path, dir_b: Path, stream=None) -> int:
+    """Compare the finished runs of two campaign directories (e.g. the graph and the in-process
+    mode of one campaign), metric by metric, exactly. 0: every run finished in both is the same
+    to the last bit; 1: some differ (listed); CampaignError: a directory holds no results."""
+    stream = stream or sys.stdout
+    rows = []
+    for d in (Path(dir_a), Path(dir_b)):
+        if not (d / "results.sqlite").is_file():
+            raise CampaignError(f"{d}: no results.sqlite (not a campaign directory)")
+        with sqlite3.connect(d / "results.sqlite") as db:
+            rows.append({r["name"]: r for r in (dict(zip(COLUMNS, x)) for x in db.execute(
+                f"SELECT {', '.join(COLUMNS)} FROM results WHERE status = 'ok'"))})
+    a, b = rows
+    both = sorted(a.keys() & b.keys())
+    differ = [(n, m, a[n][m], b[n][m]) for n in both for m in METRICS if a[n][m] != b[n][m]]
+    codes = {r["code_sha"] for r in (*a.values(), *b.values())}
+    stream.write(f"{len(both)} runs finished in both ({len(a)} in {dir_a}, {len(b)} in {dir_b}); "
+                 f"{len(both) - len({n for n, *_ in differ})} identical in every metric ({', '.join(METRICS)})\n")
+    if len(codes) > 1:
+        stream.write(f"note: the runs come from {len(codes)} different versions of the code (code_sha)\n")
+    for n, m, x, y in differ[:20]:
+        stream.write(f"  {n}: {m} {x!r} vs {y!r}\n")
+    if len(differ) > 20:
+        stream.write(f"  ... and {len(differ) - 20} more differences\n")
+    return 1 if differ else 0
+
+
 # ------------------------------------------------------------------------------------ running
 
 def run_one(task: dict) -> dict:
@@ -573,12 +600,18 @@ def main(argv=None) -> int:
     r.add_argument("--out", type=Path, help="campaign directory (default runs/campaigns/<name>[-inprocess])")
     p = sub.add_parser("report", help="write DIR/report.md with figures from a campaign's results")
     p.add_argument("dir", type=Path, help="campaign directory")
+    c = sub.add_parser("compare", help="compare the finished runs of two campaign directories, exactly "
+                                       "(exit 0: all the same, 1: some differ)")
+    c.add_argument("dir_a", type=Path)
+    c.add_argument("dir_b", type=Path)
     a = ap.parse_args(argv)
     try:
         if a.cmd == "run":
             if a.workers < 1:
                 raise CampaignError(f"--workers = {a.workers}: must be >= 1")
             return run_campaign(a.campaign, a.out, a.workers, a.mode)
+        if a.cmd == "compare":
+            return compare(a.dir_a, a.dir_b)
         from .campaign_report import write_report
         path = write_report(a.dir)
         print(f"report: {path}")
