@@ -1,6 +1,7 @@
 """iesp_common.ros.DirectExecutor, the executor every node of the graph spins with: the callbacks
 rclpy's own executor would run (subscriptions with and without message info, timers, parameter
 services), over real DDS; what it cannot run is refused, not silently dropped."""
+import threading
 import time
 
 import pytest
@@ -11,7 +12,7 @@ from rclpy.node import Node
 
 from conftest import RELIABLE
 from iesp_common.launch import DomainLease
-from iesp_common.ros import DirectExecutor, drop_qos_event_handlers, restore_qos_event_handlers
+from iesp_common.ros import DirectExecutor, drop_qos_event_handlers, restore_qos_event_handlers, spin_node
 from iesp_msgs.msg import ActuatorCommand, EspCommand, WheelSpeeds
 from test_ecu_nodes import SENSOR_TOPICS, FakePlant, inputs
 
@@ -112,3 +113,25 @@ def test_running_ecu_node_answers_parameter_requests(graph, probe):
     assert values[0].double_value == 0.005
     assert list(values[1].string_array_value) == ["/abs/actuators=1"]
     probe.node.destroy_client(client)
+
+
+def _raising_node(then_shut_down: bool):
+    def factory():
+        node = Node("stop_race")
+
+        def take_interrupted():   # what a SIGINT in the middle of a message take looks like
+            if then_shut_down:
+                threading.Timer(0.1, rclpy.try_shutdown).start()   # rclpy's signal thread, a moment later
+            raise RuntimeError("Unable to convert call argument '0' to Python object")
+        node.create_timer(0.01, take_interrupted)
+        return node
+    return factory
+
+
+def test_spin_node_takes_a_runtime_error_then_shutdown_as_a_clean_stop():
+    assert spin_node(_raising_node(then_shut_down=True), name="stop_race") == 0
+
+
+def test_spin_node_raises_a_runtime_error_when_the_context_stays_up():
+    with pytest.raises(RuntimeError, match="Unable to convert"):
+        spin_node(_raising_node(then_shut_down=False), name="stop_race")

@@ -19,6 +19,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from functools import partial
 
 import rclpy
@@ -71,6 +72,8 @@ def esp_from(msg) -> EspCommand:
                       engine_torque_cut=msg.engine_torque_cut, delta_m_yaw=msg.delta_m_yaw)
 
 
+#: how long spin_node waits for a SIGINT's context shutdown to follow a RuntimeError from a take [s]
+STOP_RACE_S = 1.0
 #: DirectExecutor's longest wait: how late, at worst, a node sees that its context was shut down
 MAX_WAIT_NS = 100_000_000
 
@@ -305,9 +308,13 @@ def spin_node(factory, args=None, name="node") -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        # SIGINT shuts the context down from rclpy's signal handler; a message take in progress at
-        # that moment raises a RuntimeError from the C layer instead of ExternalShutdownException
-        # (seen in CI, about once in a hundred stops): a clean stop, not a failure
+        # SIGINT during a message take: the KeyboardInterrupt raised inside the message conversion
+        # comes out of pybind11 as a RuntimeError, and rclpy's signal thread shuts the context down
+        # a moment later (seen in campaigns, about once in 200 stops). A clean stop if the context
+        # goes down within STOP_RACE_S; a real error otherwise
+        deadline = time.monotonic() + STOP_RACE_S
+        while node.context.ok() and time.monotonic() < deadline:
+            time.sleep(0.01)
         if node.context.ok():
             raise
     finally:
