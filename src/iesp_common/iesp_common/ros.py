@@ -9,8 +9,8 @@
   subscribers given by the ``expected_subscribers`` parameter (so no subscriber misses the first
   sample while the graph is still being discovered).
 * ``DirectExecutor``: a single-threaded executor that runs each ready callback in place (rclpy's
-  SingleThreadedExecutor costs about 3 times the CPU per message; see its doc). Every node of
-  the graph spins with it.
+  SingleThreadedExecutor costs about 3 times the CPU per message; see its doc). Opt-in
+  (``IESP_EXECUTOR=direct``, ``make_executor``) until a rare stop hang seen with it is explained.
 * ``drop_qos_event_handlers``: once the chain runs, a node takes rclpy's default QoS-event
   handlers out of its wait set (they cost a wait-set entry at every wake-up; see its doc).
 * 1:1 mappings between messages and the cores' dataclasses (``iesp_common.signals``): the node
@@ -18,6 +18,7 @@
 """
 from __future__ import annotations
 
+import os
 import sys
 import time
 from functools import partial
@@ -25,7 +26,7 @@ from functools import partial
 import rclpy
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
@@ -70,6 +71,16 @@ def driver_from(msg) -> DriverInput:
 def esp_from(msg) -> EspCommand:
     return EspCommand(brake_delta=tuple(float(b) for b in msg.brake_torque_request),
                       engine_torque_cut=msg.engine_torque_cut, delta_m_yaw=msg.delta_m_yaw)
+
+
+def make_executor(context=None):
+    """The executor the nodes spin with: rclpy's SingleThreadedExecutor, or ``DirectExecutor`` when
+    the environment sets ``IESP_EXECUTOR=direct``. DirectExecutor makes the graph about 1.4 times
+    faster (bench_graph), but in graph runs about one node stop in a hundred hung until SIGKILL
+    with it (not yet explained; never seen with rclpy's executor), so it is opt-in for now."""
+    if os.environ.get("IESP_EXECUTOR", "") == "direct":
+        return DirectExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
 
 
 #: how long spin_node waits for a SIGINT's context shutdown to follow a RuntimeError from a take [s]
@@ -300,9 +311,10 @@ def spin_node(factory, args=None, name="node") -> int:
     node = construct(factory, name)
     if node is None:
         return 2
+    executor = make_executor()
     code = 0
     try:
-        rclpy.spin(node, DirectExecutor())
+        rclpy.spin(node, executor)
     except SystemExit as e:
         code = int(e.code or 0)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -318,6 +330,7 @@ def spin_node(factory, args=None, name="node") -> int:
         if node.context.ok():
             raise
     finally:
+        executor.shutdown()
         restore_qos_event_handlers(node)
         node.destroy_node()
         rclpy.try_shutdown()

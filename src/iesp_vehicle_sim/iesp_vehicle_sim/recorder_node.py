@@ -29,7 +29,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, DirectExecutor, construct, describe, drop_qos_event_handlers,
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, make_executor, construct, describe, drop_qos_event_handlers,
                              restore_qos_event_handlers)
 
 from .bag import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED_TOPICS, BagError, BagWriter
@@ -118,7 +118,7 @@ def main(args=None):
 
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, on_signal)
-    executor = DirectExecutor()
+    executor = make_executor()
     executor.add_node(node)
     code = 0
     try:

@@ -27,7 +27,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, DirectExecutor, construct, describe, parse_counts
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, make_executor, construct, describe, parse_counts
 
 from .bag import LATCHED_TOPICS, BagError, open_bag, stamp_ns
 from .recorder_node import message_class
@@ -134,7 +134,7 @@ def main(args=None):
     node = construct(Replay, "replay")
     if node is None:
         return 2
-    executor = DirectExecutor()
+    executor = make_executor()
     executor.add_node(node)
     code = 0
     try:
