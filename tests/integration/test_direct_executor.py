@@ -13,8 +13,8 @@ from rclpy.node import Node
 from conftest import RELIABLE
 from iesp_common.launch import DomainLease
 from iesp_common.ros import DirectExecutor, drop_qos_event_handlers, restore_qos_event_handlers, spin_node
-from iesp_msgs.msg import ActuatorCommand, EspCommand, WheelSpeeds
-from test_ecu_nodes import SENSOR_TOPICS, FakePlant, inputs
+from iesp_msgs.msg import EspCommand, WheelSpeeds
+from test_ecu_nodes import inputs, start_abs
 
 
 @pytest.fixture
@@ -92,12 +92,8 @@ def test_a_node_with_a_service_client_is_refused(context):
 def test_running_ecu_node_answers_parameter_requests(graph, probe):
     """An ECU spun by DirectExecutor still serves its parameters (what ``ros2 param get`` asks),
     also after the chain has started and the node has dropped its QoS-event handlers."""
-    g = graph.start("iesp_abs abs --ros-args -p control_period:=0.005")
-    got = []
-    probe.node.create_subscription(ActuatorCommand, "/abs/actuators", got.append, RELIABLE)
-    plant = FakePlant(probe, {**SENSOR_TOPICS, "esp": (EspCommand, "/esp/command")})
-    plant.wait()
-    probe.wait_for_publishers("/abs/actuators")
+    graph.env["IESP_EXECUTOR"] = "direct"   # make_executor: DirectExecutor is opt-in
+    g, got, plant = start_abs(graph, probe, "iesp_abs abs --ros-args -p control_period:=0.005")
     for k in range(5):
         msgs = inputs(k)
         esp = EspCommand()

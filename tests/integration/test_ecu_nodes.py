@@ -88,13 +88,19 @@ def test_controller_node_equals_its_core(graph, probe, kind):
         assert all(m.delta_m_yaw == 0.0 and m.engine_torque_cut == 0.0 for m in got)
 
 
-def test_abs_node_equals_its_core(graph, probe):
-    g = graph.start("iesp_abs abs")
+def start_abs(graph, probe, spec="iesp_abs abs"):
+    """The ABS node under test, a fake plant for its inputs and the list its answers land in."""
+    g = graph.start(spec)
     got = []
     probe.node.create_subscription(ActuatorCommand, "/abs/actuators", got.append, RELIABLE)
     plant = FakePlant(probe, {**SENSOR_TOPICS, "esp": (EspCommand, "/esp/command")})
     plant.wait()
     probe.wait_for_publishers("/abs/actuators")
+    return g, got, plant
+
+
+def test_abs_node_equals_its_core(graph, probe):
+    g, got, plant = start_abs(graph, probe)
     core = Abs()
     expected = []
     for k in range(N):

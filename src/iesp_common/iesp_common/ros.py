@@ -101,10 +101,9 @@ class DirectExecutor(Executor):
     is what bounds the real-time factor (bench/bench_graph.py prints the CPU per period).
 
     A wait lasts at most ``MAX_WAIT_NS`` (spin_once may return without having run anything; rclpy's
-    spin loops): on SIGINT rclpy triggers the executors' guard condition and then shuts the context
-    down, so a loop woken in between found the context still running and, with nothing else to
-    wake it, would wait for ever (seen: an ABS node that ignored SIGINT and SIGTERM until SIGKILL,
-    once in ~80 campaign runs).
+    spin loops), so that a shutdown whose wake-up was missed is still seen. It was added for a node
+    that ignored SIGINT and SIGTERM until SIGKILL (once in ~80 campaign runs); the same hang came
+    once more with it, so its cause is not known and this executor is opt-in (``make_executor``).
 
     Same callbacks, same results: plain (not coroutine) callbacks of subscriptions (message only,
     or message and info), timers, services and guard conditions, and any Waitable. Not supported:
