@@ -8,7 +8,7 @@
    receive times of the first and last ground-truth sample in the run's bag), and that factor as a
    fraction of the limit of the chain's hops: per period the plant -> autopilot -> IESP -> ABS ->
    plant chain makes 4 sequential one-way hops, so at best T / (4 * RTT/2) times real time (RTT
-   with the DirectExecutor: the graph's own). Then the CPU time each node process used per
+   with the DirectExecutor: the lower, stricter one; the graph's nodes use it with IESP_EXECUTOR=direct). Then the CPU time each node process used per
    period while stepping (the run minus a shorter run of the same scenario): the chain is
    (nearly) sequential, so T / (the chain nodes' CPU per period) is about what the graph can
    reach, whatever the number of cores.
