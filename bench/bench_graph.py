@@ -18,6 +18,7 @@
 Run inside the workspace environment: source scripts/env.sh; python bench/bench_graph.py
 """
 import argparse
+import os
 import platform
 import resource
 import statistics
@@ -125,8 +126,10 @@ def main():
         short.write_text(yaml.safe_dump(doc))
         sim_short, _, record_short, _ = graph_run(short, Path(out))
     rtf = sim / wall
-    print(f"full graph, lockstep, {HEADLINE.name}: {sim:.2f} s simulated in {wall:.2f} s of stepping: "
-          f"real-time factor {rtf:.2f} (target 5)")
+    executor = ("DirectExecutor (IESP_EXECUTOR=direct)" if os.environ.get("IESP_EXECUTOR", "") == "direct"
+                else "rclpy's SingleThreadedExecutor (the default; IESP_EXECUTOR=direct for DirectExecutor)")
+    print(f"full graph, lockstep, {HEADLINE.name}, nodes spinning with {executor}: {sim:.2f} s simulated in "
+          f"{wall:.2f} s of stepping: real-time factor {rtf:.2f} (target 5)")
     print(f"  DDS-bound limit: T / (4 hops x RTT/2) = {T * 1e3:g} ms / {2 * rtt * 1e3:.2f} ms = {limit:.1f} x real time; "
           f"the graph reaches {100 * rtf / limit:.0f} % of it (target 50 %)")
     cpu, cpu_short = cpu_by_node(record), cpu_by_node(record_short)

@@ -1,5 +1,6 @@
 """Campaigns: expansion, validation errors, the SQLite resume logic, the report's conclusions table
 (on synthetic results) and an in-process campaign killed mid-way and resumed."""
+import json
 import os
 import signal
 import sqlite3
@@ -248,6 +249,26 @@ def test_report_is_written_with_figures_and_says_where_it_differs(tmp_path):
     for png in ("max_beta.png", "max_error.png", "spin_rate.png", "straight_rear_error.png"):
         assert (tmp_path / png).stat().st_size > 1000 and f"]({png})" in text
     assert (tmp_path / "results.csv").read_text().count("\n") == 1 + 24
+
+
+def test_report_names_the_code_version_and_warns_when_there_are_two(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "campaign.json").write_text(json.dumps({"name": "paper", "source": "campaigns/paper.yaml",
+                                                       "base": str(tmp_path / "scenarios" / "base.yaml")}))
+    db = open_db(tmp_path / "results.sqlite")
+    rows = synthetic()
+    for i, r in enumerate(rows):
+        record(db, {**r, "code_sha": "a" * 64 if i else "b" * 64})
+    db.close()
+    text = write_report(tmp_path).read_text()
+    assert "base scenario `scenarios/base.yaml`" in text                     # shown relative to the cwd
+    assert "code `aaaaaaaaaaaa`, `bbbbbbbbbbbb`" in text and "come from 2 versions of the code" in text
+    db = open_db(tmp_path / "results.sqlite")
+    db.execute("UPDATE results SET code_sha = ?", ("a" * 64,))
+    db.commit()
+    db.close()
+    text = write_report(tmp_path).read_text()
+    assert "code `aaaaaaaaaaaa` (column" in text and "versions of the code" not in text
 
 
 # ------------------------------------------------------------------ in-process campaign: kill and resume

@@ -196,6 +196,12 @@ def straight_rear_error(rows, path):
 
 # ------------------------------------------------------------------------------------ report
 
+def _shown(path: str) -> str:
+    """A path as the report shows it: relative to the working directory when it lies under it."""
+    p = Path(path)
+    return str(p.relative_to(Path.cwd())) if p.is_absolute() and p.is_relative_to(Path.cwd()) else path
+
+
 def _table(header, lines):
     esc = lambda x: str(x).replace("|", "\\|")
     return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -230,8 +236,9 @@ def write_report(campaign_dir) -> Path:
     codes = {r.get("code_sha") for r in ok}
     L = [f"# Campaign report: {meta.get('name', d.name)}", "",
          f"{meta.get('description', '')}".strip(), "",
-         f"Campaign file `{meta.get('source', '?')}`, base scenario `{meta.get('base', '?')}`, mode "
-         f"{meta.get('mode', '?')}. {len(ok)} of {total} scenarios finished, {len(failed)} failed or not finished"
+         f"Campaign file `{meta.get('source', '?')}`, base scenario `{_shown(meta.get('base', '?'))}`, mode "
+         f"{meta.get('mode', '?')}, code `{'`, `'.join(sorted(str(c)[:12] for c in codes))}` (column `code_sha`: "
+         f"sha256 of the packages' sources and calibration files). {len(ok)} of {total} scenarios finished, {len(failed)} failed or not finished"
          + (f"; run wall time per scenario median {sorted(walls)[len(walls) // 2]:.1f} s, sum {sum(walls) / 60:.1f} min"
             if walls else "") + ". Results: `results.sqlite` (table `results`), `results.csv`.", "",
          *([f"**Warning: these results come from {len(codes)} versions of the code (column `code_sha`); "
