@@ -1,4 +1,4 @@
-"""iesp_common.ros.DirectExecutor, the executor every node of the graph spins with: the callbacks
+"""iesp_common.ros.DirectExecutor, the opt-in executor of the graph's nodes (IESP_EXECUTOR=direct): the callbacks
 rclpy's own executor would run (subscriptions with and without message info, timers, parameter
 services), over real DDS; what it cannot run is refused, not silently dropped."""
 import threading

@@ -392,8 +392,7 @@ def compare(dir_a: Path, dir_b: Path, stream=None) -> int:
         if not (d / "results.sqlite").is_file():
             raise CampaignError(f"{d}: no results.sqlite (not a campaign directory)")
         with sqlite3.connect(d / "results.sqlite") as db:
-            rows.append({r["name"]: r for r in (dict(zip(COLUMNS, x)) for x in db.execute(
-                f"SELECT {', '.join(COLUMNS)} FROM results WHERE status = 'ok'"))})
+            rows.append({r["name"]: r for r in read_results(db) if r["status"] == "ok"})
     a, b = rows
     both = sorted(a.keys() & b.keys())
     differ = [(n, m, a[n][m], b[n][m]) for n in both for m in METRICS if a[n][m] != b[n][m]]
