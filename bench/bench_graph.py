@@ -8,7 +8,7 @@
    receive times of the first and last ground-truth sample in the run's bag), and that factor as a
    fraction of the limit of the chain's hops: per period the plant -> autopilot -> IESP -> ABS ->
    plant chain makes 4 sequential one-way hops, so at best T / (4 * RTT/2) times real time (RTT
-   with the DirectExecutor: the lower, stricter one; the graph's nodes use it with IESP_EXECUTOR=direct). Then the CPU time each node process used per
+   with the DirectExecutor: the lower, stricter one; the graph's nodes use it unless IESP_EXECUTOR=rclpy). Then the CPU time each node process used per
    period while stepping (the run minus a shorter run of the same scenario): the chain is
    (nearly) sequential, so T / (the chain nodes' CPU per period) is about what the graph can
    reach, whatever the number of cores.
@@ -18,7 +18,6 @@
 Run inside the workspace environment: source scripts/env.sh; python bench/bench_graph.py
 """
 import argparse
-import os
 import platform
 import resource
 import statistics
@@ -102,6 +101,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--round-trips", type=int, default=2000)
     args = ap.parse_args()
+    from iesp_common.ros import executor_choice
     from iesp_vehicle_sim.inprocess import run_scenario
     from iesp_vehicle_sim.scenario import load_scenario
 
@@ -126,8 +126,8 @@ def main():
         short.write_text(yaml.safe_dump(doc))
         sim_short, _, record_short, _ = graph_run(short, Path(out))
     rtf = sim / wall
-    executor = ("DirectExecutor (IESP_EXECUTOR=direct)" if os.environ.get("IESP_EXECUTOR", "") == "direct"
-                else "rclpy's SingleThreadedExecutor (the default; IESP_EXECUTOR=direct for DirectExecutor)")
+    executor = ("DirectExecutor (the default; IESP_EXECUTOR=rclpy for rclpy's)" if executor_choice() == "direct"
+                else "rclpy's SingleThreadedExecutor (IESP_EXECUTOR=rclpy)")
     print(f"full graph, lockstep, {HEADLINE.name}, nodes spinning with {executor}: {sim:.2f} s simulated in "
           f"{wall:.2f} s of stepping: real-time factor {rtf:.2f} (target 5)")
     print(f"  DDS-bound limit: T / (4 hops x RTT/2) = {T * 1e3:g} ms / {2 * rtt * 1e3:.2f} ms = {limit:.1f} x real time; "

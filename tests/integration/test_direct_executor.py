@@ -1,6 +1,9 @@
-"""iesp_common.ros.DirectExecutor, the opt-in executor of the graph's nodes (IESP_EXECUTOR=direct): the callbacks
+"""iesp_common.ros.DirectExecutor, the default executor of the graph's nodes (IESP_EXECUTOR=rclpy for rclpy's): the callbacks
 rclpy's own executor would run (subscriptions with and without message info, timers, parameter
 services), over real DDS; what it cannot run is refused, not silently dropped."""
+import os
+import subprocess
+import sys
 import threading
 import time
 
@@ -12,7 +15,8 @@ from rclpy.node import Node
 
 from conftest import RELIABLE
 from iesp_common.launch import DomainLease
-from iesp_common.ros import DirectExecutor, drop_qos_event_handlers, restore_qos_event_handlers, spin_node
+from iesp_common.ros import (DirectExecutor, drop_qos_event_handlers, executor_choice, make_executor,
+                             restore_qos_event_handlers, spin_node)
 from iesp_msgs.msg import EspCommand, WheelSpeeds
 from test_ecu_nodes import inputs, start_abs
 
@@ -92,7 +96,7 @@ def test_a_node_with_a_service_client_is_refused(context):
 def test_running_ecu_node_answers_parameter_requests(graph, probe):
     """An ECU spun by DirectExecutor still serves its parameters (what ``ros2 param get`` asks),
     also after the chain has started and the node has dropped its QoS-event handlers."""
-    graph.env["IESP_EXECUTOR"] = "direct"   # make_executor: DirectExecutor is opt-in
+    graph.env["IESP_EXECUTOR"] = "direct"   # make_executor's default, said explicitly
     g, got, plant = start_abs(graph, probe, "iesp_abs abs --ros-args -p control_period:=0.005")
     for k in range(5):
         msgs = inputs(k)
@@ -131,3 +135,53 @@ def test_spin_node_takes_a_runtime_error_then_shutdown_as_a_clean_stop():
 def test_spin_node_raises_a_runtime_error_when_the_context_stays_up():
     with pytest.raises(RuntimeError, match="Unable to convert"):
         spin_node(_raising_node(then_shut_down=False), name="stop_race")
+
+
+def test_iesp_executor_picks_the_executor_and_refuses_other_values(monkeypatch, context):
+    assert executor_choice({}) == "direct" and executor_choice({"IESP_EXECUTOR": ""}) == "direct"
+    assert executor_choice({"IESP_EXECUTOR": "rclpy"}) == "rclpy"
+    with pytest.raises(ValueError, match=r"IESP_EXECUTOR='Direct': expected one of direct, rclpy"):
+        executor_choice({"IESP_EXECUTOR": "Direct"})
+    monkeypatch.setenv("IESP_EXECUTOR", "rclpy")
+    assert type(make_executor(context)).__name__ == "SingleThreadedExecutor"
+    monkeypatch.delenv("IESP_EXECUTOR")
+    assert isinstance(make_executor(context), DirectExecutor)
+
+
+_TEARDOWN_SCRIPT = """
+import sys, time, rclpy
+from rclpy.node import Node
+from iesp_common.ros import TEARDOWN_DEADLINE_S, spin_node
+
+class StuckAtDestroy(Node):   # what a deadlock inside rmw's teardown looks like from here
+    def destroy_node(self):
+        if sys.argv[1] == "stuck":
+            time.sleep(60)
+        return super().destroy_node()
+
+def factory():
+    node = StuckAtDestroy("teardown_" + sys.argv[1])
+    node.create_timer(0.05, rclpy.try_shutdown)
+    return node
+
+code = spin_node(factory, name="teardown")
+time.sleep(TEARDOWN_DEADLINE_S + 1.0)   # the caller goes on: the deadline must not fire now
+print("returned", code, flush=True)
+"""
+
+
+@pytest.mark.parametrize("case", ["stuck", "clean"])
+def test_a_teardown_past_its_deadline_dumps_the_stacks_and_exits_1(case, tmp_path):
+    """A node stuck in its teardown (a DDS deadlock) exits with code 1 after TEARDOWN_DEADLINE_S,
+    every thread's stack in its stderr; a clean teardown is not cut short afterwards."""
+    with DomainLease() as lease:
+        env = {**os.environ, "ROS_DOMAIN_ID": str(lease.domain_id)}
+        t0 = time.monotonic()
+        r = subprocess.run([sys.executable, "-c", _TEARDOWN_SCRIPT, case], env=env, capture_output=True,
+                           text=True, timeout=120)
+    if case == "stuck":
+        assert r.returncode == 1, (r.returncode, r.stdout, r.stderr)
+        assert "Timeout (0:00:04)!" in r.stderr and "in destroy_node" in r.stderr and "in teardown" in r.stderr
+        assert "returned" not in r.stdout and time.monotonic() - t0 < 30
+    else:
+        assert r.returncode == 0 and "returned 0" in r.stdout, (r.stdout, r.stderr)

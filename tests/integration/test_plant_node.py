@@ -107,6 +107,15 @@ def test_bad_parameters_refuse_to_start(graph, param, expected):
     assert expected in g.output("plant"), g.output("plant")
 
 
+def test_a_bad_iesp_executor_refuses_to_start(graph):
+    graph.env["IESP_EXECUTOR"] = "fast"
+    g = graph.start(plant())
+    assert g.wait(timeout=30), "plant did not exit"
+    results = g.stop()
+    assert results[0].returncode == 2 and results[0].exited_by_itself
+    assert "environment variable IESP_EXECUTOR='fast': expected one of direct, rclpy" in g.output("plant")
+
+
 def test_realtime_mode_runs_without_waiting_and_applies_the_latest_command(graph, probe):
     """Real-time mode is for humans or hardware in the loop: the plant never waits for a command."""
     g = graph.start(plant("mode:=realtime", "initial_speed:=20.0", "max_sim_time:=1.5"))

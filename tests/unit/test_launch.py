@@ -71,23 +71,42 @@ def test_cmd_specs_take_a_label():
         parse_node("cmd:   ")
 
 
-def test_stop_first_stops_the_named_processes_before_the_others(tmp_path):
-    """Each process appends its name to a file when it gets SIGINT: 'b' must come before 'a'."""
+def test_stop_goes_one_node_at_a_time_named_first_then_in_reverse_start_order(tmp_path):
+    """Each process, on SIGINT, logs 'NAME+', takes 0.3 s to stop, logs 'NAME-' and exits: with
+    ``first=("b",)`` of a, b, c, d the log must be b+ b- d+ d- c+ c- a+ a- (nobody is told to
+    stop while another is still stopping: what keeps Fast DDS's teardown deadlock away)."""
     import sys
     import time
 
     from iesp_common.launch import Graph, NodeSpec
     out = tmp_path / "order"
     code = ("import signal, sys, time\n"
-            "def h(*_):\n    open(sys.argv[2], 'a').write(sys.argv[1] + '\\n'); sys.exit(0)\n"
+            "def h(*_):\n    open(sys.argv[2], 'a').write(sys.argv[1] + '+\\n'); time.sleep(0.3)\n"
+            "    open(sys.argv[2], 'a').write(sys.argv[1] + '-\\n'); sys.exit(0)\n"
             "signal.signal(signal.SIGINT, h)\nopen(sys.argv[2] + '.' + sys.argv[1], 'w').close()\n"
             "while True: time.sleep(0.01)\n")
-    specs = [NodeSpec(n, [sys.executable, "-c", code, n, str(out)]) for n in ("a", "b", "c")]
+    specs = [NodeSpec(n, [sys.executable, "-c", code, n, str(out)]) for n in "abcd"]
     g = Graph(specs, env={"PATH": "/usr/bin:/bin"}, log_dir=tmp_path / "logs", grace=5.0).start()
     deadline = time.monotonic() + 30
-    while not all((tmp_path / f"order.{n}").exists() for n in "abc") and time.monotonic() < deadline:
+    while not all((tmp_path / f"order.{n}").exists() for n in "abcd") and time.monotonic() < deadline:
         time.sleep(0.01)
     results = g.stop(first=("b",))
-    order = out.read_text().split()
-    assert order[0] == "b" and sorted(order) == ["a", "b", "c"]
+    assert out.read_text().split() == ["b+", "b-", "d+", "d-", "c+", "c-", "a+", "a-"]
     assert all(not r.exited_by_itself and not r.failed for r in results), results
+
+
+def test_a_node_that_ignores_sigint_is_forced_after_the_others_stopped(tmp_path):
+    """'b' ignores SIGINT: 'a' and 'c' still stop on SIGINT (one grace period later for 'a'), 'b'
+    is forced with SIGTERM and marked failed."""
+    import sys
+    import time
+
+    from iesp_common.launch import Graph, NodeSpec
+    ignore = "import signal, time\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\nwhile True: time.sleep(0.01)\n"
+    plain = "import time\nwhile True: time.sleep(0.01)\n"
+    specs = [NodeSpec(n, [sys.executable, "-c", ignore if n == "b" else plain]) for n in "abc"]
+    g = Graph(specs, env={"PATH": "/usr/bin:/bin"}, log_dir=tmp_path / "logs", grace=0.5).start()
+    time.sleep(0.5)   # the interpreters are up (and 'b' ignores SIGINT)
+    by_name = {r.name: r for r in g.stop()}
+    assert by_name["b"].forced == "SIGTERM" and by_name["b"].failed
+    assert not by_name["a"].forced and not by_name["a"].failed and not by_name["c"].failed

@@ -3,8 +3,9 @@
 ROS-free (standard library only): used by ``scripts/run_graph.sh`` and by the integration-test
 harness, so that the tests exercise exactly what a user runs.
 
-* Each node runs in its own process group (``start_new_session``). Stopping sends SIGINT to the
-  whole group, then SIGTERM, then SIGKILL, each after a grace period. Signalling the group, not
+* Each node runs in its own process group (``start_new_session``). Stopping sends SIGINT to one
+  group at a time (the next once it has exited: see ``Graph.stop``), then SIGTERM, then SIGKILL
+  to what is left, each after a grace period. Signalling the group, not
   the PID, matters: ``ros2 run`` does not forward SIGINT to the node it starts (measured on a
   Jazzy install), and a node may have children of its own.
 * A node is given as ``"PKG EXE [ARGS...]"``. It is started with ``ros2 run PKG EXE`` where the
@@ -266,10 +267,21 @@ class Graph:
 
     # -- stop -------------------------------------------------------------------------------------
     def stop(self, first=()) -> list[NodeResult]:
-        """Stop every process group (SIGINT, then SIGTERM, then SIGKILL); return each node's result.
+        """Stop the nodes one at a time, then force what is left; return each node's result.
 
-        ``first``: names stopped one by one (SIGINT, wait up to the grace period) before the others,
-        e.g. the head of a chain so that nothing is in flight when a recorder is stopped."""
+        SIGINT goes to one process group, and the next only once that one has exited (or after
+        the grace period): first the names in ``first``, in that order (e.g. the head of a chain,
+        so that nothing is in flight when a recorder is stopped), then the others in the reverse
+        of their start order. Whatever is still running then gets SIGTERM, and SIGKILL after a
+        further grace period.
+
+        Why one at a time: a Fast DDS 2.14 participant that deletes its readers and writers while
+        it processes a peer's endpoints or participant going away can deadlock (the main thread
+        waits for the PDP mutex while a discovery thread holding it waits for the reader's
+        mutex; cf. eProsima/Fast-DDS#6193, #6502). With every node stopped at once about one
+        node stop in 2000 hung (the paper campaign with DirectExecutor; once in a test with
+        rclpy's executor); stopped one by one, no peer changes while a node tears down. Cost: the
+        sum of the nodes' stop times (a run's five nodes: 1.2 s, against 0.8 s all at once)."""
         for p in self.procs:  # whoever has exited by now did so on its own
             if p.popen.poll() is not None and not self._stopping:
                 p.exited_by_itself = True
@@ -278,25 +290,24 @@ class Graph:
             if p.popen.poll() is None:
                 p.peak_rss_kb = peak_rss_kb(p.popen.pid)
                 p.cpu_s = cpu_seconds(p.popen.pid)
-        for name in first:
-            for p in self.procs:
-                if p.spec.name == name and p.popen.poll() is None:
-                    self._signal_group(p, signal.SIGINT)
-                    try:
-                        p.popen.wait(timeout=self.grace)
-                    except subprocess.TimeoutExpired:
-                        pass  # escalated below with the others
-        for sig, name in ((signal.SIGINT, None), (signal.SIGTERM, "SIGTERM"), (signal.SIGKILL, "SIGKILL")):
+        named = [p for name in first for p in self.procs if p.spec.name == name]
+        for p in named + [p for p in reversed(self.procs) if p not in named]:
+            if p.popen.poll() is None:
+                self._signal_group(p, signal.SIGINT)
+                try:
+                    p.popen.wait(timeout=self.grace)
+                except subprocess.TimeoutExpired:
+                    pass  # forced below with the others
+        for sig, name in ((signal.SIGTERM, "SIGTERM"), (signal.SIGKILL, "SIGKILL")):
             alive = self.running()
+            if not alive:
+                break
             for p in alive:
                 self._signal_group(p, sig)
-                if name:
-                    p.forced = name
+                p.forced = name
             deadline = time.monotonic() + self.grace
             while self.running() and time.monotonic() < deadline:
                 time.sleep(0.02)
-            if not self.running():
-                break
         for p in self.procs:  # the leader is gone; make sure nothing it started is left behind
             self._signal_group(p, signal.SIGKILL)
             if p.reader is not None:

@@ -9,8 +9,8 @@
   subscribers given by the ``expected_subscribers`` parameter (so no subscriber misses the first
   sample while the graph is still being discovered).
 * ``DirectExecutor``: a single-threaded executor that runs each ready callback in place (rclpy's
-  SingleThreadedExecutor costs about 3 times the CPU per message; see its doc). Opt-in
-  (``IESP_EXECUTOR=direct``, ``make_executor``) until a rare stop hang seen with it is explained.
+  SingleThreadedExecutor costs about 3 times the CPU per message; see its doc). The nodes' default
+  (``make_executor``; ``IESP_EXECUTOR=rclpy`` picks rclpy's executor instead).
 * ``drop_qos_event_handlers``: once the chain runs, a node takes rclpy's default QoS-event
   handlers out of its wait set (they cost a wait-set entry at every wake-up; see its doc).
 * 1:1 mappings between messages and the cores' dataclasses (``iesp_common.signals``): the node
@@ -18,6 +18,7 @@
 """
 from __future__ import annotations
 
+import faulthandler
 import os
 import sys
 import time
@@ -73,12 +74,23 @@ def esp_from(msg) -> EspCommand:
                       engine_torque_cut=msg.engine_torque_cut, delta_m_yaw=msg.delta_m_yaw)
 
 
+#: the environment variable that picks the nodes' executor, and its values
+EXECUTOR_VARIABLE, EXECUTORS = "IESP_EXECUTOR", ("direct", "rclpy")
+
+
+def executor_choice(environ=None) -> str:
+    """``IESP_EXECUTOR`` from the environment: "direct" (the default) or "rclpy" (ValueError otherwise)."""
+    value = (os.environ if environ is None else environ).get(EXECUTOR_VARIABLE, "") or EXECUTORS[0]
+    if value not in EXECUTORS:
+        raise ValueError(f"environment variable {EXECUTOR_VARIABLE}={value!r}: expected one of {', '.join(EXECUTORS)}")
+    return value
+
+
 def make_executor(context=None):
-    """The executor the nodes spin with: rclpy's SingleThreadedExecutor, or ``DirectExecutor`` when
-    the environment sets ``IESP_EXECUTOR=direct``. DirectExecutor makes the graph about 1.4 times
-    faster (bench_graph), but in graph runs about one node stop in a hundred hung until SIGKILL
-    with it (not yet explained; never seen with rclpy's executor), so it is opt-in for now."""
-    if os.environ.get("IESP_EXECUTOR", "") == "direct":
+    """The executor the nodes spin with: ``DirectExecutor``, or rclpy's SingleThreadedExecutor when
+    the environment sets ``IESP_EXECUTOR=rclpy``. DirectExecutor makes the graph about 1.4 times
+    faster (bench_graph); results are the same with either (graph == in-process, bit for bit)."""
+    if executor_choice() == "direct":
         return DirectExecutor(context=context)
     return SingleThreadedExecutor(context=context)
 
@@ -101,9 +113,9 @@ class DirectExecutor(Executor):
     is what bounds the real-time factor (bench/bench_graph.py prints the CPU per period).
 
     A wait lasts at most ``MAX_WAIT_NS`` (spin_once may return without having run anything; rclpy's
-    spin loops), so that a shutdown whose wake-up was missed is still seen. It was added for a node
-    that ignored SIGINT and SIGTERM until SIGKILL (once in ~80 campaign runs); the same hang came
-    once more with it, so its cause is not known and this executor is opt-in (``make_executor``).
+    spin loops), so that a shutdown whose wake-up was missed is still seen. (It was added while a
+    rare hung node stop was blamed on this executor; the hang was in Fast DDS's teardown and came
+    with rclpy's executor too: see ``iesp_common.launch.Graph.stop``.)
 
     Same callbacks, same results: plain (not coroutine) callbacks of subscriptions (message only,
     or message and info), timers, services and guard conditions, and any Waitable. Not supported:
@@ -295,13 +307,43 @@ class LockstepEcu(Node):
 
 def construct(factory, name):
     """The node ``factory()`` builds, or None after printing why it refuses to start (a bad
-    parameter or file: ValueError) and shutting rclpy down; the caller then exits with code 2."""
+    parameter, file or ``IESP_EXECUTOR``: ValueError) and shutting rclpy down; the caller then
+    exits with code 2.
+
+    Also turns ``faulthandler`` on for the node's process: a crash in native code (SIGSEGV,
+    SIGABRT, ...) writes the Python stack of every thread to stderr (the node's log)."""
+    faulthandler.enable()
     try:
+        executor_choice()   # a bad IESP_EXECUTOR is refused like a bad parameter
         return factory()
     except ValueError as e:
         print(f"{name}: refusing to start: {e}", file=sys.stderr)
         rclpy.try_shutdown()
         return None
+
+
+#: a node's teardown (its entities, rclpy, the DDS participant) taking longer than this is taken
+#: for a deadlock in the DDS layer: every thread's Python stack goes to the log, and the process
+#: exits with code 1 (before the launcher's 5 s SIGINT grace runs out) [s]
+TEARDOWN_DEADLINE_S = 4.0
+
+
+def teardown(executor, node) -> None:
+    """The end of a node's main: shut the executor down, destroy the node and shut rclpy down
+    (rmw_shutdown deletes the DDS participant: 8 of the 12 threads it added are gone after it,
+    the rest are Fast DDS's process-wide ones), under a deadline.
+
+    A teardown longer than ``TEARDOWN_DEADLINE_S`` is taken for a deadlock in the DDS layer:
+    faulthandler's C watchdog (it needs no GIL, which a thread blocked inside an rmw call may
+    hold) writes every thread's Python stack to stderr (the node's log) and exits with code 1.
+    The deadline is cancelled at the end, so that a caller that goes on (a test, a notebook) is
+    not cut short later."""
+    faulthandler.dump_traceback_later(TEARDOWN_DEADLINE_S, exit=True)
+    executor.shutdown()
+    restore_qos_event_handlers(node)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    faulthandler.cancel_dump_traceback_later()
 
 
 def spin_node(factory, args=None, name="node") -> int:
@@ -329,8 +371,5 @@ def spin_node(factory, args=None, name="node") -> int:
         if node.context.ok():
             raise
     finally:
-        executor.shutdown()
-        restore_qos_event_handlers(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
+        teardown(executor, node)
     return code

@@ -29,8 +29,8 @@ import rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, make_executor, construct, describe, drop_qos_event_handlers,
-                             restore_qos_event_handlers)
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, construct, describe, drop_qos_event_handlers, make_executor,
+                             teardown)
 
 from .bag import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED_TOPICS, BagError, BagWriter
 
@@ -134,8 +134,5 @@ def main(args=None):
         code = 1 if node.failed else 0
     finally:
         node.close()
-        executor.shutdown()
-        restore_qos_event_handlers(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
+        teardown(executor, node)
     return code

@@ -27,7 +27,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, make_executor, construct, describe, parse_counts
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, construct, describe, make_executor, parse_counts, teardown
 
 from .bag import LATCHED_TOPICS, BagError, open_bag, stamp_ns
 from .recorder_node import message_class
@@ -144,7 +144,5 @@ def main(args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+        teardown(executor, node)
     return code
