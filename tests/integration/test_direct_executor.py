@@ -2,9 +2,9 @@
 rclpy's own executor would run (subscriptions with and without message info, timers, parameter
 services), over real DDS; what it cannot run is refused, not silently dropped."""
 import os
+import signal
 import subprocess
 import sys
-import threading
 import time
 
 import pytest
@@ -115,26 +115,36 @@ def test_running_ecu_node_answers_parameter_requests(graph, probe):
     probe.node.destroy_client(client)
 
 
-def _raising_node(then_shut_down: bool):
-    def factory():
-        node = Node("stop_race")
+def _raising_node():
+    node = Node("callback_error")
 
-        def take_interrupted():   # what a SIGINT in the middle of a message take looks like
-            if then_shut_down:
-                threading.Timer(0.1, rclpy.try_shutdown).start()   # rclpy's signal thread, a moment later
-            raise RuntimeError("Unable to convert call argument '0' to Python object")
-        node.create_timer(0.01, take_interrupted)
-        return node
-    return factory
+    def fail():
+        raise RuntimeError("a callback's own error")
+    node.create_timer(0.01, fail)
+    return node
 
 
-def test_spin_node_takes_a_runtime_error_then_shutdown_as_a_clean_stop():
-    assert spin_node(_raising_node(then_shut_down=True), name="stop_race") == 0
+def test_spin_node_raises_a_callbacks_error_and_puts_the_signal_handlers_back():
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    with pytest.raises(RuntimeError, match="a callback's own error"):
+        spin_node(_raising_node, name="callback_error")
+    assert {s: signal.getsignal(s) for s in before} == before
 
 
-def test_spin_node_raises_a_runtime_error_when_the_context_stays_up():
-    with pytest.raises(RuntimeError, match="Unable to convert"):
-        spin_node(_raising_node(then_shut_down=False), name="stop_race")
+@pytest.mark.parametrize("executor", ["direct", "rclpy"])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_idle_node_stops_cleanly_on_sigint_and_sigterm(graph, executor, sig):
+    """The ABS waits for its inputs (nothing arrives): the signal alone must end it with exit 0,
+    with either executor (spin_node's standing wake-up timer; no rclpy signal thread)."""
+    graph.env["IESP_EXECUTOR"] = executor
+    g = graph.start("iesp_abs abs")
+    p = g.procs[0]
+    deadline = time.monotonic() + 30
+    while "ABS" not in "\n".join(p.lines) and time.monotonic() < deadline:   # its start-up line: spinning
+        time.sleep(0.05)
+    assert time.monotonic() < deadline, "\n".join(p.lines)
+    os.killpg(p.popen.pid, sig)
+    assert p.popen.wait(timeout=20) == 0, "\n".join(p.lines)   # a hang guard, not a speed check
 
 
 def test_iesp_executor_picks_the_executor_and_refuses_other_values(monkeypatch, context):

@@ -11,6 +11,8 @@
 * ``DirectExecutor``: a single-threaded executor that runs each ready callback in place (rclpy's
   SingleThreadedExecutor costs about 3 times the CPU per message; see its doc). The nodes' default
   (``make_executor``; ``IESP_EXECUTOR=rclpy`` picks rclpy's executor instead).
+* ``spin_node`` (a node's main) and ``teardown``: SIGINT/SIGTERM through Python handlers
+  (``stop_signals``; rclpy's signal handling off), a deadline on the teardown, faulthandler on.
 * ``drop_qos_event_handlers``: once the chain runs, a node takes rclpy's default QoS-event
   handlers out of its wait set (they cost a wait-set entry at every wake-up; see its doc).
 * 1:1 mappings between messages and the cores' dataclasses (``iesp_common.signals``): the node
@@ -20,8 +22,10 @@ from __future__ import annotations
 
 import faulthandler
 import os
+import signal
 import sys
 import time
+from contextlib import contextmanager
 from functools import partial
 
 import rclpy
@@ -31,6 +35,7 @@ from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedE
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.utilities import timeout_sec_to_nsec
 from rclpy.waitable import NumberOfEntities
@@ -95,8 +100,9 @@ def make_executor(context=None):
     return SingleThreadedExecutor(context=context)
 
 
-#: how long spin_node waits for a SIGINT's context shutdown to follow a RuntimeError from a take [s]
-STOP_RACE_S = 1.0
+#: spin_node's longest wait between two looks at its stop signals (a Python signal handler runs
+#: once the executor's wait returns): how late, at worst, a node idle in its wait sees a SIGINT [s]
+STOP_POLL_S = 0.05
 #: DirectExecutor's longest wait: how late, at worst, a node sees that its context was shut down
 MAX_WAIT_NS = 100_000_000
 
@@ -346,30 +352,50 @@ def teardown(executor, node) -> None:
     faulthandler.cancel_dump_traceback_later()
 
 
-def spin_node(factory, args=None, name="node") -> int:
-    """main() of a node: construct (a bad parameter exits 2 with the reason), spin, shut down cleanly."""
-    rclpy.init(args=args)
-    node = construct(factory, name)
-    if node is None:
-        return 2
-    executor = make_executor()
-    code = 0
+@contextmanager
+def stop_signals():
+    """Inside: SIGINT and SIGTERM append (signal number, monotonic time) to the yielded list, and
+    nothing else (no exception, no thread); the previous handlers are put back on leaving.
+
+    A node's process starts rclpy with ``SignalHandlerOptions.NO`` and stops through these
+    instead: rclpy's own handler triggers every executor's SIGINT guard condition from a thread of
+    its own, and in the paper campaign that thread once triggered one that the executor, shutting
+    down after the same SIGINT, was destroying (SIGSEGV in ``rcl_trigger_guard_condition``: the
+    kernel's log names it for both node crashes it holds, an autopilot's in the paper campaign and
+    a linear ESC's earlier). Its KeyboardInterrupt could also land inside a message take (a
+    RuntimeError out of pybind11, which spin_node had to tell from a real error)."""
+    got = []
+    old = {s: signal.signal(s, lambda signum, _frame: got.append((signum, time.monotonic())))
+           for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        rclpy.spin(node, executor)
-    except SystemExit as e:
-        code = int(e.code or 0)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        # SIGINT during a message take: the KeyboardInterrupt raised inside the message conversion
-        # comes out of pybind11 as a RuntimeError, and rclpy's signal thread shuts the context down
-        # a moment later (seen in campaigns, about once in 200 stops). A clean stop if the context
-        # goes down within STOP_RACE_S; a real error otherwise
-        deadline = time.monotonic() + STOP_RACE_S
-        while node.context.ok() and time.monotonic() < deadline:
-            time.sleep(0.01)
-        if node.context.ok():
-            raise
+        yield got
     finally:
-        teardown(executor, node)
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+
+def spin_node(factory, args=None, name="node") -> int:
+    """main() of a node: construct (a bad parameter exits 2 with the reason), spin until SIGINT or
+    SIGTERM (``stop_signals``, from before the node exists) or until the context is shut down,
+    tear down (``teardown``)."""
+    with stop_signals() as stop:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        node = construct(factory, name)
+        if node is None:
+            return 2
+        code = 0
+        executor = make_executor()
+        executor.add_node(node)
+        # a standing timer wakes the loop (rclpy's spin_once(timeout_sec) makes a timer per call)
+        wake = node.create_timer(STOP_POLL_S, lambda: None)
+        try:
+            while not stop:
+                executor.spin_once()
+        except SystemExit as e:
+            code = int(e.code or 0)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            node.destroy_timer(wake)
+            teardown(executor, node)
     return code

@@ -21,7 +21,6 @@ its last written chunk (``iesp-bag info --partial``, ``iesp-bag recover``).
 from __future__ import annotations
 
 import importlib
-import signal
 import time
 from functools import partial
 
@@ -29,8 +28,8 @@ import rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, construct, describe, drop_qos_event_handlers, make_executor,
-                             teardown)
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, construct, describe, drop_qos_event_handlers,
+                             make_executor, stop_signals, teardown)
 
 from .bag import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED_TOPICS, BagError, BagWriter
 
@@ -107,32 +106,26 @@ class Recorder(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    node = construct(Recorder, "recorder")
-    if node is None:
-        return 2
-
-    def on_signal(signum, _frame):
-        stop.append((signum, time.monotonic()))
-
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, on_signal)
-    executor = make_executor()
-    executor.add_node(node)
-    code = 0
-    try:
-        while not stop and not node.failed:
-            executor.spin_once()
-        if stop:   # drain what is still queued, then close
-            t0 = stop[0][1]
-            while len(stop) == 1 and not node.failed:
-                now = time.monotonic()
-                if now - max(node.last_message, t0) >= node.drain_quiet or now - t0 >= node.drain_max:
-                    break
+    with stop_signals() as stop:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        node = construct(Recorder, "recorder")
+        if node is None:
+            return 2
+        code = 0
+        executor = make_executor()
+        executor.add_node(node)
+        try:
+            while not stop and not node.failed:
                 executor.spin_once()
-        code = 1 if node.failed else 0
-    finally:
-        node.close()
-        teardown(executor, node)
+            if stop:   # drain what is still queued, then close (a second signal: close now)
+                t0 = stop[0][1]
+                while len(stop) == 1 and not node.failed:
+                    now = time.monotonic()
+                    if now - max(node.last_message, t0) >= node.drain_quiet or now - t0 >= node.drain_max:
+                        break
+                    executor.spin_once()
+            code = 1 if node.failed else 0
+        finally:
+            node.close()
+            teardown(executor, node)
     return code
