@@ -96,17 +96,22 @@ def test_stop_goes_one_node_at_a_time_named_first_then_in_reverse_start_order(tm
 
 
 def test_a_node_that_ignores_sigint_is_forced_after_the_others_stopped(tmp_path):
-    """'b' ignores SIGINT: 'a' and 'c' still stop on SIGINT (one grace period later for 'a'), 'b'
-    is forced with SIGTERM and marked failed."""
+    """'b' ignores SIGINT: 'c' and 'a' still stop on SIGINT (one grace period later for 'a'), 'b'
+    is forced with SIGTERM and marked failed. Each process says it is ready (its handler set)
+    with a file, so a slow start on a loaded machine does not matter."""
     import sys
     import time
 
     from iesp_common.launch import Graph, NodeSpec
-    ignore = "import signal, time\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\nwhile True: time.sleep(0.01)\n"
-    plain = "import time\nwhile True: time.sleep(0.01)\n"
-    specs = [NodeSpec(n, [sys.executable, "-c", ignore if n == "b" else plain]) for n in "abc"]
-    g = Graph(specs, env={"PATH": "/usr/bin:/bin"}, log_dir=tmp_path / "logs", grace=0.5).start()
-    time.sleep(0.5)   # the interpreters are up (and 'b' ignores SIGINT)
+    code = ("import signal, sys, time\n"
+            "signal.signal(signal.SIGINT, signal.SIG_IGN if sys.argv[1] == 'b' else lambda *_: sys.exit(0))\n"
+            "open(sys.argv[2], 'w').close()\n"
+            "while True: time.sleep(0.01)\n")
+    specs = [NodeSpec(n, [sys.executable, "-c", code, n, str(tmp_path / f"ready.{n}")]) for n in "abc"]
+    g = Graph(specs, env={"PATH": "/usr/bin:/bin"}, log_dir=tmp_path / "logs", grace=3.0).start()
+    deadline = time.monotonic() + 30
+    while not all((tmp_path / f"ready.{n}").exists() for n in "abc") and time.monotonic() < deadline:
+        time.sleep(0.01)
     by_name = {r.name: r for r in g.stop()}
     assert by_name["b"].forced == "SIGTERM" and by_name["b"].failed
-    assert not by_name["a"].forced and not by_name["a"].failed and not by_name["c"].failed
+    assert all(not by_name[n].forced and not by_name[n].failed and by_name[n].returncode == 0 for n in "ac"), by_name
