@@ -2,7 +2,9 @@
 
 1. The DDS limit: median round-trip time of a message between two rclpy processes on this machine
    (this process <-> an echo node), reliable keep-all as in the lockstep chain; once with rclpy's
-   SingleThreadedExecutor at both ends and once with the graph's DirectExecutor.
+   SingleThreadedExecutor at both ends and once with the graph's DirectExecutor. And the CPU cost
+   of one publish to 0 and to 3 subscriber processes, back to back and after 2 ms of idling (as
+   a lockstep node publishes: after a wait), which is what the chain's CPU per period is made of.
 2. The full graph in lockstep (plant, autopilot, IESP, ABS, scenario, recorder, each its own
    process) on the paper's headline scenario: real-time factor over the stepping phase (wall-clock
    receive times of the first and last ground-truth sample in the run's bag), and that factor as a
@@ -24,6 +26,7 @@ import statistics
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import yaml
@@ -35,28 +38,49 @@ CHAIN = ("plant", "autopilot", "iesp", "abs")
 SHORT = 8.0  # [s] simulated by the short run that measures start-up CPU
 
 
-def dds_round_trip(n: int = 2000, warmup: int = 200, direct: bool = True) -> list:
+@contextmanager
+def echo_peers(n_echoes: int, direct: bool = True):
+    """``n_echoes`` echo nodes (tests/integration/echo_node.py: /rt/in/<T> -> /rt/out/<T>), each its
+    own process, on a leased domain, and a local node to talk to them: yields (node, executor)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
-    from iesp_common.ros import CHAIN_QOS, DirectExecutor
-    from iesp_msgs.msg import WheelSpeeds
+    from iesp_common.ros import DirectExecutor
 
     echo = ROOT / "tests" / "integration" / "echo_node.py"
     with DomainLease() as lease, tempfile.TemporaryDirectory() as logs:
-        g = Graph([parse_node(f"cmd(echo): {sys.executable} {echo}{' --direct' if direct else ''}")],
-                  graph_env(lease.domain_id), Path(logs)).start()
+        g = Graph([parse_node(f"cmd(echo): {sys.executable} {echo}{' --direct' if direct else ''}")
+                   for _ in range(n_echoes)], graph_env(lease.domain_id), Path(logs)).start()
         ctx = rclpy.Context()
         rclpy.init(context=ctx, domain_id=lease.domain_id)
         node = rclpy.create_node("bench_ping", context=ctx)
         ex = (DirectExecutor if direct else SingleThreadedExecutor)(context=ctx)
         ex.add_node(node)
+        try:
+            yield node, ex
+        finally:
+            ex.shutdown()
+            node.destroy_node()
+            ctx.try_shutdown()
+            g.stop()
+
+
+def wait_matched(ex, pub, subscribers, sub=None):
+    deadline = time.monotonic() + 60
+    while (pub.get_subscription_count() < subscribers or (sub is not None and sub.get_publisher_count() < 1)) \
+            and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.02)
+
+
+def dds_round_trip(n: int = 2000, warmup: int = 200, direct: bool = True) -> list:
+    from iesp_common.ros import CHAIN_QOS
+    from iesp_msgs.msg import WheelSpeeds
+
+    with echo_peers(1, direct) as (node, ex):
         got = []
         pub = node.create_publisher(WheelSpeeds, "/rt/in/WheelSpeeds", CHAIN_QOS)
         sub = node.create_subscription(WheelSpeeds, "/rt/out/WheelSpeeds", lambda m: got.append(time.perf_counter()), CHAIN_QOS)
-        deadline = time.monotonic() + 60
-        while (pub.get_subscription_count() < 1 or sub.get_publisher_count() < 1) and time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.02)
+        wait_matched(ex, pub, 1, sub)
         rtts = []
         for i in range(n + warmup):
             k = len(got)
@@ -66,11 +90,28 @@ def dds_round_trip(n: int = 2000, warmup: int = 200, direct: bool = True) -> lis
                 ex.spin_once(timeout_sec=1.0)
             if i >= warmup:
                 rtts.append(got[-1] - t0)
-        ex.shutdown()
-        node.destroy_node()
-        ctx.try_shutdown()
-        g.stop()
     return rtts
+
+
+def publish_cost(subscribers: int, gap: float, n: int = 1000) -> float:
+    """Median CPU time of this process (all its threads) per publish of a WheelSpeeds to
+    ``subscribers`` other processes, with ``gap`` seconds of sleep before each publish (the
+    lockstep chain's pattern: a node idles between its messages) [s]."""
+    from iesp_common.ros import CHAIN_QOS
+    from iesp_msgs.msg import WheelSpeeds
+
+    with echo_peers(subscribers) as (node, ex):
+        pub = node.create_publisher(WheelSpeeds, "/rt/in/WheelSpeeds", CHAIN_QOS)
+        wait_matched(ex, pub, subscribers)
+        time.sleep(0.5)
+        msg, costs = WheelSpeeds(omega=[1.0] * 4), []
+        for _ in range(n):
+            if gap > 0.0:
+                time.sleep(gap)
+            c0 = time.process_time()
+            pub.publish(msg)
+            costs.append(time.process_time() - c0)
+    return statistics.median(costs)
 
 
 def graph_run(scenario: Path, out: Path):
@@ -113,6 +154,12 @@ def main():
         print(f"DDS round trip between two rclpy processes, {'DirectExecutor' if direct else 'SingleThreadedExecutor'} "
               f"at both ends: median {rtt * 1e6:.0f} us, p90 {sorted(rtts)[int(0.9 * len(rtts))] * 1e6:.0f} us over "
               f"{len(rtts)} (reliable, keep all)")
+
+    costs = {(k, gap): publish_cost(k, gap) for k in (0, 3) for gap in (0.0, 0.002)}
+    print("one publish of a WheelSpeeds (DirectExecutor), median CPU of the publishing process: "
+          + "; ".join(f"{k} subscriber processes: {costs[k, 0.0] * 1e6:.0f} us back to back, "
+                      f"{costs[k, 0.002] * 1e6:.0f} us after 2 ms idle" for k in (0, 3))
+          + " (the chain's nodes idle between messages)")
 
     sc = load_scenario(HEADLINE)
     T = sc.control_period
