@@ -11,7 +11,7 @@
 * ``DirectExecutor``: a single-threaded executor that runs each ready callback in place (rclpy's
   SingleThreadedExecutor costs about 3 times the CPU per message; see its doc). The nodes' default
   (``make_executor``; ``IESP_EXECUTOR=rclpy`` picks rclpy's executor instead).
-* ``spin_node`` (a node's main) and ``teardown``: SIGINT/SIGTERM through Python handlers
+* ``spin_node`` (a node's main), ``start_node`` and ``teardown``: SIGINT/SIGTERM through Python handlers
   (``stop_signals``; rclpy's signal handling off), a deadline on the teardown, faulthandler on.
 * ``drop_qos_event_handlers``: once the chain runs, a node takes rclpy's default QoS-event
   handlers out of its wait set (they cost a wait-set entry at every wake-up; see its doc).
@@ -374,20 +374,31 @@ def stop_signals():
             signal.signal(s, handler)
 
 
+def start_node(factory, args, name):
+    """The start of a node's main, inside ``stop_signals``: rclpy up with its own signal handling
+    off, the node built (``construct``), its executor (``make_executor``) holding it; returns
+    (node, executor), or None when the node refuses to start (the caller exits 2)."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node = construct(factory, name)
+    if node is None:
+        return None
+    executor = make_executor()
+    executor.add_node(node)
+    return node, executor
+
+
 def spin_node(factory, args=None, name="node") -> int:
     """main() of a node: construct (a bad parameter exits 2 with the reason), spin until SIGINT or
     SIGTERM (``stop_signals``, from before the node exists) or until the context is shut down,
     tear down (``teardown``)."""
     with stop_signals() as stop:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        node = construct(factory, name)
-        if node is None:
+        started = start_node(factory, args, name)
+        if started is None:
             return 2
-        code = 0
-        executor = make_executor()
-        executor.add_node(node)
+        node, executor = started
         # a standing timer wakes the loop (rclpy's spin_once(timeout_sec) makes a timer per call)
-        wake = node.create_timer(STOP_POLL_S, lambda: None)
+        node.create_timer(STOP_POLL_S, lambda: None)
+        code = 0
         try:
             while not stop:
                 executor.spin_once()
@@ -396,6 +407,5 @@ def spin_node(factory, args=None, name="node") -> int:
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
-            node.destroy_timer(wake)
             teardown(executor, node)
     return code

@@ -24,12 +24,9 @@ import importlib
 import time
 from functools import partial
 
-import rclpy
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 
-from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, construct, describe, drop_qos_event_handlers,
-                             make_executor, stop_signals, teardown)
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, start_node, stop_signals, teardown
 
 from .bag import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED_TOPICS, BagError, BagWriter
 
@@ -107,13 +104,11 @@ class Recorder(Node):
 
 def main(args=None):
     with stop_signals() as stop:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        node = construct(Recorder, "recorder")
-        if node is None:
+        started = start_node(Recorder, args, "recorder")
+        if started is None:
             return 2
+        node, executor = started
         code = 0
-        executor = make_executor()
-        executor.add_node(node)
         try:
             while not stop and not node.failed:
                 executor.spin_once()
