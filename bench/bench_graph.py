@@ -14,8 +14,14 @@
    period while stepping (the run minus a shorter run of the same scenario): the chain is
    (nearly) sequential, so T / (the chain nodes' CPU per period) is about what the graph can
    reach, whatever the number of cores.
-3. The in-process mode on the same scenario: real-time factor and peak RSS.
-4. Peak RSS of every node process of the graph run.
+3. The graph's skeleton (``skeleton_graph.py``): the same lockstep processes and topics with no
+   computation at all (real ``LockstepEcu`` nodes answering each sample with default messages,
+   the real recorder): the real-time factor the message pattern alone allows here, for a bare
+   ring of the chain's 4 hops (one message each, no recorder), for the shipped topics, and for a
+   one-sensor-frame contract. The full graph's factor over the shipped topics' skeleton is the
+   share of the time that is not the cores.
+4. The in-process mode on the same scenario: real-time factor and peak RSS.
+5. Peak RSS of every node process of the graph run.
 
 Run inside the workspace environment: source scripts/env.sh; python bench/bench_graph.py
 """
@@ -36,6 +42,8 @@ HEADLINE = ROOT / "scenarios" / "paper_bend100_rr_burst_iesp.yaml"
 #: the lockstep chain's nodes (each waits for the one before it within a period)
 CHAIN = ("plant", "autopilot", "iesp", "abs")
 SHORT = 8.0  # [s] simulated by the short run that measures start-up CPU
+SKELETON_PERIODS = 3000  # samples per skeleton run (start-up is not timed)
+SKELETON_REPEATS = 3     # runs of each skeleton pattern
 
 
 @contextmanager
@@ -196,6 +204,26 @@ def main():
           f"({100 * chain_cpu / T:.0f} % of T): were they strictly one after another, T / that = {T / chain_cpu:.1f} x "
           f"real time on any number of cores; measured {rtf:.2f} x (a node starts on its first input while the one "
           f"before it still publishes)")
+
+    from skeleton_graph import skeleton_run
+    n = SKELETON_PERIODS
+    runs = {"ring": [], "graph": [], "one_frame": []}
+    for _ in range(SKELETON_REPEATS):     # interleaved: the machine's speed drifts between runs
+        for name, got in runs.items():
+            got.append(skeleton_run(name, n, T, recorder=name != "ring")["rtf"])
+    ring, shipped, lean = (statistics.median(runs[k]) for k in ("ring", "graph", "one_frame"))
+
+    def spread(name):
+        return f"median of {len(runs[name])}, {min(runs[name]):.2f}-{max(runs[name]):.2f}"
+
+    print(f"the graph's skeleton (skeleton_graph.py: the same nodes' framework, topics and recorder, no computation), "
+          f"{n} periods of {T * 1e3:g} ms per run:")
+    print(f"  ring of the chain's 4 hops, one message each, no recorder: {ring:.2f} x real time ({spread('ring')}; "
+          f"{T / ring / 4 * 1e6:.0f} us per hop, where the DDS-bound limit above assumes {rtt / 2 * 1e6:.0f})")
+    print(f"  the shipped topics (10 per period, all recorded): {shipped:.2f} x real time ({spread('graph')}); the full "
+          f"graph's {rtf:.2f} x is {100 * rtf / shipped:.0f} % of it: the rest of the time is the cores and the nodes' own work")
+    print(f"  one sensor frame instead of IMU + wheel speeds + steering, no /clock, status or diagnostics "
+          f"(5 topics): {lean:.2f} x real time ({spread('one_frame')}), x{lean / shipped:.2f} of the shipped topics")
 
     res = run_scenario(sc, record=False)
     rss_self = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
