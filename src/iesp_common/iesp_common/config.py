@@ -15,7 +15,11 @@ def config_file(package: str, name: str) -> Path:
 
 def read_yaml(path, error=ValueError) -> dict:
     """The mapping in a YAML file; ``error`` (a ValueError subclass) naming the file if it cannot be
-    read, is not YAML, or is not a mapping at the top."""
+    read, is not YAML, or is not a mapping at the top.
+
+    Parsed by libyaml where PyYAML has it (``CSafeLoader``: the same safe types, about 8 times
+    faster than the pure-Python parser; an in-process run reads five of these files, and the pure
+    parser took about 3 % of its time)."""
     import yaml
     path = Path(path)
     try:
@@ -23,7 +27,7 @@ def read_yaml(path, error=ValueError) -> dict:
     except OSError as e:
         raise error(f"{path}: cannot read: {e.strerror or e}") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     except yaml.YAMLError as e:
         raise error(f"{path}: not valid YAML: {e}") from None
     if not isinstance(data, dict):
