@@ -147,6 +147,36 @@ def test_an_idle_node_stops_cleanly_on_sigint_and_sigterm(graph, executor, sig):
     assert p.popen.wait(timeout=20) == 0, "\n".join(p.lines)   # a hang guard, not a speed check
 
 
+def _wait_for_line(p, text, timeout=30):
+    deadline = time.monotonic() + timeout
+    while text not in "\n".join(p.lines) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert text in "\n".join(p.lines), "\n".join(p.lines)
+
+
+@pytest.mark.parametrize("executor", ["direct", "rclpy"])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_replay_stops_cleanly_on_sigint_and_sigterm(graph, executor, sig, tmp_path):
+    """A replay paced at 1/1000 of real time (it waits between its samples): the signal alone ends
+    it with exit 0 and says so, with either executor (the nodes' stop_signals, as for the others)."""
+    from iesp_vehicle_sim.bag import BagWriter, typestore
+    ts = typestore()
+    T = ts.types
+    w = BagWriter(tmp_path / "b", {"/clock": "rosgraph_msgs/msg/Clock"})
+    for k in range(10):
+        t = T["builtin_interfaces/msg/Time"](sec=k, nanosec=0)
+        w.write("/clock", ts.serialize_cdr(T["rosgraph_msgs/msg/Clock"](clock=t), "rosgraph_msgs/msg/Clock"))
+    w.close()
+    graph.env["IESP_EXECUTOR"] = executor
+    g = graph.start(f"iesp_vehicle_sim replay --ros-args -p bag_path:={tmp_path / 'b'} -p rate:=0.001")
+    p = g.procs[0]
+    _wait_for_line(p, "10 samples")      # its start-up line: playing, waiting for the second sample
+    time.sleep(0.2)
+    os.killpg(p.popen.pid, sig)
+    assert p.popen.wait(timeout=20) == 0, "\n".join(p.lines)   # a hang guard, not a speed check
+    _wait_for_line(p, "replay stopped by a signal", timeout=5)
+
+
 def test_iesp_executor_picks_the_executor_and_refuses_other_values(monkeypatch, context):
     assert executor_choice({}) == "direct" and executor_choice({"IESP_EXECUTOR": ""}) == "direct"
     assert executor_choice({"IESP_EXECUTOR": "rclpy"}) == "rclpy"

@@ -17,17 +17,18 @@ Pacing:
   count of matched subscribers (and the answer topic a publisher), so nothing is lost at start.
 
 At the end it logs the counts (groups, messages, answers, timeouts) and exits 0, which ends the
-graph (``exit_when_done``); 1 if an answer timed out.
+graph (``exit_when_done``); 1 if an answer timed out. SIGINT or SIGTERM ends it at once with 0,
+as every node of the graph stops (``iesp_common.ros.stop_signals``: no rclpy signal thread).
 """
 from __future__ import annotations
 
 import time
 
-import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, construct, describe, make_executor, parse_counts, teardown
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STOP_POLL_S, describe, parse_counts, start_node, stop_signals,
+                             teardown)
 
 from .bag import LATCHED_TOPICS, BagError, open_bag, stamp_ns
 from .recorder_node import message_class
@@ -93,10 +94,23 @@ class Replay(Node):
             return False
         return all(self.pubs[t].get_subscription_count() >= n for t, n in self.expected.items())
 
-    def play(self, executor):
-        """Run the whole replay (spinning ``executor`` while waiting); returns the exit code."""
+    def play(self, executor, stop=()):
+        """Run the whole replay (spinning ``executor`` while waiting); returns the exit code. A
+        signal in ``stop`` (``stop_signals``' list) ends it at the next wait: 0."""
+        def spin(timeout):
+            executor.spin_once(timeout_sec=timeout)
+            if stop:
+                raise _Stopped
+
+        try:
+            return self._play(spin)
+        except _Stopped:
+            self.get_logger().info("replay stopped by a signal")
+            return 0
+
+    def _play(self, spin):
         while not self.ready():
-            executor.spin_once(timeout_sec=0.01)
+            spin(0.01)
         wall0 = time.monotonic()
         t0 = self.groups[0][0] if self.groups else 0
         sent = 0
@@ -104,7 +118,7 @@ class Replay(Node):
             if self.rate > 0:
                 due = wall0 + (t - t0) / 1e9 / self.rate
                 while (now := time.monotonic()) < due:
-                    executor.spin_once(timeout_sec=min(0.01, due - now))
+                    spin(min(0.01, due - now))
             for topic, raw in group:
                 self.pubs[topic].publish(raw)
                 sent += 1
@@ -116,11 +130,11 @@ class Replay(Node):
                         self.get_logger().warning(f"no answer stamped {t / 1e9:.3f} s on {self.answer_topic} within "
                                                   f"{self.answer_timeout:g} s; going on", throttle_duration_sec=1.0)
                         break
-                    executor.spin_once(timeout_sec=0.005)
+                    spin(0.005)
         # the last answers (rate > 0, or no lockstep): give the graph time to take what was sent
         end = time.monotonic() + (self.answer_timeout if self.to_answer - self.answers else 0.0)
         while self.to_answer - self.answers and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.01)
+            spin(0.01)
         wall = time.monotonic() - wall0
         got = len(self.answers & self.to_answer)
         self.get_logger().info(f"replay done: {len(self.groups)} samples, {sent} messages in {wall:.2f} s"
@@ -129,20 +143,24 @@ class Replay(Node):
         return 1 if self.timeouts else 0
 
 
+class _Stopped(Exception):
+    """SIGINT or SIGTERM during a replay."""
+
+
 def main(args=None):
-    rclpy.init(args=args)
-    node = construct(Replay, "replay")
-    if node is None:
-        return 2
-    executor = make_executor()
-    executor.add_node(node)
-    code = 0
-    try:
-        code = node.play(executor)
-        if not node.exit_when_done:
-            executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        teardown(executor, node)
+    with stop_signals() as stop:
+        started = start_node(Replay, args, "replay")
+        if started is None:
+            return 2
+        node, executor = started
+        node.create_timer(STOP_POLL_S, lambda: None)   # wakes the waits for a signal (as spin_node)
+        code = 0
+        try:
+            code = node.play(executor, stop)
+            while not stop and not node.exit_when_done:
+                executor.spin_once()
+        except ExternalShutdownException:
+            pass
+        finally:
+            teardown(executor, node)
     return code
