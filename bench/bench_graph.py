@@ -210,7 +210,7 @@ def main():
     runs = {"ring": [], "graph": [], "one_frame": []}
     for _ in range(SKELETON_REPEATS):     # interleaved: the machine's speed drifts between runs
         for name, got in runs.items():
-            got.append(skeleton_run(name, n, T, recorder=name != "ring")["rtf"])
+            got.append(skeleton_run(name, n, T, recorder=name != "ring"))
     ring, shipped, lean = (statistics.median(runs[k]) for k in ("ring", "graph", "one_frame"))
 
     def spread(name):

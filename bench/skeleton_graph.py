@@ -21,8 +21,8 @@ Two message patterns (``PATTERNS``):
   a figure. (The recorder takes its QoS-event handlers out of its wait set on the first
   /vehicle/status, which this pattern does not have, so here it keeps them: if anything, this
   pattern's figure is low.)
-* ``ring`` and ``pair``: the chain's 4 hops (2 for ``pair``), one message each: the bare cost of
-  a hop between processes through this framework.
+* ``ring``: the chain's 4 hops, one message each: the bare cost of a hop between processes
+  through this framework.
 
 Used by ``bench_graph.py`` (``skeleton_run``); as a script it is one node of the skeleton:
 ``python bench/skeleton_graph.py --pattern graph --role iesp`` (the source also takes
@@ -54,10 +54,6 @@ PATTERNS = {
         "iesp": (("/vehicle/imu", "/driver/command"), ("/esp/command",)),
         "abs": (("/vehicle/imu", "/driver/command", "/esp/command"), ("/abs/actuators",)),
         "scenario": (("/vehicle/ground_truth",), ()),
-    },
-    "pair": {
-        "plant": (("/abs/actuators",), ("/vehicle/imu",)),
-        "abs": (("/vehicle/imu",), ("/abs/actuators",)),
     },
     "ring": {
         "plant": (("/abs/actuators",), ("/vehicle/imu",)),
@@ -156,10 +152,10 @@ def node_main(argv=None) -> int:
     return spin_node(Source if a.role == "plant" else Ecu, ros_args, a.role)
 
 
-def skeleton_run(pattern_name: str, periods: int = 1000, period: float = 0.005, recorder: bool = True) -> dict:
+def skeleton_run(pattern_name: str, periods: int = 1000, period: float = 0.005, recorder: bool = True) -> float:
     """Run the skeleton graph of ``pattern_name`` (with the recorder or without) for ``periods``
-    samples on a leased domain:
-    {"rtf": periods * T / wall, "wall_s", "cpu_us_per_period": {process: us}} (CPU includes start-up)."""
+    samples on a leased domain; returns its real-time factor, periods * T / the wall time from the
+    first sample to the last answer (start-up not included)."""
     from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
 
     pattern = PATTERNS[pattern_name]
@@ -184,8 +180,7 @@ def skeleton_run(pattern_name: str, periods: int = 1000, period: float = 0.005, 
             logs = "\n".join(f"--- {r.name}: {r.returncode}\n{graph.output(r.name)[-2000:]}" for r in results)
             raise RuntimeError(f"skeleton graph {pattern_name!r} did not finish:\n{logs}")
         timing = json.loads(result.read_text())
-    return {"rtf": periods * period / timing["wall_s"], "wall_s": timing["wall_s"],
-            "cpu_us_per_period": {r.name: r.cpu_s / periods * 1e6 for r in results if r.cpu_s is not None}}
+    return periods * period / timing["wall_s"]
 
 
 if __name__ == "__main__":

@@ -131,6 +131,13 @@ def test_spin_node_raises_a_callbacks_error_and_puts_the_signal_handlers_back():
     assert {s: signal.getsignal(s) for s in before} == before
 
 
+def _wait_for_line(p, text, timeout=30):
+    deadline = time.monotonic() + timeout
+    while text not in "\n".join(p.lines) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert text in "\n".join(p.lines), "\n".join(p.lines)
+
+
 @pytest.mark.parametrize("executor", ["direct", "rclpy"])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_an_idle_node_stops_cleanly_on_sigint_and_sigterm(graph, executor, sig):
@@ -139,19 +146,9 @@ def test_an_idle_node_stops_cleanly_on_sigint_and_sigterm(graph, executor, sig):
     graph.env["IESP_EXECUTOR"] = executor
     g = graph.start("iesp_abs abs")
     p = g.procs[0]
-    deadline = time.monotonic() + 30
-    while "ABS" not in "\n".join(p.lines) and time.monotonic() < deadline:   # its start-up line: spinning
-        time.sleep(0.05)
-    assert time.monotonic() < deadline, "\n".join(p.lines)
+    _wait_for_line(p, "ABS")   # its start-up line: spinning
     os.killpg(p.popen.pid, sig)
     assert p.popen.wait(timeout=20) == 0, "\n".join(p.lines)   # a hang guard, not a speed check
-
-
-def _wait_for_line(p, text, timeout=30):
-    deadline = time.monotonic() + timeout
-    while text not in "\n".join(p.lines) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert text in "\n".join(p.lines), "\n".join(p.lines)
 
 
 @pytest.mark.parametrize("executor", ["direct", "rclpy"])
