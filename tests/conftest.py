@@ -12,3 +12,27 @@ for pkg_dir in sorted((ROOT / "src").iterdir()):
         path = str(pkg_dir)
         if path not in sys.path:
             sys.path.insert(0, path)
+
+
+import faulthandler  # noqa: E402
+
+import pytest  # noqa: E402
+
+#: after pytest-timeout's limit, how long the native-code watchdog waits before ending the run
+WATCHDOG_GRACE_S = 120.0
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """Arm faulthandler's C watchdog over each test: pytest-timeout's SIGALRM cannot interrupt a
+    test blocked inside native code (a DDS call that never returns); the watchdog needs no GIL,
+    prints every thread's stack and exits, so such a hang costs minutes of CI, not its budget."""
+    marker = item.get_closest_marker("timeout")
+    limit = float(marker.args[0]) if marker and marker.args else float(item.config.getini("timeout") or 0)
+    if limit > 0:
+        faulthandler.dump_traceback_later(limit + WATCHDOG_GRACE_S, exit=True)
+    try:
+        yield
+    finally:
+        if limit > 0:
+            faulthandler.cancel_dump_traceback_later()

@@ -13,6 +13,7 @@ from std_msgs.msg import String
 ap = argparse.ArgumentParser()
 ap.add_argument("--name", required=True)
 ap.add_argument("--exit-after", type=float, default=None, help="exit by itself after this many seconds")
+ap.add_argument("--exit-when", default=None, help="exit by itself once this file exists (the test creates it)")
 ap.add_argument("--exit-code", type=int, default=0)
 ap.add_argument("--ignore-sigint", action="store_true")
 ap.add_argument("--child", action="store_true", help="start a long-lived child process")
@@ -36,7 +37,8 @@ def main():
     try:
         while rclpy.ok():
             rclpy.spin_once(node, timeout_sec=0.05)
-            if args.exit_after is not None and time.monotonic() - t0 > args.exit_after:
+            if ((args.exit_after is not None and time.monotonic() - t0 > args.exit_after)
+                    or (args.exit_when is not None and os.path.exists(args.exit_when))):
                 print(f"{args.name}: exiting with code {args.exit_code}", flush=True)
                 sys.exit(args.exit_code)
     except (KeyboardInterrupt, ExternalShutdownException):

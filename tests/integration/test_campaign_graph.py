@@ -7,12 +7,12 @@ import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import yaml
 
 from conftest import HERE
+from campaign_waits import kill_after_first_result
 from iesp_vehicle_sim.inprocess import run_scenario
 from iesp_vehicle_sim.scenario import load_scenario
 
@@ -68,16 +68,14 @@ def test_graph_campaign_killed_mid_way_resumes(tmp_path):
     camp = tiny(tmp_path, {"controller": ["iesp", "none"], "mu_burst": [0.05, 0.4]})   # 4 runs
     p = subprocess.Popen(cli("run", camp, "--workers", 2, "--out", out), stdout=subprocess.PIPE,
                          stderr=subprocess.STDOUT, text=True)
-    deadline = time.monotonic() + 600
-    n = 0
-    while n < 1:
-        assert p.poll() is None and time.monotonic() < deadline, p.stdout.read() if p.poll() is not None else "slow"
-        time.sleep(0.2)
-        if (out / "results.sqlite").exists():
-            with sqlite3.connect(out / "results.sqlite") as db:
-                n = db.execute("SELECT count(*) FROM results").fetchone()[0]
-    p.send_signal(signal.SIGTERM)
-    text = p.communicate(timeout=120)[0]
+    try:
+        # the margin: after the first result (or the first two, run side by side), two more runs
+        # of the graph, several seconds each, remain to be done
+        killed = kill_after_first_result(p, out, signal.SIGTERM, 600)
+        text = p.communicate(timeout=120)[0]
+    finally:
+        p.kill()
+    assert killed, f"the campaign ended (code {p.returncode}) before its first result could be seen:\n{text}"
     assert p.returncode == 130, text
     rows, _ = results(out)
     first = {x["name"] for x in rows if x["status"] == "ok"}
@@ -92,5 +90,5 @@ def test_graph_campaign_killed_mid_way_resumes(tmp_path):
     ends = [e["name"] for e in events if e["event"] == "end"]
     assert sorted(ends) == sorted(set(ends))                                     # each finished once
     # no node left running from the killed campaign
-    left = subprocess.run(["pgrep", "-f", str(out / "runs")], capture_output=True, text=True).stdout.split()
+    left = subprocess.run(["pgrep", "-f", str(out / "runs")], capture_output=True, text=True, timeout=30).stdout.split()
     assert not left, left

@@ -5,6 +5,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -30,7 +31,7 @@ def context():
         ctx.try_shutdown()
 
 
-def spin_until(executor, predicate, timeout=20.0):
+def spin_until(executor, predicate, timeout=60.0):
     deadline = time.monotonic() + timeout
     while not predicate():
         assert time.monotonic() < deadline, "timed out"
@@ -71,9 +72,12 @@ def test_a_wait_without_work_ends_so_that_a_missed_shutdown_wake_up_cannot_hang_
     ex = DirectExecutor(context=context)
     ex.add_node(node)
     ex.spin_once(timeout_sec=0)   # the executor's own wake-up from add_node
-    t0 = time.monotonic()
-    ex.spin_once()                # nothing to do and no timeout given: still returns
-    assert time.monotonic() - t0 < 2.0
+    # nothing to do and no timeout given: still returns (after its MAX_WAIT_NS cap). The 60 s only
+    # tells a return from a hang; how soon it returns is a matter of the machine's load.
+    waiter = threading.Thread(target=ex.spin_once, daemon=True)
+    waiter.start()
+    waiter.join(timeout=60)
+    assert not waiter.is_alive(), "spin_once with nothing to do did not return"
     context.try_shutdown()        # a shutdown whose wake-up nobody sees ...
     with pytest.raises(ExternalShutdownException):
         for _ in range(20):       # ... is seen at the next wait's end
@@ -148,7 +152,7 @@ def test_an_idle_node_stops_cleanly_on_sigint_and_sigterm(graph, executor, sig):
     p = g.procs[0]
     _wait_for_line(p, "ABS")   # its start-up line: spinning
     os.killpg(p.popen.pid, sig)
-    assert p.popen.wait(timeout=20) == 0, "\n".join(p.lines)   # a hang guard, not a speed check
+    assert p.popen.wait(timeout=60) == 0, "\n".join(p.lines)   # a hang guard, not a speed check
 
 
 @pytest.mark.parametrize("executor", ["direct", "rclpy"])
@@ -170,8 +174,8 @@ def test_a_replay_stops_cleanly_on_sigint_and_sigterm(graph, executor, sig, tmp_
     _wait_for_line(p, "10 samples")      # its start-up line: playing, waiting for the second sample
     time.sleep(0.2)
     os.killpg(p.popen.pid, sig)
-    assert p.popen.wait(timeout=20) == 0, "\n".join(p.lines)   # a hang guard, not a speed check
-    _wait_for_line(p, "replay stopped by a signal", timeout=5)
+    assert p.popen.wait(timeout=60) == 0, "\n".join(p.lines)   # a hang guard, not a speed check
+    _wait_for_line(p, "replay stopped by a signal", timeout=60)
 
 
 def test_iesp_executor_picks_the_executor_and_refuses_other_values(monkeypatch, context):
@@ -213,12 +217,11 @@ def test_a_teardown_past_its_deadline_dumps_the_stacks_and_exits_1(case, tmp_pat
     every thread's stack in its stderr; a clean teardown is not cut short afterwards."""
     with DomainLease() as lease:
         env = {**os.environ, "ROS_DOMAIN_ID": str(lease.domain_id)}
-        t0 = time.monotonic()
         r = subprocess.run([sys.executable, "-c", _TEARDOWN_SCRIPT, case], env=env, capture_output=True,
                            text=True, timeout=120)
     if case == "stuck":
         assert r.returncode == 1, (r.returncode, r.stdout, r.stderr)
         assert "Timeout (0:00:04)!" in r.stderr and "in destroy_node" in r.stderr and "in teardown" in r.stderr
-        assert "returned" not in r.stdout and time.monotonic() - t0 < 30
+        assert "returned" not in r.stdout   # cut short by the deadline, not after its 60 s sleep
     else:
         assert r.returncode == 0 and "returned 0" in r.stdout, (r.stdout, r.stderr)

@@ -40,9 +40,9 @@ class FakePlant:
         self.probe = probe
         self.pubs = {name: probe.node.create_publisher(t, topic, RELIABLE) for name, (t, topic) in topics.items()}
 
-    def wait(self):
+    def wait_matched(self):
         for p in self.pubs.values():
-            self.probe.wait_matched(p)
+            self.probe.wait_matched(p)   # each with the discovery timeout
 
     def send(self, k, msgs, order):
         for name in order:
@@ -64,7 +64,7 @@ def test_controller_node_equals_its_core(graph, probe, kind):
     probe.node.create_subscription(EspCommand, "/esp/command", got.append, RELIABLE)
     probe.node.create_subscription(EspDiagnostics, "/esp/diagnostics", diags.append, RELIABLE)
     plant = FakePlant(probe, SENSOR_TOPICS)
-    plant.wait()
+    plant.wait_matched()
     probe.wait_for_publishers("/esp/command")
     core = make_controller(kind)
     expected = []
@@ -94,7 +94,7 @@ def start_abs(graph, probe, spec="iesp_abs abs"):
     got = []
     probe.node.create_subscription(ActuatorCommand, "/abs/actuators", got.append, RELIABLE)
     plant = FakePlant(probe, {**SENSOR_TOPICS, "esp": (EspCommand, "/esp/command")})
-    plant.wait()
+    plant.wait_matched()
     probe.wait_for_publishers("/abs/actuators")
     return g, got, plant
 

@@ -82,11 +82,15 @@ def test_missing_or_invalid_commands_trigger_hold_then_release(graph, probe):
     drv = FakeEcus(probe, lambda k: 0.0, lambda k: 800.0, actuators_ok=lambda k: k < 20)
     drv.run(70, g, timeout=300)
     by_step = {st.step: st for st in drv.status}
-    assert all(by_step[k].failsafe == PlantStatus.FAILSAFE_NONE for k in range(1, 21))
+    # Before sample 20 every command is valid, but this test process answers them: a stall of it
+    # longer than the 0.25 s timeout makes that period a (correct) HOLD. Such periods are counted,
+    # not expected absent; everything from sample 20 on is decided by the NaN, not by timing.
+    stalled = [k for k in range(1, 21) if by_step[k].failsafe != PlantStatus.FAILSAFE_NONE]
+    assert all(by_step[k].failsafe == PlantStatus.FAILSAFE_HOLD and by_step[k].missing for k in stalled), stalled
     held = [k for k in range(21, 71) if by_step[k].failsafe == PlantStatus.FAILSAFE_HOLD]
     released = [k for k in range(21, 71) if by_step[k].failsafe == PlantStatus.FAILSAFE_RELEASE]
     assert held == list(range(21, 31)) and released == list(range(31, 71)), (held, released)
-    assert by_step[40].missing == ["actuators"] and by_step[40].timeouts == 20
+    assert by_step[40].missing == ["actuators"] and by_step[40].timeouts == 20 + len(stalled), (by_step[40], stalled)
     # brakes hold their demand during HOLD, then the hydraulics release them
     assert min(drv.truths[30].brake_torque) > 100.0
     assert max(drv.truths[70].brake_torque) < 0.05 * max(drv.truths[30].brake_torque)
@@ -117,8 +121,10 @@ def test_a_bad_iesp_executor_refuses_to_start(graph):
 
 
 def test_realtime_mode_runs_without_waiting_and_applies_the_latest_command(graph, probe):
-    """Real-time mode is for humans or hardware in the loop: the plant never waits for a command."""
-    g = graph.start(plant("mode:=realtime", "initial_speed:=20.0", "max_sim_time:=1.5"))
+    """Real-time mode is for humans or hardware in the loop: the plant never waits for a command.
+    The run is long (60 s of sim time) so that no wall-clock window decides the test; it is stopped
+    once the command has acted."""
+    g = graph.start(plant("mode:=realtime", "initial_speed:=20.0", "max_sim_time:=60.0"))
     truths, statuses = [], []
     probe.node.create_subscription(VehicleState, "/vehicle/ground_truth", truths.append, RELIABLE)
     probe.node.create_subscription(PlantStatus, "/vehicle/status", statuses.append, RELIABLE)
@@ -128,13 +134,21 @@ def test_realtime_mode_runs_without_waiting_and_applies_the_latest_command(graph
     straight = truths[-1]
     # an unstamped command (stamp 0): real-time mode takes whatever is newest
     pub.publish(DriverCommand(road_wheel_angle=0.05, throttle=0.0, brake_pedal=0.0, clutch=1.0))
-    # real time does not wait for subscribers either: the first samples may have gone before we matched
-    probe.spin_until(lambda: truths[-1].header.stamp.sec == 1 and truths[-1].header.stamp.nanosec == 500_000_000,
-                     "the last sample, t = 1.5 s", graph=g)
-    assert g.wait(timeout=30) and g.stop()[0].returncode == 0
+    probe.spin_until(lambda: truths[-1].yaw_rate > 0.1, "the car turning left on the latest command", graph=g)
+    [result] = g.stop()
+    assert result.returncode == 0 and not result.exited_by_itself, result
     assert abs(straight.yaw_rate) < 1e-6
-    assert truths[-1].yaw_rate > 0.1          # it turned left on the latest command
     assert statuses and all(s.mode == PlantStatus.MODE_REALTIME for s in statuses)
+    # samples come every period of sim time, whatever the test process missed of them
+    stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in truths]
+    assert all(b - a == round(T * 1e9) for a, b in zip(stamps, stamps[1:])), "a sample was skipped or repeated"
+
+
+def test_realtime_mode_ends_at_max_sim_time(graph):
+    g = graph.start(plant("mode:=realtime", "initial_speed:=20.0", "max_sim_time:=0.5"))
+    assert g.wait(timeout=120), "the real-time plant did not end at max_sim_time"
+    [result] = g.stop()
+    assert result.exited_by_itself and result.returncode == 0, result
 
 
 def test_the_shipped_parameter_file_starts_the_plant_with_its_values(graph, probe):

@@ -2,6 +2,7 @@
 path), its bag read with rosbags' AnyReader and with mcap's reader, the counts against an
 independent subscriber, SIGKILL and SIGINT of a recorder mid-run, a recorded run replayed into a
 controller node, and iesp-bag on the result."""
+import json
 import math
 import os
 import signal
@@ -130,15 +131,27 @@ def _probe_counter(probe):
     latched = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
                          durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
     seen = {t: [] for t in GRAPH_TOPICS}
-    state = {"last": time.monotonic()}
 
     def on(topic, raw):
         seen[topic].append(ns(raw))
-        state["last"] = time.monotonic()
     for t, typ in GRAPH_TOPICS.items():
         probe.node.create_subscription(message_class(typ), t, partial(on, t), latched if t in LATCHED_TOPICS else chain,
                                        raw=True)
-    return seen, state
+    return seen
+
+
+def throttled(predicate, period):
+    """predicate, evaluated at most once per ``period`` s of wall time (False in between): for a
+    costly check inside a spin loop. Only the cost depends on the period, never the outcome."""
+    last = {"t": -math.inf}
+
+    def check():
+        now = time.monotonic()
+        if now - last["t"] < period:
+            return False
+        last["t"] = now
+        return predicate()
+    return check
 
 
 def test_recorder_loses_nothing_and_survives_sigkill_and_sigint(graph, probe, tmp_path):
@@ -159,32 +172,48 @@ def test_recorder_loses_nothing_and_survives_sigkill_and_sigint(graph, probe, tm
                                             "topics": list(PLANT_TOPICS) + sorted(LATCHED_TOPICS)}}
     params_file = tmp_path / "params.yaml"
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
-    seen, state = _probe_counter(probe)
+    seen = _probe_counter(probe)
     nodes = run_mod.graph_nodes(sc, params_file) + [
         f"iesp_vehicle_sim recorder --ros-args --params-file {params_file} -r __node:={n}" for n in ("recorder_kill", "recorder_int")]
     g = graph.start(*nodes)
     procs = {p.spec.name: p for p in g.procs}
-    # mid-run (t >= 1.5 s: after the burst), kill one recorder and interrupt the other
-    probe.spin_until(lambda: seen["/vehicle/ground_truth"] and seen["/vehicle/ground_truth"][-1] >= 1_500_000_000,
-                     "ground truth at t = 1.5 s", timeout=120, graph=g)
+    # mid-run, once each extra recorder holds ground truth past t = 1.5 s (after the burst) in its
+    # file on disk, kill one recorder and interrupt the other: what is on disk then must survive
+    from iesp_vehicle_sim.bag import BagError
+    on_disk = {}
+
+    def written_past(t_ns):
+        for name in ("recorder_kill", "recorder_int"):
+            try:
+                gt = [m.log_time for m in open_bag(tmp_path / name, partial=True).messages(["/vehicle/ground_truth"])]
+            except (BagError, FileNotFoundError):   # not created yet, or no magic yet
+                gt = []
+            on_disk[name] = gt[-1] if gt else -1
+        return all(v >= t_ns for v in on_disk.values())
+    probe.spin_until(throttled(lambda: written_past(1_500_000_000), 0.2),
+                     "both extra recorders' files holding ground truth at t = 1.5 s", timeout=300, graph=g)
     kill_t = seen["/vehicle/ground_truth"][-1]
     os.killpg(procs["recorder.1"].popen.pid, signal.SIGKILL)
     os.killpg(procs["recorder.2"].popen.pid, signal.SIGINT)
-    assert procs["recorder.2"].popen.wait(timeout=10) == 0
+    assert procs["recorder.2"].popen.wait(timeout=60) == 0
     # the run goes on to the scenario's end: a recorder is never in the chain
     deadline = time.monotonic() + 120
     while procs["scenario"].popen.poll() is None and time.monotonic() < deadline:
         probe.executor.spin_once(timeout_sec=0.02)
     assert procs["scenario"].popen.returncode == 0
     results = g.stop(first=run_mod.CHAIN_HEAD)
-    state["last"] = time.monotonic()
-    while time.monotonic() - state["last"] < 1.0:   # the probe's queue drained: nothing for 1 s
-        probe.executor.spin_once(timeout_sec=0.05)
     assert not [r for r in results if r.name not in ("recorder.1",) and r.failed], results
 
-    # 1. the run's recorder holds exactly what the independent subscriber got: nothing lost
+    # 1. the run's recorder holds exactly what the independent subscriber got: nothing lost. The
+    # probe may still have messages queued: spin until it has at least what the bag holds (the
+    # timeout only guards against a hang; a message the probe never gets shows in the diff)
     bag = open_bag(tmp_path / "bag")
     got = {t: [m.log_time for m in bag.messages([t])] for t in GRAPH_TOPICS}
+    try:
+        probe.spin_until(lambda: all(len(seen[t]) >= len(got[t]) for t in GRAPH_TOPICS),
+                         "the probe to have received what the recorder recorded", timeout=60)
+    except AssertionError:
+        pass   # reported below, topic by topic
     diff = {t: (len(got[t]), len(seen[t]), sorted(set(seen[t]) ^ set(got[t]))[:5]) for t in GRAPH_TOPICS if got[t] != seen[t]}
     assert not diff, diff
     assert all(len(seen[t]) >= sc.n_periods + 1 for t in PLANT_TOPICS)
@@ -193,7 +222,6 @@ def test_recorder_loses_nothing_and_survives_sigkill_and_sigint(graph, probe, tm
     # 2. SIGKILL: no metadata.yaml, no MCAP summary; refused unless partial; readable up to its last chunk
     kdir = tmp_path / "recorder_kill"
     assert not (kdir / "metadata.yaml").exists()
-    from iesp_vehicle_sim.bag import BagError
     with pytest.raises(BagError, match="incomplete bag"):
         open_bag(kdir)
     part = open_bag(kdir, partial=True)
@@ -205,9 +233,11 @@ def test_recorder_loses_nothing_and_survives_sigkill_and_sigint(graph, probe, tm
     lost = (kill_t - gt[-1]) / 1e9
     print(f"SIGKILL at sim t = {kill_t / 1e9:.3f} s: partial bag {part.size} bytes, {sum(part.counts.values())} messages "
           f"in {part.chunks} chunks, ground truth up to {gt[-1] / 1e9:.3f} s (lost {lost:.3f} s)")
-    assert part.scenario_yaml is not None and lost < 1.0
+    # everything on disk before the kill is still readable (how much more the kill lost depends
+    # on how far the recorder had got: printed, not asserted)
+    assert part.scenario_yaml is not None and gt[-1] >= on_disk["recorder_kill"] >= 1_500_000_000
     rec = subprocess.run([str(ROOT / "scripts" / "iesp-bag"), "recover", str(kdir), str(tmp_path / "recovered")],
-                         capture_output=True, text=True)
+                         capture_output=True, text=True, timeout=300)
     assert rec.returncode == 0, rec.stderr
     assert open_bag(tmp_path / "recovered").counts == part.counts
 
@@ -218,7 +248,7 @@ def test_recorder_loses_nothing_and_survives_sigkill_and_sigint(graph, probe, tm
     meta = yaml.safe_load((idir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]} == ib.counts
     igt = [m.log_time for m in ib.messages(["/vehicle/ground_truth"])]
-    assert igt == seen["/vehicle/ground_truth"][:len(igt)] and igt[-1] >= kill_t - 100_000_000
+    assert igt == seen["/vehicle/ground_truth"][:len(igt)] and igt[-1] >= on_disk["recorder_int"] >= 1_500_000_000
     print(f"SIGINT at sim t = {kill_t / 1e9:.3f} s: complete bag up to {igt[-1] / 1e9:.3f} s, {sum(ib.counts.values())} messages")
 
 
@@ -228,7 +258,7 @@ def test_a_recorded_run_replayed_into_a_controller_gives_the_recorded_commands(r
     played = ["/clock", "/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering", "/driver/command"]
     params = {
         "replay": {"ros__parameters": {"bag_path": str(bag), "topics": played, "rate": 0.0,
-                                       "lockstep_answer_topic": "/esp/command", "answer_timeout": 10.0,
+                                       "lockstep_answer_topic": "/esp/command", "answer_timeout": 60.0,
                                        "expected_subscribers": [f"{t}=1" for t in played[1:]]}},
         "recorder": {"ros__parameters": {"bag_path": str(tmp_path / "replayed"),
                                          "topics": ["/esp/command", "/esp/diagnostics"]}},
@@ -269,10 +299,48 @@ def test_iesp_bag_plots_the_paper_example(recorded, tmp_path):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, (f, len(data))
         w, h = struct.unpack(">II", data[16:24])
         assert w >= 500 and h >= 500
-    m = subprocess.run([str(ROOT / "scripts" / "iesp-bag"), "metrics", str(run_dir / "bag")],
-                       capture_output=True, text=True, timeout=300)
-    assert m.returncode == 0 and '"max_abs_beta_deg"' in m.stdout
-    c = subprocess.run([str(ROOT / "scripts" / "iesp-bag"), "compare", str(run_dir / "bag"), str(run_dir / "bag"),
-                        "--out", str(tmp_path / "cmp"), "--labels", "a,b"], capture_output=True, text=True, timeout=300)
-    assert c.returncode == 0, c.stderr
-    assert len(list((tmp_path / "cmp").glob("compare_*.png"))) == 4
+
+
+def iesp_bag(*args):
+    r = subprocess.run([str(ROOT / "scripts" / "iesp-bag"), *map(str, args)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+def test_iesp_bag_metrics_and_compare_give_each_run_its_own_summary(recorded, tmp_path):
+    """metrics: recomputed from the bag, equal to what the live scenario node wrote. compare: one
+    column per run, each that run's values (a second, different run: the bag cut at 3 s)."""
+    run_dir, _, _ = recorded
+    live = json.loads((run_dir / "summary.json").read_text())
+    rec = json.loads(iesp_bag("metrics", run_dir / "bag"))
+    assert rec["summary"] == live["summary"] and rec["scenario"] == live["scenario"] == "paper_to_7s"
+    # the same run cut after its first ~3 s: an incomplete bag (no summary, no metadata.yaml)
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    [mcap] = (run_dir / "bag").glob("*.mcap")
+    data = mcap.read_bytes()
+    full = open_bag(run_dir / "bag")
+    lo, hi = 0, len(data)
+    while hi - lo > 4096:   # the byte count whose complete chunks end near t = 3 s
+        mid = (lo + hi) // 2
+        (cut / mcap.name).write_bytes(data[:mid])
+        lo, hi = (mid, hi) if open_bag(cut, partial=True).end < 3_000_000_000 else (lo, mid)
+    (cut / mcap.name).write_bytes(data[:hi])
+    part = json.loads(iesp_bag("metrics", cut, "--partial"))["summary"]
+    assert 2.5 < part["duration"] < 4.0 < full.end / 1e9   # before the burst at 6 s: no spin, a smaller error
+    assert part["max_trajectory_error"] < live["summary"]["max_trajectory_error"]
+    out = iesp_bag("compare", run_dir / "bag", cut, "--partial", "--out", tmp_path / "cmp", "--labels", "full,cut")
+    lines = out.splitlines()
+    assert lines[0].split() == ["full", "cut"], out
+    table = {line[:27].strip(): line[27:].split() for line in lines[1:8]}
+    assert table["controller"] == ["iesp", "iesp"]
+    for name, key, fmt in (("max |beta| [deg]", "max_abs_beta_deg", "{:.2f}"),
+                           ("max trajectory error [m]", "max_trajectory_error", "{:.3f}"),
+                           ("mean trajectory error [m]", "mean_trajectory_error", "{:.3f}"),
+                           ("max yaw-rate error [deg/s]", "max_yaw_rate_error_deg_s", "{:.2f}")):
+        assert table[name] == [fmt.format(live["summary"][key]), fmt.format(part[key])], (name, out)
+    assert table["final speed [km/h]"] == [f"{live['summary']['final_speed'] * 3.6:.1f}", f"{part['final_speed'] * 3.6:.1f}"]
+    assert table["spin"] == ["no", "no"]
+    assert sorted(p.name for p in (tmp_path / "cmp").glob("compare_*.png")) == \
+        sorted(f"compare_{f}.png" for f in ("beta_yaw_rate", "trajectory_error", "path", "brakes"))

@@ -123,7 +123,7 @@ def test_ctrl_c_stops_every_node_and_child(tmp_path, fake_ros2_prefix):
         runs = (tmp_path / "fake_ros2.log").read_text().split("\n")
         assert any(r.endswith("run fakepkg dummy") for r in runs), runs
         rg.proc.send_signal(signal.SIGINT)
-        rc = rg.wait()
+        rc = rg.wait(timeout=60)
     finally:
         rg.kill()
     assert rc == 130, rg.output()
@@ -132,9 +132,18 @@ def test_ctrl_c_stops_every_node_and_child(tmp_path, fake_ros2_prefix):
     assert (tmp_path / "logs" / "dummy.log").read_text().strip().endswith("a: stopped")
 
 
+def end_when_up(rg, tmp_path, names):
+    """Once every named node is up (its pid file written, its topic seen), let the one started with
+    ``--exit-when`` end: an event, not a delay that a slow start could outlast."""
+    wait_nodes_up(rg.domain(), names)
+    (tmp_path / "end").touch()
+
+
 def test_a_crashing_node_stops_the_others_and_fails_the_run(tmp_path):
-    rg = RunGraph(tmp_path, dummy(tmp_path, "crash", "--exit-after 1.5 --exit-code 3"), dummy(tmp_path, "ok", "--child"))
+    rg = RunGraph(tmp_path, dummy(tmp_path, "crash", f"--exit-when {tmp_path / 'end'} --exit-code 3"),
+                  dummy(tmp_path, "ok", "--child"))
     try:
+        end_when_up(rg, tmp_path, ["crash", "ok"])
         rc = rg.wait(timeout=90)
     finally:
         rg.kill()
@@ -146,8 +155,9 @@ def test_a_crashing_node_stops_the_others_and_fails_the_run(tmp_path):
 
 
 def test_a_clean_end_stops_the_others_and_succeeds(tmp_path):
-    rg = RunGraph(tmp_path, dummy(tmp_path, "done", "--exit-after 1.5"), dummy(tmp_path, "other"))
+    rg = RunGraph(tmp_path, dummy(tmp_path, "done", f"--exit-when {tmp_path / 'end'}"), dummy(tmp_path, "other"))
     try:
+        end_when_up(rg, tmp_path, ["done", "other"])
         rc = rg.wait(timeout=90)
     finally:
         rg.kill()
@@ -161,7 +171,7 @@ def test_a_node_that_ignores_sigint_is_killed_and_reported(tmp_path):
     try:
         wait_nodes_up(rg.domain(), ["stubborn", "fine"])
         rg.proc.send_signal(signal.SIGINT)
-        rc = rg.wait()
+        rc = rg.wait(timeout=60)
     finally:
         rg.kill()
     out = rg.output()
@@ -172,6 +182,6 @@ def test_a_node_that_ignores_sigint_is_killed_and_reported(tmp_path):
 
 def test_an_unknown_package_is_refused_before_anything_starts(tmp_path):
     rg = RunGraph(tmp_path, "no_such_pkg some_exe")
-    assert rg.wait() == 2
+    assert rg.wait(timeout=60) == 2
     assert "package 'no_such_pkg' not found" in rg.output()
     assert not (tmp_path / "logs").exists()

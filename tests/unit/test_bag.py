@@ -90,7 +90,7 @@ def test_iesp_bag_refuses_a_foreign_or_truncated_file_with_a_clear_error(tmp_pat
     f = tmp_path / "x.mcap"
     f.write_bytes(content)
     r = subprocess.run([sys.executable, "-m", "iesp_vehicle_sim.bag_cli", "info", str(f)], capture_output=True, text=True,
-                       env={**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"})
+                       env={**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.startswith(f"iesp-bag: error: {f}") or r.stderr.startswith(f"iesp-bag: error: {tmp_path}"), r.stderr
     assert ("not an MCAP file" in r.stderr) or ("incomplete bag" in r.stderr), r.stderr

@@ -6,7 +6,6 @@ import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -16,6 +15,7 @@ from iesp_vehicle_sim.campaign import (CampaignError, Item, compare, finished, l
                                        read_results, record, write_scenarios)
 from iesp_vehicle_sim.campaign_report import conclusions, write_report
 from iesp_vehicle_sim.scenario import load_scenario
+from campaign_waits import kill_after_first_result
 
 ROOT = Path(__file__).resolve().parents[2]
 CAMPAIGNS = ROOT / "campaigns"
@@ -276,39 +276,39 @@ def test_report_names_the_code_version_and_warns_when_there_are_two(tmp_path, mo
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
 def test_inprocess_campaign_killed_mid_way_resumes_without_running_anything_twice(tmp_path, sig):
     out = tmp_path / "c"
-    cmd = [sys.executable, "-m", "iesp_vehicle_sim.campaign", "run", str(CAMPAIGNS / "smoke.yaml"),
+    camp = campaign(tmp_path, {"mu_burst": [0.05, 0.4], "controller": ["iesp", "none"], "seed": [1, 2]},
+                    timeout=300)   # 8 runs of 4 s, one worker: seven runs of margin for the kill
+    total = 8
+    cmd = [sys.executable, "-m", "iesp_vehicle_sim.campaign", "run", str(camp),
            "--mode", "inprocess", "--workers", "1", "--out", str(out)]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src" / p) for p in os.listdir(ROOT / "src")]
                                                         + [os.environ.get("PYTHONPATH", "")])}
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
-    deadline = time.monotonic() + 120
-    n = 0
-    while n < 1:                       # kill once the first result is in
-        assert p.poll() is None and time.monotonic() < deadline, p.stdout.read() if p.poll() is not None else "slow"
-        time.sleep(0.1)
-        if (out / "results.sqlite").exists():
-            with sqlite3.connect(out / "results.sqlite") as db:
-                n = db.execute("SELECT count(*) FROM results").fetchone()[0]
-    p.send_signal(sig)
-    text = p.communicate(timeout=60)[0]
+    try:
+        killed = kill_after_first_result(p, out, sig, 300)
+        text = p.communicate(timeout=120)[0]
+    finally:
+        p.kill()
+    assert killed, f"the campaign ended (code {p.returncode}) before its first result could be seen:\n{text}"
     if sig == signal.SIGTERM:
         assert p.returncode == 130 and "rerun the same command to resume" in text, text
     with sqlite3.connect(out / "results.sqlite") as db:
         first = {r[0] for r in db.execute("SELECT name FROM results WHERE status = 'ok'")}
-    assert 1 <= len(first) < 4
+    assert 1 <= len(first) < total, (len(first), text)
     r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert f"{len(first)} already done, {4 - len(first)} to run" in r.stdout
+    assert f"{len(first)} already done, {total - len(first)} to run" in r.stdout
     with sqlite3.connect(out / "results.sqlite") as db:
         rows = db.execute("SELECT name, session FROM results WHERE status = 'ok'").fetchall()
         ends = db.execute("SELECT name, count(*) FROM events WHERE event = 'end' GROUP BY name").fetchall()
         sessions = [s for (s,) in db.execute("SELECT DISTINCT session FROM events ORDER BY time")]
         second_starts = {n for (n,) in db.execute("SELECT name FROM events WHERE event = 'start' AND session = ?",
                                                    (sessions[-1],))}
-    assert len(rows) == 4 and all(c == 1 for _, c in ends), ends       # each scenario finished exactly once
-    assert f"4 already done, 0 to run" in subprocess.run(cmd, capture_output=True, text=True, env=env).stdout
+    assert len(rows) == total and all(c == 1 for _, c in ends), ends    # each scenario finished exactly once
+    assert f"{total} already done, 0 to run" in subprocess.run(cmd, capture_output=True, text=True, env=env,
+                                                               timeout=300).stdout
     assert not (second_starts & first)                                  # nothing finished was run again
-    assert (out / "results.csv").read_text().count("\n") == 5
+    assert (out / "results.csv").read_text().count("\n") == total + 1
 
 
 def test_a_second_campaign_in_the_same_directory_is_refused(tmp_path, capsys):

@@ -74,7 +74,11 @@ def test_histories_and_burst_timing():
     assert h["brake_torque"].shape == (4001, 4)
     i6 = int(round(6.0 / 0.005))
     assert h["inflation"][i6, 3] == 1.0 and h["inflation"][i6 + 200, 3] < 1.0  # RR deflates from 6 s
-    assert h["medium_error"][-1] == pytest.approx(r.summary.mean_trajectory_error)
+    # the medium error (Fig. 15) is the running mean of |e|: check it against the history's own e
+    e = np.abs(h["trajectory_error"])
+    assert np.allclose(h["medium_error"], np.cumsum(e) / np.arange(1, len(e) + 1), rtol=1e-12, atol=1e-15)
+    assert r.summary.mean_trajectory_error == pytest.approx(float(np.mean(e)), rel=1e-12)
+    assert r.summary.max_trajectory_error == float(np.max(e))
 
 
 def test_deterministic_bit_identical():

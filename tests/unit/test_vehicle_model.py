@@ -251,7 +251,9 @@ def test_fig13_rear_right_burst_in_right_bend_spins(params):
     assert all(abs(gt.beta) < math.radians(5.0) for gt in pre)
     spin = [t for t, gt in rows if abs(gt.beta) > 0.5 * math.pi]
     assert spin, "no spin"
-    assert spin[0] - 6.0 < 10.0
+    # the spin follows the burst within 6 s (3 s deflation, then the yaw diverges; 10.65 s here), not
+    # merely before the run's end at 16 s
+    assert 6.0 < spin[0] < 12.0, spin[0]
     assert rows[-1][1].inflation[RR] == 0.0 and rows[-1][1].inflation[FL] == 1.0
 
 

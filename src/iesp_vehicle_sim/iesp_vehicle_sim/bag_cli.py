@@ -3,7 +3,7 @@
     iesp-bag info BAG [--json]                    topics, types, counts, duration (like ros2 bag info)
     iesp-bag metrics BAG                          the scenario summary recomputed from the ground truth (JSON)
     iesp-bag plot BAG [--out DIR]                 beta / psi_dot, trajectory error, path, brakes (PNG)
-    iesp-bag compare BAG BAG... [--out DIR]       the same figures, several runs on the same axes
+    iesp-bag compare BAG BAG... [--out DIR]       the summaries side by side, and the figures on the same axes
     iesp-bag export BAG --topic T --fields a,b    CSV of chosen fields (to stdout or --out FILE)
     iesp-bag recover BAG NEW                      rewrite an incomplete bag (recorder killed) into a complete one
 
@@ -40,7 +40,7 @@ def _parser():
     add("metrics", "scenario summary from the bag's ground truth (JSON)")
     p = add("plot", "PNG figures of one run (paper Fig. 13-15, path, brakes)")
     p.add_argument("--out", type=Path, default=None, help="directory for the PNGs (default: <bag>/../plots)")
-    p = add("compare", "the figures of several runs on the same axes", bags="many")
+    p = add("compare", "the summaries side by side and the figures of several runs on the same axes", bags="many")
     p.add_argument("--out", type=Path, required=True, help="directory for the PNGs")
     p.add_argument("--labels", default=None, help="comma-separated legend labels, one per bag")
     p = add("export", "CSV of chosen fields of one topic")
@@ -64,6 +64,9 @@ def run(args) -> int:
         if len(labels) != len(args.bags):
             raise BagError(f"--labels has {len(labels)} labels for {len(args.bags)} bags")
         runs = [analyse(open_bag(b, args.partial), label) for b, label in zip(args.bags, labels)]
+        from .run import comparison
+        print(comparison([{**summary_record(r), "scenario": r.label,
+                           "controller": r.scenario.controller if r.scenario is not None else "-"} for r in runs]))
         for f in plot(runs, args.out, prefix="compare_"):
             print(f)
         return 0
