@@ -20,10 +20,19 @@ setup(
     description="Stability ECUs of the IESP project: the Improved ESP (reference model eq. 9-14, slip-angle estimator, fuzzy DeltaMyaw and engine-torque-cut controllers, yaw-moment dispenser eq. 18-22), a linear ESC and no control.",
     license="Apache-2.0",
     entry_points={
+        # the controller node: any registered controller (-p controller:=NAME); iesp, linear and
+        # none are the same node with that default
         "console_scripts": [
+            "controller = iesp_controller.controller_node:main",
             "iesp = iesp_controller.controller_node:main_iesp",
             "linear = iesp_controller.controller_node:main_linear",
             "none = iesp_controller.controller_node:main_none",
+        ],
+        # the controller plug-in group (iesp_common.controllers): name = factory(cfg) -> controller
+        "iesp.controllers": [
+            "iesp = iesp_controller.iesp:Iesp",
+            "linear = iesp_controller.linear_esc:LinearEsc",
+            "none = iesp_controller.pipeline:NoControl",
         ],
     },
 )

@@ -7,7 +7,7 @@ from sensor_msgs.msg import Imu
 from conftest import RELIABLE
 from iesp_abs.abs import Abs
 from iesp_common.ros import driver_from, esp_from, sensors_from, stamp_of
-from iesp_controller.iesp import make_controller
+from iesp_common.controllers import make_controller
 from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspCommand, EspDiagnostics, Steering, WheelSpeeds
 
 T = 0.005

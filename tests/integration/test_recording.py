@@ -266,7 +266,7 @@ def test_a_recorded_run_replayed_into_a_controller_gives_the_recorded_commands(r
     pf = tmp_path / "replay.yaml"
     pf.write_text(yaml.safe_dump(params))
     # the recorded run's own parameters for the controller: /esp/command=2 (replay, recorder), /esp/diagnostics=1
-    g = graph.start(f"iesp_controller iesp --ros-args --params-file {run_dir / 'params.yaml'}",
+    g = graph.start(f"iesp_controller controller --ros-args --params-file {run_dir / 'params.yaml'}",
                     f"iesp_vehicle_sim recorder --ros-args --params-file {pf}",
                     f"iesp_vehicle_sim replay --ros-args --params-file {pf}")
     t0 = time.monotonic()

@@ -105,12 +105,13 @@ def test_invalid_campaign_names_file_field_and_value(tmp_path, vary, field, valu
 
 
 def test_an_invalid_expanded_scenario_names_the_campaign_the_scenario_and_the_field(tmp_path):
-    # the campaign's own check lets 'pkg/ exe' through; the scenario validator refuses it
+    # a controller is checked by the scenario's own rule (scenario.controller_problem), already
+    # at the campaign's vary list
     p = campaign(tmp_path, {"controller": ["iesp", "my_pkg/ my_exe"]})
     with pytest.raises(CampaignError) as e:
         load_campaign(p)
-    assert str(e.value).startswith(f"{p}: scenario smoke_95kmh_rr_mu0.05_my_pkg- my_exe (trajectory=none, ")
-    assert "field 'controller' = 'my_pkg/ my_exe'" in str(e.value)
+    assert str(e.value).startswith(f"{p}: field 'vary.controller[1]' = 'my_pkg/ my_exe': must be a registered "
+                                   "controller (iesp, linear, none; entry-point group iesp.controllers)"), str(e.value)
     p = campaign(tmp_path, {"mu_burst": [0.3]}, base="missing.yaml")
     with pytest.raises(CampaignError, match=r"c.yaml: field 'base' = 'missing.yaml': cannot read"):
         load_campaign(p)

@@ -6,7 +6,9 @@ import pytest
 
 from iesp_common.signals import DriverInput, EspCommand, EspDiagnostics, Sensors
 from iesp_common.wheels import FL, FR, RL, RR
-from iesp_controller.iesp import Iesp, NoControl, load_config, make_controller
+from iesp_common.controllers import make_controller
+from iesp_controller.iesp import Iesp
+from iesp_controller.pipeline import NoControl, load_config
 
 CFG = load_config()
 RW = CFG["vehicle"]["wheel_radius"]

@@ -1,47 +1,46 @@
-"""ROS 2 nodes ``iesp``, ``linear`` and ``none``: a stability-controller core in the lockstep chain.
+"""ROS 2 node ``controller`` (and its aliases ``iesp``, ``linear``, ``none``): any registered
+stability-controller core in the lockstep chain.
 
 Each period: sensors (IMU, wheel speeds, steering) and the driver command stamped t_k in, one
 ``EspCommand`` and one ``EspDiagnostics`` stamped t_k out. This is the controller contract (see
-the package README); the three executables differ only in the core they load.
+the package README). The core is the controller registered under the ``controller`` parameter in
+the entry-point group ``iesp.controllers`` (``iesp_common.controllers``): a plug-in package needs
+no node of its own. ``iesp``, ``linear`` and ``none`` are this node with that default.
 """
 from __future__ import annotations
 
 from sensor_msgs.msg import Imu
 
-from iesp_common.config import config_file, read_yaml
+from iesp_common import controllers
+from iesp_common.config import read_yaml
 from iesp_common.ros import CHAIN_QOS, LockstepEcu, describe, driver_from, sensors_from, spin_node
 from iesp_msgs.msg import DriverCommand, EspCommand, EspDiagnostics, Steering, WheelSpeeds
-
-from .iesp import make_controller
 
 INPUTS = {"imu": (Imu, "/vehicle/imu"), "wheels": (WheelSpeeds, "/vehicle/wheel_speeds"),
           "steering": (Steering, "/vehicle/steering"), "driver": (DriverCommand, "/driver/command")}
 
 
-def _load_yaml(parameter, path):
-    try:
-        return read_yaml(path)
-    except ValueError as e:
-        raise ValueError(f"parameter '{parameter}': {e}") from None
-
-
 class ControllerNode(LockstepEcu):
-    def __init__(self, kind: str):
-        super().__init__(kind, INPUTS, {"/esp/command": 1, "/esp/diagnostics": 0})
-        cfg_path = self.declare_parameter("config_file", str(config_file("iesp_controller", "iesp.yaml")),
-                                          describe("IESP calibration YAML (vehicle block, reference, estimator, fuzzy)")).value
-        lin_path = self.declare_parameter("linear_config_file", str(config_file("iesp_controller", "linear_esc.yaml")),
-                                          describe("gains of the linear ESC (used by 'linear' only)")).value
-        cfg = _load_yaml("config_file", cfg_path)
-        lin = _load_yaml("linear_config_file", lin_path) if kind == "linear" else None
+    def __init__(self, node_name: str, default_controller: str):
+        super().__init__(node_name, INPUTS, {"/esp/command": 1, "/esp/diagnostics": 0})
+        name = self.declare_parameter("controller", default_controller, describe(
+            "registered name of the controller core (entry-point group iesp.controllers): "
+            + ", ".join(controllers.names()))).value
+        cfg_path = self.declare_parameter("config_file", "", describe(
+            "calibration YAML whose top-level blocks replace the controller's default blocks "
+            "('': the defaults; for iesp, linear and none: config/iesp.yaml, linear also config/linear_esc.yaml)")).value
         try:
-            self.core = make_controller(kind, cfg, lin)
-        except (KeyError, TypeError, ValueError) as e:
-            raise ValueError(f"parameter 'config_file' = {cfg_path!r}: invalid calibration: {e!r}") from None
-        self.passive = kind == "none"
+            user = None if cfg_path == "" else read_yaml(cfg_path)
+            if user is not None and not isinstance(user, dict):
+                raise ValueError(f"{cfg_path}: expected a mapping of calibration blocks, got {type(user).__name__}")
+            self.core = controllers.make_controller(name, controllers.calibration(name, user))
+        except ValueError as e:   # ControllerError is one
+            raise ValueError(f"parameter 'controller' = {name!r}, 'config_file' = {cfg_path!r}: {e}") from None
+        self.passive = name == "none"
         self.pub_cmd = self.create_publisher(EspCommand, "/esp/command", CHAIN_QOS)
         self.pub_diag = self.create_publisher(EspDiagnostics, "/esp/diagnostics", CHAIN_QOS)
-        self.get_logger().info(f"{kind} controller, calibration {cfg_path}, period {self.control_period * 1e3:g} ms")
+        self.get_logger().info(f"{name} controller, calibration {cfg_path or 'default'}, "
+                               f"period {self.control_period * 1e3:g} ms")
 
     def on_sample(self, stamp, msgs):
         sensors = sensors_from(msgs["imu"], msgs["wheels"], msgs["steering"])
@@ -62,13 +61,17 @@ class ControllerNode(LockstepEcu):
         self.publish(self.pub_diag, d)
 
 
+def main(args=None, default="iesp", node_name="controller"):
+    return spin_node(lambda: ControllerNode(node_name, default), args, node_name)
+
+
 def main_iesp(args=None):
-    return spin_node(lambda: ControllerNode("iesp"), args, "iesp")
+    return main(args, "iesp", "iesp")
 
 
 def main_linear(args=None):
-    return spin_node(lambda: ControllerNode("linear"), args, "linear")
+    return main(args, "linear", "linear")
 
 
 def main_none(args=None):
-    return spin_node(lambda: ControllerNode("none"), args, "none")
+    return main(args, "none", "none")

@@ -62,7 +62,7 @@ from iesp_common.config import read_yaml
 
 from iesp_common.wheels import WHEEL_NAMES
 
-from .scenario import BUILTIN_CONTROLLERS, ScenarioError, parse_scenario
+from .scenario import ScenarioError, controller_problem, external_node, parse_scenario
 
 TRAJECTORIES = ("none", "straight", "bend100", "bend50")
 VARY_KEYS = ("burst_wheel", "mu_burst", "trajectory", "speed_kmh", "max_engine_torque", "controller", "seed")
@@ -128,8 +128,9 @@ def _choice(src, options):
 
 def _controller(src):
     def check(path, x):
-        if not isinstance(x, str) or not (x in BUILTIN_CONTROLLERS or (x.count("/") == 1 and all(x.split("/")))):
-            _fail(src, path, x, "must be iesp, linear, none or '<package>/<executable>'")
+        why = controller_problem(x)
+        if why:
+            _fail(src, path, x, why)
         return x
     return check
 
@@ -337,16 +338,23 @@ def open_db(path: Path) -> sqlite3.Connection:
     return db
 
 
-def code_fingerprint() -> str:
+def code_fingerprint(controller_names=()) -> str:
     """sha256 of the Python files and config/*.yaml of the packages that compute a result, as this
-    process imports them (the campaign's own modules excepted: a report change reruns nothing)."""
+    process imports them (the campaign's own modules excepted: a report change reruns nothing),
+    and of the top-level package of each plug-in controller in ``controller_names`` that lives
+    outside them (so a changed plug-in reruns its scenarios)."""
     import importlib
+    from iesp_common import controllers
     from iesp_common.config import config_file
     h = hashlib.sha256()
-    for pkg in CODE_PACKAGES:
+    registered = controllers.registered()
+    plugins = sorted({registered[n].module.split(".")[0] for n in controller_names if n in registered}
+                     - set(CODE_PACKAGES))
+    for pkg in (*CODE_PACKAGES, *plugins):
         d = Path(importlib.import_module(pkg).__file__).resolve().parent
         files = [f for f in sorted(d.rglob("*.py")) if not f.name.startswith("campaign")]
-        files += sorted(config_file(pkg, "x").parent.glob("*.yaml"))
+        if pkg in CODE_PACKAGES:
+            files += sorted(config_file(pkg, "x").parent.glob("*.yaml"))
         for f in files:
             h.update(f"{pkg}/{f.relative_to(d) if f.is_relative_to(d) else 'config/' + f.name}\0".encode())
             h.update(f.read_bytes())
@@ -487,7 +495,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
     meta, items = load_campaign(campaign_file)
     out = Path(out) if out is not None else Path("runs/campaigns") / (meta["name"] + ("-inprocess" if mode == "inprocess" else ""))
     if mode == "inprocess":
-        bad = [it for it in items if it.params["controller"] not in BUILTIN_CONTROLLERS]
+        bad = [it for it in items if external_node(it.params["controller"])]
         if bad:
             raise CampaignError(f"{meta['source']}: field 'vary.controller' = {bad[0].params['controller']!r}: "
                                 f"an external controller cannot run in-process (use --mode graph)")
@@ -500,7 +508,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
     write_scenarios(items, out)
     (out / "campaign.json").write_text(json.dumps({**meta, "mode": mode, "scenarios": len(items)}, indent=1))
     db = open_db(out / "results.sqlite")
-    code = code_fingerprint()
+    code = code_fingerprint({it.params["controller"] for it in items})
     skip = finished(db, items, mode, code)
     other = db.execute("SELECT count(*) FROM results WHERE status = 'ok' AND code_sha IS NOT ?", (code,)).fetchone()[0]
     todo = [it for it in items if it.name not in skip]

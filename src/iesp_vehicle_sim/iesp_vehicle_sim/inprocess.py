@@ -33,7 +33,7 @@ from iesp_common.signals import Sensors as EcuSensors
 
 from .metrics import RunMetrics, Summary
 from .model import Inputs, Vehicle
-from .scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, load_scenario
+from .scenario import Scenario, ScenarioError, external_node, load_scenario
 from .sensors import SensorModel, SensorNoise
 
 HISTORY_FIELDS = ("t", "x", "y", "yaw", "beta", "yaw_rate", "speed", "s", "trajectory_error", "medium_error",
@@ -59,14 +59,19 @@ def make_ecus(scenario, controller=None, pilot_cfg=None, controller_cfg=None, ab
     None = the packages' default YAML files)."""
     from iesp_abs.abs import Abs
     from iesp_autopilot.pilot import Autopilot
-    from iesp_controller.iesp import make_controller
+    from iesp_common import controllers
 
     kind = controller or scenario.controller
-    if kind not in BUILTIN_CONTROLLERS:
+    if external_node(kind):
         raise ScenarioError(f"{scenario.source}: field 'controller' = {kind!r}: an external node cannot run "
-                            f"in-process (use the node graph); in-process supports {', '.join(BUILTIN_CONTROLLERS)}")
+                            f"in-process (use the node graph); in-process runs a registered controller: "
+                            f"{', '.join(controllers.names())}")
+    try:
+        esp = controllers.make_controller(kind, controllers.calibration(kind) if controller_cfg is None else controller_cfg)
+    except controllers.ControllerError as e:
+        raise ScenarioError(f"{scenario.source}: field 'controller' = {kind!r}: {e}") from None
     pilot = Autopilot(scenario.trajectory(), cfg=pilot_cfg, pedals=scenario.pedals)
-    return pilot, make_controller(kind, cfg=controller_cfg), Abs(abs_cfg)
+    return pilot, esp, Abs(abs_cfg)
 
 
 def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=None, controller_cfg=None,
@@ -163,7 +168,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m iesp_vehicle_sim.inprocess",
                                  description="Run a scenario in-process (no DDS) and print its summary.")
     ap.add_argument("scenario", help="scenario YAML file")
-    ap.add_argument("--controller", help="override the scenario's controller (iesp, linear, none)")
+    ap.add_argument("--controller", help="override the scenario's controller: any registered one (iesp, linear, none, plug-ins)")
     ap.add_argument("--plot", metavar="PNG", help="write beta / yaw rate / trajectory error plots")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
     a = ap.parse_args(argv)

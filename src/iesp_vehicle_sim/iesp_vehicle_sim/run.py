@@ -27,15 +27,13 @@ import yaml
 from iesp_common.launch import DomainLease, Graph, LaunchError, describe, graph_env, parse_node
 
 from .metrics import Summary
-from .scenario import BUILTIN_CONTROLLERS, Scenario, ScenarioError, load_scenario
+from .scenario import Scenario, ScenarioError, controller_problem, external_node, load_scenario
 
 
 def controller_node(name: str) -> tuple[str, str]:
-    """(package, executable) of a scenario's controller field: 'iesp', 'linear', 'none' or 'pkg/exe'."""
-    if name in BUILTIN_CONTROLLERS:
-        return "iesp_controller", name
-    pkg, _, exe = name.partition("/")
-    return pkg, exe
+    """(package, executable) of a scenario's controller field: a registered controller runs in
+    iesp_controller's ``controller`` node (``-p controller:=NAME``), 'pkg/exe' is that node."""
+    return external_node(name) or ("iesp_controller", "controller")
 
 
 def node_parameters(sc: Scenario, summary_file: Path) -> dict:
@@ -68,8 +66,9 @@ def node_parameters(sc: Scenario, summary_file: Path) -> dict:
         "scenario": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve()),
                                          "summary_file": str(summary_file)}},
     }
-    if ctl_pkg == "iesp_controller":
-        params[ctl_exe] = {"ros__parameters": {"expected_subscribers": ["/esp/command=2", "/esp/diagnostics=1"]}}
+    if not external_node(sc.controller):
+        params["controller"] = {"ros__parameters": {"controller": sc.controller,
+                                                    "expected_subscribers": ["/esp/command=2", "/esp/diagnostics=1"]}}
     return params
 
 
@@ -85,6 +84,9 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
     """Run one scenario; returns (exit code, run directory, summary or None)."""
     sc = load_scenario(scenario_path)
     if controller is not None:
+        why = controller_problem(controller)
+        if why:
+            raise ScenarioError(f"--controller {controller!r}: {why}")
         sc.controller = controller
     run_dir = out / f"{sc.name}-{sc.controller.replace('/', '_')}-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
     run_dir.mkdir(parents=True)
@@ -180,7 +182,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="run_scenario.sh", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenarios", nargs="+", metavar="scenario",
                     help="scenario YAML (scenarios/*.yaml); several are run one after the other and compared")
-    ap.add_argument("--controller", help="override the scenario's controller: iesp, linear, none or PKG/EXE")
+    ap.add_argument("--controller", help="override the scenario's controller: a registered one (iesp, linear, none, plug-ins) or PKG/EXE")
     ap.add_argument("--out", type=Path, default=Path("runs"), help="where run directories go (default: runs/)")
     ap.add_argument("--timeout", type=float, default=None, help="wall-clock limit of the run in seconds")
     ap.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default: a free one, leased)")

@@ -41,7 +41,7 @@ Schema (``?`` = optional, with its default)::
       deflation_duration: 3.0               # s, [0, 600]
       mu_long_burst: 0.05                   # (0, 1.2]
       mu_trasv_burst: 0.05                  # (0, 1.2]
-    controller: iesp                        # iesp | linear | none | <package>/<executable>
+    controller: iesp                        # a registered controller (iesp | linear | none | plug-ins) or <package>/<executable>
     end:
       duration: 20.0                        # s, (0, 3600]
       stop_below_speed: null                # ? m/s: end earlier once the speed is below it (after 0.5 s)
@@ -58,6 +58,7 @@ from pathlib import Path
 from typing import Optional
 
 
+from iesp_common import controllers
 from iesp_common.config import config_file, read_yaml
 from iesp_common.wheels import WHEEL_NAMES
 
@@ -65,7 +66,24 @@ from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_aut
 from iesp_autopilot.trajectory import Segment, Trajectory, lateral_shift
 
 ROADS = ("dry", "wet", "snow", "ice")
-BUILTIN_CONTROLLERS = ("iesp", "linear", "none")
+
+
+def external_node(name: str) -> tuple[str, str] | None:
+    """(package, executable) of a controller field naming an external node ('<package>/<executable>',
+    any language, through the topic contract); None for a registered controller's name."""
+    if name.count("/") != 1:
+        return None
+    pkg, exe = name.split("/")
+    return (pkg, exe) if pkg and exe and pkg.strip() == pkg and exe.strip() == exe else None
+
+
+def controller_problem(name) -> str | None:
+    """Why ``name`` is no valid controller field (None: it is a registered controller or an
+    external node)."""
+    if isinstance(name, str) and (external_node(name) or name in controllers.names()):
+        return None
+    return (f"must be a registered controller ({', '.join(controllers.names()) or 'none installed'}; entry-point "
+            f"group {controllers.ENTRY_POINT_GROUP}) or an external node '<package>/<executable>'")
 
 
 class ScenarioError(ValueError):
@@ -307,10 +325,9 @@ def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
                       v.number("burst.mu_trasv_burst", b["mu_trasv_burst"], 0.0, 1.2, lo_open=True))
 
     ctrl = top["controller"]
-    if not isinstance(ctrl, str) or not (ctrl in BUILTIN_CONTROLLERS or
-                                         (ctrl.count("/") == 1 and all(part.strip() == part and part
-                                                                       for part in ctrl.split("/")))):
-        v.fail("controller", ctrl, "must be iesp, linear, none or '<package>/<executable>'")
+    why = controller_problem(ctrl)
+    if why:
+        v.fail("controller", ctrl, why)
 
     seed = top.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
