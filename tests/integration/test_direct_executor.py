@@ -17,7 +17,7 @@ from rclpy.node import Node
 from conftest import RELIABLE
 from iesp_common.launch import DomainLease
 from iesp_common.ros import (DirectExecutor, drop_qos_event_handlers, executor_choice, make_executor,
-                             restore_qos_event_handlers, spin_node)
+                             restore_qos_event_handlers, spin_node, wait_for_acks)
 from iesp_msgs.msg import EspCommand, WheelSpeeds
 from test_ecu_nodes import inputs, start_abs
 
@@ -225,3 +225,22 @@ def test_a_teardown_past_its_deadline_dumps_the_stacks_and_exits_1(case, tmp_pat
         assert "returned" not in r.stdout   # cut short by the deadline, not after its 60 s sleep
     else:
         assert r.returncode == 0 and "returned 0" in r.stdout, (r.stdout, r.stderr)
+
+
+def test_a_stopping_node_waits_for_its_subscribers_to_acknowledge(graph, probe):
+    """teardown's wait_for_acks: with the subscriber's process frozen (SIGSTOP: its DDS threads
+    cannot acknowledge) the wait ends at its budget and says so; once it runs again the message
+    is acknowledged. Without the wait, a node stopped right after a publish can lose its last
+    message to one subscriber (the recorder) that another (a probe) got."""
+    g = graph.start("iesp_abs abs")
+    pub = probe.node.create_publisher(WheelSpeeds, "/vehicle/wheel_speeds", RELIABLE)
+    probe.wait_matched(pub)
+    assert wait_for_acks(probe.node, 10.0)           # nothing unacknowledged yet
+    pid = g.procs[0].popen.pid
+    os.killpg(pid, signal.SIGSTOP)
+    try:
+        pub.publish(WheelSpeeds(omega=[1.0] * 4))
+        assert not wait_for_acks(probe.node, 0.5)    # the frozen subscriber cannot have acknowledged
+    finally:
+        os.killpg(pid, signal.SIGCONT)
+    assert wait_for_acks(probe.node, 60.0)           # and once it runs, it does

@@ -325,10 +325,10 @@ def test_iesp_bag_metrics_and_compare_give_each_run_its_own_summary(recorded, tm
     while hi - lo > 4096:   # the byte count whose complete chunks end near t = 3 s
         mid = (lo + hi) // 2
         (cut / mcap.name).write_bytes(data[:mid])
-        lo, hi = (mid, hi) if open_bag(cut, partial=True).end < 3_000_000_000 else (lo, mid)
+        lo, hi = (mid, hi) if open_bag(cut, partial=True).end_ns < 3_000_000_000 else (lo, mid)
     (cut / mcap.name).write_bytes(data[:hi])
     part = json.loads(iesp_bag("metrics", cut, "--partial"))["summary"]
-    assert 2.5 < part["duration"] < 4.0 < full.end / 1e9   # before the burst at 6 s: no spin, a smaller error
+    assert 2.5 < part["duration"] < 4.0 < full.end_ns / 1e9   # before the burst at 6 s: no spin, a smaller error
     assert part["max_trajectory_error"] < live["summary"]["max_trajectory_error"]
     out = iesp_bag("compare", run_dir / "bag", cut, "--partial", "--out", tmp_path / "cmp", "--labels", "full,cut")
     lines = out.splitlines()

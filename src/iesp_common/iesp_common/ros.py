@@ -332,6 +332,8 @@ def construct(factory, name):
 #: for a deadlock in the DDS layer: every thread's Python stack goes to the log, and the process
 #: exits with code 1 (before the launcher's 5 s SIGINT grace runs out) [s]
 TEARDOWN_DEADLINE_S = 4.0
+#: of it, the longest a stopping node waits in all for its subscribers to acknowledge its messages
+ACK_WAIT_S = 1.0
 
 
 def teardown(executor, node) -> None:
@@ -346,10 +348,26 @@ def teardown(executor, node) -> None:
     not cut short later."""
     faulthandler.dump_traceback_later(TEARDOWN_DEADLINE_S, exit=True)
     executor.shutdown()
+    wait_for_acks(node, ACK_WAIT_S)
     restore_qos_event_handlers(node)
     node.destroy_node()
     rclpy.try_shutdown()
     faulthandler.cancel_dump_traceback_later()
+
+
+def wait_for_acks(node, budget_s: float) -> bool:
+    """Wait, at most ``budget_s`` in all, until every subscriber has acknowledged every message of
+    the node's reliable publishers. Fast DDS drops a deleted writer's unacknowledged samples: a
+    node stopped right after a publish (the chain's head, stopped first) could deliver its last
+    message to one subscriber and not to another, a busy recorder. A subscriber that is gone
+    without unmatching (killed) is waited for until the budget runs out. False if it did."""
+    from rclpy.duration import Duration
+    end = time.monotonic() + budget_s
+    for pub in list(node.publishers):
+        left = end - time.monotonic()
+        if left <= 0.0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+            return False
+    return True
 
 
 @contextmanager
