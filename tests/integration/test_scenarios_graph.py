@@ -24,6 +24,7 @@ def graph_run(tmp_path_factory, name, controller=None):
                                     timeout=600, quiet=True)
         logs = "\n".join(p.read_text()[-3000:] for p in sorted((run_dir / "logs").glob("*.log")))
         assert code == 0, f"run of {name} failed (code {code}):\n{logs}"
+        assert record["controller"] == (controller or load_scenario(SCEN / name).controller)   # the run's, not the file's
         sc = load_scenario(SCEN / name)
         if controller:
             sc.controller = controller

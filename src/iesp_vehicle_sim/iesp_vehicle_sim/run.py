@@ -64,7 +64,7 @@ def node_parameters(sc: Scenario, summary_file: Path) -> dict:
         "recorder": {"ros__parameters": {"bag_path": str(summary_file.parent / "bag"),
                                          "scenario_file": str(Path(sc.source).resolve())}},
         "scenario": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve()),
-                                         "summary_file": str(summary_file)}},
+                                         "summary_file": str(summary_file), "controller": sc.controller}},
     }
     if not external_node(sc.controller):
         params["controller"] = {"ros__parameters": {"controller": sc.controller,

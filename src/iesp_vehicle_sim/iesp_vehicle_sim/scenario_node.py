@@ -18,7 +18,7 @@ from iesp_msgs.msg import BurstEvent, Trajectory, TrajectorySegment, VehicleStat
 from rclpy.node import Node
 
 from .metrics import RunMetrics
-from .scenario import load_scenario
+from .scenario import controller_problem, load_scenario
 
 PROGRESS_EVERY = 2.0  # s of simulated time between progress lines
 
@@ -39,9 +39,17 @@ class ScenarioNode(Node):
         path = self.declare_parameter("scenario_file", "", describe("the scenario YAML (scenarios/*.yaml)")).value
         self.summary_file = self.declare_parameter(
             "summary_file", "", describe("where to write the run's summary as JSON (empty: log only)")).value
+        controller = self.declare_parameter(
+            "controller", "", describe("the run's controller, when it is not the file's (run_scenario.sh --controller); "
+                                       "'': the file's")).value
         if not path:
             raise ValueError("parameter 'scenario_file' is required (the scenario YAML to run)")
         self.scenario = sc = load_scenario(path)   # ScenarioError (a ValueError) names file, field and value
+        if controller:
+            why = controller_problem(controller)
+            if why:
+                raise ValueError(f"parameter 'controller' = {controller!r}: {why}")
+            sc.controller = controller
         self.metrics = RunMetrics(sc.trajectory())
         self.T = sc.control_period
         self.period_ns = round(self.T * 1e9)
