@@ -5,7 +5,7 @@ vehicle:
   mass: 1500.0              # kg
   lf: 1.084                 # m, CG to front axle (saloon.yaml, 60/40 split)
   lr: 1.625                 # m, CG to rear axle (the paper's b)
-  track_front: 1.552        # m (c_F of eq. 21, full track: see README_core)
+  track_front: 1.552        # m (c_F of eq. 21, full track: see the iesp_controller README, Algorithm)
   track_rear: 1.551         # m (c_R of eq. 22)
   h_g: 0.55                 # m, CG height
   wheel_radius: 0.31        # m

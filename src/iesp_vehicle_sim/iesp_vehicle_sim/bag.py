@@ -41,6 +41,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from iesp_common.graph import GRAPH_TOPICS, LATCHED_TOPICS   # every topic of the graph (iesp_common.graph)
 from iesp_common.wheels import WHEEL_NAMES
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -48,22 +49,6 @@ DEFAULT_CHUNK_SIZE = 128 * 1024
 DEFAULT_FLUSH_PERIOD = 1.0
 SCENARIO_METADATA = "iesp_scenario"
 
-#: every topic of the graph: type, latched (transient local) or not (README topics table)
-GRAPH_TOPICS = {
-    "/clock": "rosgraph_msgs/msg/Clock",
-    "/vehicle/imu": "sensor_msgs/msg/Imu",
-    "/vehicle/wheel_speeds": "iesp_msgs/msg/WheelSpeeds",
-    "/vehicle/steering": "iesp_msgs/msg/Steering",
-    "/vehicle/ground_truth": "iesp_msgs/msg/VehicleState",
-    "/vehicle/status": "iesp_msgs/msg/PlantStatus",
-    "/driver/command": "iesp_msgs/msg/DriverCommand",
-    "/esp/command": "iesp_msgs/msg/EspCommand",
-    "/esp/diagnostics": "iesp_msgs/msg/EspDiagnostics",
-    "/abs/actuators": "iesp_msgs/msg/ActuatorCommand",
-    "/scenario/trajectory": "iesp_msgs/msg/Trajectory",
-    "/scenario/burst": "iesp_msgs/msg/BurstEvent",
-}
-LATCHED_TOPICS = frozenset({"/scenario/trajectory", "/scenario/burst"})
 
 
 class BagError(Exception):

@@ -1,7 +1,8 @@
 """Car plant: rigid 6-DOF body on four massless wheels (spin + vertical travel), 14 DOF.
 
-Paper section 2, completed with standard vehicle dynamics where the paper is silent. See
-README_core.md for the equations, parameters, assumptions and references. Scalar ``math`` code on
+Paper section 2, completed with standard vehicle dynamics where the paper is silent. See the
+package README (sections Model, Parameters, Assumptions and known limits, References) for the
+equations, parameters, assumptions and references. Scalar ``math`` code on
 Python floats (deterministic: same inputs -> bit-identical states). No ROS.
 
 Frames (ISO 8855 / REP-103): world x/y (ENU-like), z up; body x forward, y left, z up; yaw psi

@@ -14,6 +14,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
 from iesp_common.config import config_file
+from iesp_common.graph import PLANT_GATED_TOPICS
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, parse_counts, seconds_of,
                              spin_node, stamp_of)
 from iesp_common.wheels import WHEEL_NAMES
@@ -25,7 +26,7 @@ from .model import Inputs, Vehicle
 from .params import ParameterError, load_vehicle_params
 from .sensors import SensorModel, SensorNoise
 
-SENSOR_TOPICS = ("/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering", "/vehicle/ground_truth")
+SENSOR_TOPICS = PLANT_GATED_TOPICS   # the start gate counts their subscribers (iesp_common.graph)
 MAX_ROAD_WHEEL_ANGLE = 0.8  # rad: beyond any car's steering lock; a larger command is refused
 
 

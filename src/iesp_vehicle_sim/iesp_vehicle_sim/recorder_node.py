@@ -26,6 +26,7 @@ from functools import partial
 
 from rclpy.node import Node
 
+from iesp_common.graph import PLANT_GATED_TOPICS
 from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, start_node, stop_signals, teardown
 
 from .bag import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED_TOPICS, BagError, BagWriter
@@ -33,7 +34,7 @@ from .bag import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED
 #: subscription order (see the module doc): the plant's gated topics last, ground truth the very last
 #: the node's standing wake-up: signals and the drain's end are seen within this [s]
 WAKE_PERIOD = 0.02
-GATED_LAST = ("/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering", "/vehicle/ground_truth")
+GATED_LAST = PLANT_GATED_TOPICS
 
 
 def message_class(msgtype: str):

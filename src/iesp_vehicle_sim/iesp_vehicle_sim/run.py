@@ -24,6 +24,7 @@ from pathlib import Path
 
 import yaml
 
+from iesp_common import graph
 from iesp_common.launch import DomainLease, Graph, LaunchError, describe, graph_env, parse_node
 
 from .metrics import Summary
@@ -54,13 +55,11 @@ def node_parameters(sc: Scenario, summary_file: Path) -> dict:
             # a loaded machine was slow (a node that dies ends the run anyway: the graph stops)
             "command_timeout": 30.0,
             # the lockstep start: every reader of the plant's topics must be matched first
-            # (+1 everywhere: the recorder)
-            "expected_subscribers": ["/vehicle/imu=3", "/vehicle/wheel_speeds=3", "/vehicle/steering=3",
-                                     "/vehicle/ground_truth=3"]}},
+            "expected_subscribers": graph.expected_subscribers("plant", graph.PLANT_GATED_TOPICS)}},
         "autopilot": {"ros__parameters": {
             **pedal_parameters(sc.pedals),
-            "expected_subscribers": ["/driver/command=4"]}},   # controller, ABS, plant, recorder
-        "abs": {"ros__parameters": {"expected_subscribers": ["/abs/actuators=2"]}},   # plant, recorder
+            "expected_subscribers": graph.expected_subscribers("autopilot")}},
+        "abs": {"ros__parameters": {"expected_subscribers": graph.expected_subscribers("abs")}},
         "recorder": {"ros__parameters": {"bag_path": str(summary_file.parent / "bag"),
                                          "scenario_file": str(Path(sc.source).resolve())}},
         "scenario": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve()),
@@ -68,7 +67,7 @@ def node_parameters(sc: Scenario, summary_file: Path) -> dict:
     }
     if not external_node(sc.controller):
         params["controller"] = {"ros__parameters": {"controller": sc.controller,
-                                                    "expected_subscribers": ["/esp/command=2", "/esp/diagnostics=1"]}}
+                                                    "expected_subscribers": graph.expected_subscribers("controller")}}
     return params
 
 
