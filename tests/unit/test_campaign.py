@@ -14,7 +14,7 @@ import yaml
 from iesp_vehicle_sim.campaign import (CampaignError, Item, compare, finished, load_campaign, main, open_db,
                                        read_results, record, write_scenarios)
 from iesp_vehicle_sim.campaign_report import conclusions, write_report
-from iesp_vehicle_sim.scenario import load_scenario
+from iesp_vehicle_sim.scenario import load_scenario, parse_scenario
 from campaign_waits import kill_after_first_result
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -336,3 +336,60 @@ def test_the_code_fingerprint_is_stable_and_sees_a_source_change(tmp_path, monke
     for m in [m for m in sys.modules if m.startswith("iesp_abs")]:
         monkeypatch.delitem(sys.modules, m)
     assert c.code_fingerprint() != a
+
+
+# ------------------------------------------------------------------ dotted-path axes
+
+def test_any_scenario_field_is_an_axis_by_its_dotted_path(tmp_path):
+    p = campaign(tmp_path, {"controller": ["iesp"], "road.mu": [0.9, 0.6],
+                            "trajectory.segments.1.radius": [-100.0, -80.0], "burst.deflation_duration": [0.1]})
+    meta, items = load_campaign(p)
+    assert len(items) == 4
+    got = {(it.params["road.mu"], it.params["trajectory.segments.1.radius"]) for it in items}
+    assert got == {(0.9, -100.0), (0.9, -80.0), (0.6, -100.0), (0.6, -80.0)}
+    for it in items:   # set in the scenario file itself, and validated as such
+        sc = parse_scenario(it.data, "x", CAMPAIGNS)
+        assert sc.road_mu == it.params["road.mu"] and it.data["burst"]["deflation_duration"] == 0.1
+        assert it.data["trajectory"]["segments"][1]["radius"] == it.params["trajectory.segments.1.radius"]
+        for part in (f"_road.mu{it.params['road.mu']:g}", "_burst.deflation_duration0.1",
+                     f"_trajectory.segments.1.radius{it.params['trajectory.segments.1.radius']:g}"):
+            assert part in it.name, it.name
+    assert len({it.name for it in items}) == 4
+
+
+@pytest.mark.parametrize("vary,field,why", [
+    ({"road.nope": [1]}, "vary.road.nope", "the base scenario has no field road.nope"),
+    ({"trajectory.segments.9.length": [1.0]}, "vary.trajectory.segments.9.length", "no field trajectory.segments.9"),
+    ({"Road-Mu": [1]}, "vary.Road-Mu", "unknown key: neither a named axis"),
+    ({"speed_kmh": [95], "initial_speed": [20.0]}, "vary.initial_speed", "the named axis vary.speed_kmh sets initial_speed"),
+    ({"road.mu": [0.5, 0.5]}, "vary.road.mu", "has duplicate values"),
+])
+def test_a_bad_dotted_axis_is_refused_naming_it(tmp_path, vary, field, why):
+    with pytest.raises(CampaignError) as e:
+        load_campaign(campaign(tmp_path, vary))
+    assert f"field '{field}'" in str(e.value) and why in str(e.value), str(e.value)
+
+
+def test_a_dotted_value_the_scenario_refuses_names_the_scenario_and_the_field(tmp_path):
+    with pytest.raises(CampaignError) as e:
+        load_campaign(campaign(tmp_path, {"road.mu": [0.9, 7.0]}))
+    assert "road.mu=7.0" in str(e.value) and "field 'road.mu' = 7.0" in str(e.value), str(e.value)
+
+
+def test_dotted_axes_are_stored_as_json_and_read_back_as_columns(tmp_path):
+    out = tmp_path / "c"
+    camp = campaign(tmp_path, {"controller": ["none"], "mu_burst": [0.4], "road.mu": [0.9, 0.7]})
+    assert main(["run", str(camp), "--mode", "inprocess", "--workers", "1", "--out", str(out)]) == 0
+    db = open_db(out / "results.sqlite")
+    cols = {r[1] for r in db.execute("PRAGMA table_info(results)")}
+    assert "road.mu" not in cols and "params" in cols           # a new axis is no new column
+    rows = read_results(db)
+    db.close()
+    assert sorted(r["road.mu"] for r in rows) == [0.7, 0.9] and all(r["status"] == "ok" for r in rows)
+    assert all(json.loads(r["params"])["road.mu"] == r["road.mu"] for r in rows)
+    # a lower road mu on the same bend: a larger error or beta (the axis reached the plant)
+    by = {r["road.mu"]: r for r in rows}
+    assert (by[0.7]["max_trajectory_error"], by[0.7]["max_abs_beta_deg"]) != (by[0.9]["max_trajectory_error"],
+                                                                            by[0.9]["max_abs_beta_deg"])
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    assert "road.mu" in header and "params" not in header

@@ -360,12 +360,18 @@ def wait_for_acks(node, budget_s: float) -> bool:
     the node's reliable publishers. Fast DDS drops a deleted writer's unacknowledged samples: a
     node stopped right after a publish (the chain's head, stopped first) could deliver its last
     message to one subscriber and not to another, a busy recorder. A subscriber that is gone
-    without unmatching (killed) is waited for until the budget runs out. False if it did."""
+    without unmatching (killed) is waited for until the budget runs out. False if it did, or if
+    the context is already shut down (then nothing can be delivered any more)."""
     from rclpy.duration import Duration
+    if not node.context.ok():
+        return False
     end = time.monotonic() + budget_s
     for pub in list(node.publishers):
         left = end - time.monotonic()
-        if left <= 0.0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+        try:
+            if left <= 0.0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                return False
+        except RuntimeError:   # rclpy's RCLError: the context went down meanwhile
             return False
     return True
 

@@ -17,6 +17,9 @@ A campaign file (see ``campaigns/README.md``)::
       max_engine_torque: [null, 200]         # N m; null = the car file's
       controller: [iesp, linear, none]
       seed: [0]
+      road.mu: [0.9, 0.6]                    # any other key: a field of the scenario by its dotted
+      burst.deflation_duration: [0.1, 3.0]   #   path (list items by index: trajectory.segments.1.radius),
+                                             #   set after the named axes above
 
 Trajectories (t = 0 at the start of the path; ``scenarios/generate_matrix.py`` writes this expansion as files):
 ``straight``: burst at 3 s, brake pedal 0.25 from 4 s to 5 s on, and a 3 m pull-over to the right
@@ -28,7 +31,8 @@ throttle held after the burst, 20 s. A speed holder keeps the speed until the bu
 The expanded scenarios are written to ``DIR/scenarios/<name>.yaml`` (each can be run alone with
 ``scripts/run_scenario.sh``) and all validated before the first run. Results go to
 ``DIR/results.sqlite`` (table ``results``, one row per scenario, keyed by its name, which encodes
-its parameters, and with the parameters as columns) as each run finishes, and to
+its parameters; the named axes as columns, every axis, dotted paths included, as JSON in column
+``params``: a new axis needs no new column) as each run finishes, and to
 ``DIR/results.csv``. A rerun skips every scenario whose row is ``ok`` for the same scenario file
 content (sha256), mode and code (``code_sha``: sha256 of the packages' Python and config files);
 a killed campaign loses only its runs in flight. Table ``events`` logs
@@ -45,6 +49,7 @@ import itertools
 import json
 import math
 import os
+import re
 import signal
 import sqlite3
 import sys
@@ -70,7 +75,14 @@ PARAMS = ("trajectory", "speed_kmh", "burst_wheel", "mu_burst", "max_engine_torq
 METRICS = ("duration", "max_abs_beta_deg", "spin", "spin_time", "max_trajectory_error", "mean_trajectory_error",
            "max_yaw_rate_error_deg_s", "final_speed", "distance")
 COLUMNS = ("name",) + PARAMS + ("status", "exit_code", "mode") + METRICS + (
-    "error", "wall_time", "run_dir", "scenario_sha", "code_sha", "session", "finished_at")
+    "error", "wall_time", "run_dir", "scenario_sha", "code_sha", "session", "finished_at", "params")
+#: a dotted-path axis: scenario keys, list items by index (road.mu, trajectory.segments.1.radius)
+PATH_AXIS = re.compile(r"^[a-z_][a-z0-9_]*(\.([a-z_][a-z0-9_]*|[0-9]+))*$")
+#: the scenario fields each named axis writes: a path axis may not write them too
+NAMED_WRITES = {"burst_wheel": ("burst",), "mu_burst": ("burst",), "controller": ("controller",), "seed": ("seed",),
+                "trajectory": ("trajectory", "pedals", "end", "initial_speed", "burst.time"),
+                "speed_kmh": ("initial_speed", "pedals.speed_holder.speed"),
+                "max_engine_torque": ("car.max_engine_torque",)}
 #: how long a stopped campaign waits for a worker to end its run (a graph stops its nodes
 #: within about 3 x launch's grace period of 5 s) before killing it [s]
 WORKER_STOP_GRACE = 20.0
@@ -174,7 +186,11 @@ def scenario_name(p: dict, base_name: str) -> str:
     name = f"{traj}_{p['speed_kmh']:g}kmh_{wheel}_{p['controller'].replace('/', '-')}"
     if p["max_engine_torque"] is not None:
         name += f"_T{p['max_engine_torque']:g}"
-    return name + (f"_s{p['seed']}" if p["seed"] else "")
+    name += f"_s{p['seed']}" if p["seed"] else ""
+    for k, v in path_axes(p).items():   # road.mu = 0.6 -> _road.mu0.6
+        text = f"{v:g}" if isinstance(v, float) else json.dumps(v, separators=(",", ":")).strip('"')
+        name += "_" + re.sub(r"[^A-Za-z0-9_.+-]", "-", f"{k}{text}")
+    return name
 
 
 def load_campaign(path) -> tuple[dict, list[Item]]:
@@ -209,9 +225,10 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
     vary = top.get("vary") or {}
     if not isinstance(vary, dict):
         _fail(src, "vary", vary, "must be a mapping")
+    paths = {}
     for k in vary:
         if k not in VARY_KEYS:
-            _fail(src, f"vary.{k}", vary[k], f"unknown key (allowed: {', '.join(VARY_KEYS)})")
+            paths[k] = _path_axis(src, k, vary, base)
 
     b = base.get("burst") or {}
     lists = {
@@ -251,12 +268,12 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
 
     items, seen = [], {}
     for traj in lists["trajectory"]:
-        for wheel, mu, v_kmh, torque, ctrl, seed in itertools.product(
+        for wheel, mu, v_kmh, torque, ctrl, seed, *at in itertools.product(
                 lists["burst_wheel"], lists["mu_burst"], speed_of[traj], lists["max_engine_torque"],
-                lists["controller"], lists["seed"]):
+                lists["controller"], lists["seed"], *paths.values()):
             p = {"trajectory": traj, "speed_kmh": float(v_kmh), "burst_wheel": wheel,
                  "mu_burst": None if wheel == "none" or mu is None else float(mu),
-                 "max_engine_torque": torque, "controller": ctrl, "seed": seed}
+                 "max_engine_torque": torque, "controller": ctrl, "seed": seed, **dict(zip(paths, at))}
             nm = scenario_name(p, base_sc.name)
             if nm in seen:
                 if p == seen[nm]:
@@ -273,8 +290,52 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
             "base": str(base_path)}, items
 
 
+def _path_axis(src, key, vary, base):
+    """The values of the dotted-path axis ``key``, after checking that the field exists in the
+    base scenario (write an optional field there to vary it: a typo must not become a new axis)
+    and that no named axis of the same campaign writes that field."""
+    if not PATH_AXIS.match(key):
+        _fail(src, f"vary.{key}", vary[key], f"unknown key: neither a named axis ({', '.join(VARY_KEYS)}) "
+                                             "nor a dotted path of a scenario field (e.g. road.mu)")
+    node, parts = base, key.split(".")
+    for i, part in enumerate(parts):
+        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        elif isinstance(node, dict) and not part.isdigit() and part in node:
+            node = node[part]
+        else:
+            _fail(src, f"vary.{key}", vary[key], f"the base scenario has no field {'.'.join(parts[:i + 1])} "
+                                                 f"(named axes: {', '.join(VARY_KEYS)})")
+    for axis, writes in NAMED_WRITES.items():
+        hit = [w for w in writes if key == w or key.startswith(w + ".") or w.startswith(key + ".")]
+        if axis in vary and hit:
+            _fail(src, f"vary.{key}", vary[key], f"the named axis vary.{axis} sets {hit[0]} already")
+    values = vary[key]
+    if not isinstance(values, list) or not values:
+        _fail(src, f"vary.{key}", values, "must be a non-empty list")
+    if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
+        _fail(src, f"vary.{key}", values, "has duplicate values")
+    return values
+
+
+def path_axes(p: dict) -> dict:
+    """The dotted-path axes of a point's parameters (in the campaign's order)."""
+    return {k: v for k, v in p.items() if k not in PARAMS}
+
+
 def params_text(p: dict) -> str:
-    return ", ".join(f"{k}={p[k]}" for k in PARAMS)
+    return ", ".join(f"{k}={p[k]}" for k in (*PARAMS, *path_axes(p)))
+
+
+def set_path(d: dict, path: str, value):
+    """Set the field at ``path`` (dotted, list items by index) of the scenario mapping ``d``."""
+    *parents, leaf = path.split(".")
+    for part in parents:
+        d = d[int(part)] if isinstance(d, list) else d[part]
+    if isinstance(d, list):
+        d[int(leaf)] = value
+    else:
+        d[leaf] = value
 
 
 def expand(base: dict, base_path: Path, p: dict, name: str, description: str) -> dict:
@@ -309,6 +370,8 @@ def expand(base: dict, base_path: Path, p: dict, name: str, description: str) ->
                       "deflation_duration": (d.get("burst") or {}).get("deflation_duration", 3.0),
                       "mu_long_burst": p["mu_burst"], "mu_trasv_burst": p["mu_burst"]}
     d["controller"], d["seed"] = p["controller"], p["seed"]
+    for k, v in path_axes(p).items():
+        set_path(d, k, v)
     return d
 
 
@@ -376,17 +439,25 @@ def record(db, row: dict):
 
 
 def read_results(db) -> list[dict]:
+    """Every row, with its dotted-path axes (from column ``params``) as keys of their own."""
     cur = db.execute(f"SELECT {', '.join(COLUMNS)} FROM results ORDER BY name")
-    return [dict(zip(COLUMNS, r)) for r in cur]
+    rows = []
+    for r in cur:
+        row = dict(zip(COLUMNS, r))
+        row.update(path_axes(json.loads(row["params"])) if row["params"] else {})
+        rows.append(row)
+    return rows
 
 
 def export_csv(db, path: Path):
+    rows = read_results(db)
+    cols = list(COLUMNS[:-1]) + sorted({k for r in rows for k in r} - set(COLUMNS))   # the JSON as its axes
     tmp = path.with_suffix(".csv.tmp")
     with tmp.open("w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(COLUMNS)
-        for r in read_results(db):
-            w.writerow([r[c] for c in COLUMNS])
+        w.writerow(cols)
+        for r in rows:
+            w.writerow([r.get(c) for c in cols])
     os.replace(tmp, path)
 
 
@@ -558,7 +629,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
                     stream.write(f"\n{it.name}: worker error {row['error']}\n")
                 if row["status"] == "interrupted":
                     continue     # lost with the campaign: run again next time
-                row.update(name=it.name, **it.params, mode=mode, scenario_sha=it.sha, code_sha=code, session=session,
+                row.update(name=it.name, **{k: it.params[k] for k in PARAMS}, params=json.dumps(it.params), mode=mode, scenario_sha=it.sha, code_sha=code, session=session,
                            finished_at=time.strftime("%Y-%m-%dT%H:%M:%S"))
                 record(db, row)
                 export_csv(db, out / "results.csv")
