@@ -29,7 +29,7 @@ def _single_track(veh):
     """Linear single-track model from the same parameters: axle cornering stiffnesses at the static
     loads and the understeer gradient K_us = m/l (lr/C_f - lf/C_r) (Gillespie eq. 6-15)."""
     P = veh.params
-    cy = veh.curve_trasv
+    cy = veh.tyre.curve_trasv
 
     def axle(fz):
         return 2.0 * fz * cy.stiffness * lateral_load_factor(fz, P.nominal_load, P.lateral_stiffness_load_sensitivity)
@@ -157,7 +157,7 @@ def _brake_from(veh, controller, v0=100.0 / 3.6, t_max=15.0):
 
 def test_braking_at_friction_peak(params):
     veh = Vehicle(params, road_mu=0.9)
-    sig_p, mu_p, rw = veh.curve_long.x_peak, veh.curve_long.mu_peak, params.wheel_radius
+    sig_p, mu_p, rw = veh.tyre.curve_long.x_peak, veh.tyre.curve_long.mu_peak, params.wheel_radius
 
     def at_peak(gt):   # test-side slip controller: peak torque from the load, P term on the slip error
         return tuple(max(0.0, mu_p * gt.normal_force[i] * rw + 2e4 * (gt.slip_ratio[i] + sig_p)) for i in range(4))
@@ -174,7 +174,7 @@ def test_braking_locked_wheels(params):
     veh = Vehicle(params, road_mu=0.9)
     dist, slips = _brake_from(veh, lambda gt: (5000.0,) * 4)
     assert all(s == -1.0 for row in slips[:-1000] for s in row)  # locked (until v < v_N)
-    mu_s = veh.curve_long(1.0)
+    mu_s = veh.tyre.curve_long(1.0)
     v0 = 100.0 / 3.6
     assert mu_s == pytest.approx(0.9 * 0.76 / 1.17, rel=1e-6)
     assert dist == pytest.approx(v0 * v0 / (2.0 * mu_s * G), rel=0.10)
@@ -314,7 +314,7 @@ def test_full_throttle_is_power_limited_and_clutch_disengages(params):
     # resistance; the driven tyres' slip sigma turns part of the power into slip losses
     v = 0.5 * (u0 + veh.u)
     sigma = gt.slip_ratio[FL]
-    assert 0.0 < sigma < veh.curve_long.x_peak
+    assert 0.0 < sigma < veh.tyre.curve_long.x_peak
     drag = 0.5 * params.air_density * params.drag_area * v * v
     m_eff = params.mass + 4.0 * params.wheel_inertia / params.wheel_radius ** 2
     a_expected = (power / (v * (1.0 + sigma)) - drag - params.rolling_resistance * params.mass * G) / m_eff

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from iesp_vehicle_sim.tyre import MagicCurve, deflated_mu, inflated_mu, lateral_load_factor, slips
+from iesp_vehicle_sim.tyre import MagicCurve, PaperTyre, deflated_mu, lateral_load_factor, slips
 
 DEG = math.pi / 180.0
 
@@ -36,7 +36,18 @@ def test_scaling_keeps_shape_and_sets_peak(curves):
 
 
 def _mu(cx, cy, sigma, alpha):
-    return inflated_mu(sigma, alpha, cx.mu_peak, cx.t, cx.C, cx.x_peak, cy.mu_peak, cy.t, cy.C, cy.x_peak)
+    # at the nominal load the load factor is exactly 1: alpha_p = the curve's own
+    return PaperTyre(cx, cy, 1.715, 3680.0).mu(sigma, alpha, 3680.0)
+
+
+def test_paper_tyre_secant_is_mu_long_over_sigma(curves):
+    cx, cy = curves
+    tyre = PaperTyre(cx, cy, 1.715, 3680.0)
+    for sigma, alpha in ((0.05, 0.0), (-0.3, 0.1), (0.9, -0.2)):
+        mux, _, g = tyre.mu(sigma, alpha, 3680.0)
+        assert g / tyre.secant_scale == pytest.approx(mux / sigma, rel=1e-12)
+    _, _, g = tyre.mu(0.0, 0.0, 3680.0)
+    assert g / tyre.secant_scale == pytest.approx(cx.stiffness, rel=1e-12)
 
 
 def test_combined_slip_reduces_to_pure_slip(curves):

@@ -17,7 +17,7 @@ from iesp_common.constants import G
 from iesp_common.wheels import FL, FR, RL, RR, N_WHEELS, WHEEL_NAMES, wheel_index
 
 from .params import ROAD_CONDITIONS, ParameterError
-from .tyre import MagicCurve, deflated_mu, inflated_mu, lateral_load_factor, slips
+from .tyre import DEFAULT_TYRE_MODEL, deflated_mu, make_tyre, slips
 
 MAX_BURST_MU = 1.2  # upper bound accepted for the burst tyre's mu_long / mu_trasv
 
@@ -119,9 +119,11 @@ class Vehicle:
 
     road: one of ``params.ROAD_CONDITIONS``; road_mu: if given, both peaks of the undamaged
     tyre's curves are scaled to it (the paper uses 0.9), else the road's own peaks are used.
+    tyre_model: the inflated tyre, a name of ``tyre.TYRE_MODELS`` (default ``paper``), built once
+    as ``self.tyre`` (``tyre.InflatedTyre``); the burst's deflated tyre is the same for all.
     """
 
-    def __init__(self, params, road_mu=0.9, road="dry", dt=1e-3):
+    def __init__(self, params, road_mu=0.9, road="dry", dt=1e-3, tyre_model=DEFAULT_TYRE_MODEL):
         if road not in ROAD_CONDITIONS:
             raise ValueError(f"road must be one of {', '.join(ROAD_CONDITIONS)}, got {road!r}")
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0.0 < dt <= 0.01):
@@ -131,16 +133,10 @@ class Vehicle:
         P = self.params = params
         self.dt = float(dt)
         self.road = road
-        rc = P.roads[road]
-        curve_x = MagicCurve(rc.mu_peak_long, rc.sigma_peak, rc.mu_slide_long, 1.0)
-        curve_y = MagicCurve(rc.mu_peak_trasv, rc.alpha_peak, rc.mu_slide_trasv, 0.5 * math.pi)
-        if road_mu is not None:
-            curve_x = curve_x.scaled(road_mu / rc.mu_peak_long)
-            curve_y = curve_y.scaled(road_mu / rc.mu_peak_trasv)
-        self.curve_long, self.curve_trasv = curve_x, curve_y
-        self.road_mu = curve_x.mu_peak
-        k_max = max(curve_x.stiffness, curve_y.stiffness * lateral_load_factor(0.0, 1.0, P.lateral_stiffness_load_sensitivity))
-        self._check_regularisation("tyre.low_speed_velocity", P.low_speed_velocity, k_max)
+        self.tyre = make_tyre(tyre_model, P, road, road_mu)   # ValueError naming the known models
+        self.tyre_model = tyre_model
+        self.road_mu = self.tyre.road_mu
+        self._check_regularisation("tyre.low_speed_velocity", P.low_speed_velocity, self.tyre.max_slope)
         self._v_defl = P.deflated_sliding_velocity
         self._check_regularisation("tyre.deflated_sliding_velocity", self._v_defl, MAX_BURST_MU)
         self._x = (P.lf, P.lf, -P.lr, -P.lr)
@@ -262,10 +258,8 @@ class Vehicle:
         dr = P.deflated_radius_drop
         vmin = P.low_speed_velocity
         v_defl = self._v_defl
-        cx, cy = self.curve_long, self.curve_trasv
-        cx_mu, cx_t, cx_C, sig_p = cx.mu_peak, cx.t, cx.C, cx.x_peak
-        cy_mu, cy_t, cy_C, alp_p = cy.mu_peak, cy.t, cy.C, cy.x_peak
-        pky2, fz_nom = P.lateral_stiffness_load_sensitivity, P.nominal_load
+        tyre_mu = self.tyre.mu            # bound once: one call per wheel
+        sec_scale = self.tyre.secant_scale
         ks, cs, karb, fz0, zw_free = self._ks, self._cs, self._karb, self.static_loads, self._zw_free
         omega, zw, tb = self.omega, self.zw, self.tb
 
@@ -336,11 +330,11 @@ class Vehicle:
             sig[i], alp[i] = sg, al
             fx = fy = kx = 0.0
             if iota > 0.0:
-                a_p = alp_p / lateral_load_factor(n, fz_nom, pky2)
-                mux, muy, gx = inflated_mu(sg, al, cx_mu, cx_t, cx_C, sig_p, cy_mu, cy_t, cy_C, a_p)
+                mux, muy, g = tyre_mu(sg, al, n)
                 fx = iota * mux * n
                 fy = iota * muy * n
-                kx = iota * n * gx * rad / (sig_p * den)
+                # secant dFx/domega: d mu_long/d sigma = g/sec_scale, d sigma/d omega = rad/den
+                kx = iota * n * g * rad / (sec_scale * den)
             if iota < 1.0:
                 b = bursts[i]
                 dmx, dmy, k = deflated_mu(vx - om * rad, vy, b[2], b[3], v_defl)

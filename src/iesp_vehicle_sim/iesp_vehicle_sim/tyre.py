@@ -11,7 +11,7 @@ Inflated tyre
     ``mu_s = mu(x_s)`` at full sliding (``x_s`` = 1 for sigma: a locked wheel; pi/2 for alpha: a
     wheel sliding sideways), which fixes C in (1, 2).
 
-    Combined slip (eq. 1 and its correction, see ``inflated_mu``): with the normalised slips
+    Combined slip (eq. 1 and its correction, see ``PaperTyre.mu``): with the normalised slips
     ``s_x = sigma/sigma_p``, ``s_y = alpha/alpha_p`` and ``s = hypot(s_x, s_y)``,
     ``mu_long = f_x(s) s_x/s``, ``mu_trasv = f_y(s) s_y/s`` where ``f_x(s) = mu_long(s sigma_p)``,
     ``f_y(s) = mu_trasv(s alpha_p)``. For s < 1 (sigma below sigma_p on the pure axis) the point
@@ -34,8 +34,14 @@ Deflated tyre (eq. 2)
     burst's mu_long and mu_trasv; theta is the direction of the sliding velocity in the wheel plane
     (equal to the slip angle alpha for a non-rotating, fully sliding contact).
 
+Pluggable inflated tyre
+    The plant sees the inflated tyre only through ``InflatedTyre`` (``mu(sigma, alpha, fz)``), chosen
+    by name from ``TYRE_MODELS``: ``paper`` (``PaperTyre``, above, the default) or ``pacejka``
+    (``PacejkaTyre``: Magic Formula with combined slip, PAC2002 coefficients of CommonRoad). The
+    deflated tyre below is the burst's physics and stays as it is for every inflated model.
+
 Low speed
-    Both models divide by a regularised speed ``max(|v|, v_min)`` (Rill 2011 sec. 3.4, the
+    All models divide by a regularised speed ``max(|v|, v_min)`` (Rill 2011 sec. 3.4, the
     "numerical velocity" v_N of TMeasy), so below v_min the forces become viscous
     (proportional to the slip velocity) instead of Coulomb: a car braked to rest stops without
     chatter. The plant integrates the wheel spin linearly implicitly with the secant stiffness
@@ -133,23 +139,200 @@ def slips(vx, vy, omega, radius, v_min):
     return (vr - vx) / den, alpha, den
 
 
-def inflated_mu(sigma, alpha, cx_mu, cx_t, cx_C, sigma_p, cy_mu, cy_t, cy_C, alpha_p):
-    """Combined-slip friction coefficients of the inflated tyre (see module doc).
+class InflatedTyre:
+    """Interface of an inflated-tyre model (the burst's deflated tyre, eq. 2, is not pluggable).
 
-    Returns (mu_long, mu_trasv, g_x) with mu_long along +x (same sign as sigma), mu_trasv the
-    coefficient of the lateral force along +y (opposite sign to alpha), and g_x = f_x(s)/s, so that
-    d mu_long/d sigma (secant) = g_x/sigma_p.
+    A model is built once per plant by ``from_params(params, road, road_mu)`` (car parameters,
+    road condition, peak mu or None: the road's own peaks) and precomputes its constants; the plant
+    then calls ``mu`` once per wheel and substep, so it is plain scalar ``math``.
+
+    ``mu(sigma, alpha, fz) -> (mu_long, mu_trasv, g)``
+        sigma: regularised longitudinal slip in [-1, 1] (``slips``), alpha: slip angle (rad,
+        ISO 8855), fz: vertical load (N, >= 0). mu_long is the force per unit load along +x (same
+        sign as sigma), mu_trasv along +y (opposite sign to alpha). ``g / self.secant_scale`` is the
+        secant slope mu_long/sigma (d mu_long/d sigma at sigma -> 0: finite, >= 0), what the
+        linearly implicit wheel-spin update needs: ``dFx/domega = iota Fz g r/(secant_scale den)``.
+        The slope is handed over as the pair (g, secant_scale) only so that the plant's arithmetic
+        is, to the last bit, that of the paper model before the interface existed (scale sigma_p
+        there, 1 for a model that returns the secant itself).
+
+    Attributes every model sets: ``name`` (its registry key), ``secant_scale``, ``road_mu`` (the
+    longitudinal peak used, reported by ``Vehicle.road_mu``) and ``max_slope``: the largest initial
+    slope d mu/d slip (per unit slip or per rad) at any load, for the plant's low-speed
+    regularisation stability check.
     """
-    sx = sigma / sigma_p
-    sy = alpha / alpha_p
-    s = math.sqrt(sx * sx + sy * sy)
-    if s < 1e-9:
-        gx = cx_mu * cx_C * cx_t
-        gy = cy_mu * cy_C * cy_t
-    else:
-        gx = cx_mu * math.sin(cx_C * math.atan(cx_t * s)) / s
-        gy = cy_mu * math.sin(cy_C * math.atan(cy_t * s)) / s
-    return gx * sx, -gy * sy, gx
+
+    __slots__ = ()
+    name = ""
+
+    @classmethod
+    def from_params(cls, params, road, road_mu):
+        raise NotImplementedError
+
+    def mu(self, sigma, alpha, fz):
+        raise NotImplementedError
+
+
+class PaperTyre(InflatedTyre):
+    """The paper's inflated tyre (module doc): two MagicCurves combined with normalised slips, the
+    lateral peak slip angle scaled by the cornering-stiffness load sensitivity.
+
+    ``mu`` returns g = f_x(s)/s and ``secant_scale`` = sigma_p (d mu_long/d sigma secant = g/sigma_p).
+    """
+
+    __slots__ = ("curve_long", "curve_trasv", "load_sensitivity", "nominal_load", "road_mu", "max_slope",
+                 "secant_scale", "_c")
+    name = "paper"
+
+    def __init__(self, curve_long, curve_trasv, load_sensitivity, nominal_load):
+        self.curve_long, self.curve_trasv = curve_long, curve_trasv
+        self.load_sensitivity, self.nominal_load = float(load_sensitivity), float(nominal_load)
+        self.road_mu = curve_long.mu_peak
+        self.secant_scale = curve_long.x_peak
+        self.max_slope = max(curve_long.stiffness,
+                             curve_trasv.stiffness * lateral_load_factor(0.0, 1.0, self.load_sensitivity))
+        cx, cy = curve_long, curve_trasv
+        self._c = (cx.mu_peak, cx.t, cx.C, cx.x_peak, cy.mu_peak, cy.t, cy.C, cy.x_peak,
+                   self.load_sensitivity, self.nominal_load)
+
+    @classmethod
+    def from_params(cls, params, road, road_mu):
+        """The curves of ``params.roads[road]``, both peaks scaled to ``road_mu`` (None: the road's own)."""
+        rc = params.roads[road]
+        curve_x = MagicCurve(rc.mu_peak_long, rc.sigma_peak, rc.mu_slide_long, 1.0)
+        curve_y = MagicCurve(rc.mu_peak_trasv, rc.alpha_peak, rc.mu_slide_trasv, 0.5 * math.pi)
+        if road_mu is not None:
+            curve_x = curve_x.scaled(road_mu / rc.mu_peak_long)
+            curve_y = curve_y.scaled(road_mu / rc.mu_peak_trasv)
+        return cls(curve_x, curve_y, params.lateral_stiffness_load_sensitivity, params.nominal_load)
+
+    def mu(self, sigma, alpha, fz):
+        """Combined-slip coefficients (module doc): with s_x = sigma/sigma_p, s_y = alpha/alpha_p(fz),
+        s = hypot(s_x, s_y): mu_long = f_x(s) s_x/s, mu_trasv = -f_y(s) s_y/s; returns
+        (mu_long, mu_trasv, g = f_x(s)/s)."""
+        cx_mu, cx_t, cx_C, sigma_p, cy_mu, cy_t, cy_C, alpha_p0, p_ky2, fz_nom = self._c
+        alpha_p = alpha_p0 / lateral_load_factor(fz, fz_nom, p_ky2)
+        sx = sigma / sigma_p
+        sy = alpha / alpha_p
+        s = math.sqrt(sx * sx + sy * sy)
+        if s < 1e-9:
+            gx = cx_mu * cx_C * cx_t
+            gy = cy_mu * cy_C * cy_t
+        else:
+            gx = cx_mu * math.sin(cx_C * math.atan(cx_t * s)) / s
+            gy = cy_mu * math.sin(cy_C * math.atan(cy_t * s)) / s
+        return gx * sx, -gy * sy, gx
+
+
+class PacejkaTyre(InflatedTyre):
+    """Magic Formula with combined slip (MF 5.2 / PAC2002 structure; Pacejka 2012 sec. 4.3.2,
+    pure slip eqs. 4.E9-4.E30, combined slip 4.E50-4.E67; as coded in CommonRoad's vehicle models,
+    ``vehiclemodels/utils/tireModel.py``), per unit load, at zero camber, no turn slip, all scaling
+    factors lambda = 1:
+
+        Fx0/Fz = Dx sin(Cx atan(Bx k - Ex (Bx k - atan(Bx k)))),    k = sigma,  Bx = Kx/(Cx Dx)
+        Fy0/Fz = Dy sin(Cy atan(By a - Ey (By a - atan(By a)))),    a = alpha,  By = Ky/(Cy Dy)
+        Gxa = cos(Cxa atan(Bxa a - Exa (Bxa a - atan(Bxa a)))),     Bxa = rBx1 cos(atan(rBx2 k))
+        Gyk = cos(Cyk atan(Byk k - Eyk (Byk k - atan(Byk k)))),     Byk = rBy1 cos(atan(rBy2 a))
+        mu_long = Gxa Fx0/Fz,   mu_trasv = Gyk Fy0/Fz
+
+    with Cx = pCx1, Dx = pDx1, Ex = pEx1, Kx = pKx1 (slip stiffness per unit load), Cy = pCy1,
+    Dy = pDy1, Ey = pEy1, Ky = pKy1 (< 0: ISO 8855, the side force opposes alpha), Cxa = rCx1,
+    Exa = rEx1, Cyk = rCy1, Eyk = rEy1. Left out, so that the tyre is odd in (sigma, alpha) and a
+    left bend mirrors a right one: the horizontal/vertical shifts (pHx1, pVx1, pHy1, pVy1,
+    rHx1, rHy1, rBy3) and the kappa-induced side force SVyk (rVy*), all small for this set; and the
+    load dependence (pDx2, pKx2, ...: the coefficient set is the simplified one of CommonRoad,
+    Kx = pKx1 Fz, Ky = pKy1 Fz), so mu does not depend on fz. G is clamped at 0: with C > 1 the
+    cosine turns negative at large slip (Gxa beyond about 26 deg at sigma = 0 for this set), which
+    would reverse the force, and a spinning car reaches such slip angles.
+
+    Road: the peaks Dx, Dy are multiplied by road_mu/pDx1 and road_mu/pDy1 (None: the road
+    condition's own peaks mu_peak_long, mu_peak_trasv of ``tyre.roads``), keeping B, C, E: the
+    shape and the slip at the peak stay, the slip stiffness scales with the peak, as
+    ``MagicCurve.scaled`` does for the paper model. The combined-slip weights are not scaled.
+
+    ``mu`` returns the secant slope mu_long/sigma itself (``secant_scale`` = 1); at |sigma| < 1e-9
+    its limit Gxa(alpha) Bx Cx Dx.
+    """
+
+    __slots__ = ("coefficients", "road_mu", "max_slope", "secant_scale", "_c", "_slope0")
+    name = "pacejka"
+
+    def __init__(self, coefficients, mu_peak_long, mu_peak_trasv):
+        c = self.coefficients = coefficients
+        dx, dy = float(mu_peak_long), float(mu_peak_trasv)   # D = pD1 * (mu_peak/pD1)
+        bx = c.p_kx1 / (c.p_cx1 * c.p_dx1)
+        by = c.p_ky1 / (c.p_cy1 * c.p_dy1)
+        self.road_mu = dx
+        self.secant_scale = 1.0
+        self._slope0 = bx * c.p_cx1 * dx
+        self.max_slope = max(self._slope0, abs(by * c.p_cy1 * dy))
+        self._c = (bx, c.p_cx1, dx, c.p_ex1, by, c.p_cy1, dy, c.p_ey1,
+                   c.r_bx1, c.r_bx2, c.r_cx1, c.r_ex1, c.r_by1, c.r_by2, c.r_cy1, c.r_ey1)
+
+    @classmethod
+    def from_params(cls, params, road, road_mu):
+        if params.pacejka is None:
+            from .params import ParameterError
+            raise ParameterError(f"{params.source}: field 'tyre.pacejka' is missing "
+                                 f"(the coefficients of tyre model 'pacejka')")
+        rc = params.roads[road]
+        return cls(params.pacejka, rc.mu_peak_long if road_mu is None else road_mu,
+                   rc.mu_peak_trasv if road_mu is None else road_mu)
+
+    def pure(self, sigma, alpha):
+        """Pure-slip (Fx0/Fz at sigma, Fy0/Fz at alpha), the Magic Formula without combined-slip weights."""
+        bx, cx, dx, ex, by, cy, dy, ey = self._c[:8]
+        u = bx * sigma
+        w = by * alpha
+        return (dx * math.sin(cx * math.atan(u - ex * (u - math.atan(u)))),
+                dy * math.sin(cy * math.atan(w - ey * (w - math.atan(w)))))
+
+    def mu(self, sigma, alpha, fz):
+        """(mu_long, mu_trasv, mu_long/sigma); fz unused (no load dependence in this set)."""
+        bx, cx, dx, ex, by, cy, dy, ey, rbx1, rbx2, rcx1, rex1, rby1, rby2, rcy1, rey1 = self._c
+        u = bx * sigma
+        fx0 = dx * math.sin(cx * math.atan(u - ex * (u - math.atan(u))))
+        w = by * alpha
+        fy0 = dy * math.sin(cy * math.atan(w - ey * (w - math.atan(w))))
+        # cos(atan(x)) = 1/sqrt(1 + x^2)
+        q = rbx2 * sigma
+        a = rbx1 / math.sqrt(1.0 + q * q) * alpha
+        gxa = math.cos(rcx1 * math.atan(a - rex1 * (a - math.atan(a))))
+        q = rby2 * alpha
+        k = rby1 / math.sqrt(1.0 + q * q) * sigma
+        gyk = math.cos(rcy1 * math.atan(k - rey1 * (k - math.atan(k))))
+        if gxa < 0.0:
+            gxa = 0.0
+        if gyk < 0.0:
+            gyk = 0.0
+        mux = gxa * fx0
+        if -1e-9 < sigma < 1e-9:
+            secant = gxa * self._slope0
+        else:
+            secant = mux / sigma
+        return mux, gyk * fy0, secant
+
+
+#: The inflated-tyre models by name: adding one = one InflatedTyre subclass + one entry here.
+TYRE_MODELS = {"paper": PaperTyre, "pacejka": PacejkaTyre}
+DEFAULT_TYRE_MODEL = "paper"
+
+
+def tyre_model_problem(name):
+    """Why ``name`` is no registered tyre model (None: it is one)."""
+    if isinstance(name, str) and name in TYRE_MODELS:
+        return None
+    return f"must be a registered tyre model: one of {', '.join(TYRE_MODELS)}"
+
+
+def make_tyre(name, params, road, road_mu):
+    """The inflated-tyre model ``name`` of the registry for a car (``VehicleParams``), road condition
+    and peak mu (None: the road's own). ValueError naming the known models for an unknown name."""
+    why = tyre_model_problem(name)
+    if why:
+        raise ValueError(f"tyre model {name!r}: {why}")
+    return TYRE_MODELS[name].from_params(params, road, road_mu)
 
 
 def deflated_mu(vsx, vsy, mu_long, mu_trasv, v_min):
