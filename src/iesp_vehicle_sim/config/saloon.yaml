@@ -97,6 +97,33 @@ tyre:
       mu_peak_trasv: 0.045
       alpha_peak_deg: 1.5
       mu_slide_trasv: 0.038
+  # Coefficients of the optional inflated-tyre model 'pacejka' (scenario car.tyre_model: pacejka;
+  # tyre.PacejkaTyre: Magic Formula MF 5.2 / PAC2002 with combined slip, Pacejka 2012 sec. 4.3.2).
+  # Source: [PAC], the PAC2002 set ("tire parameters from ADAMS handbook") of the CommonRoad vehicle
+  # models (https://gitlab.lrz.de/tum-cps/commonroad-vehicle-models, PYTHON/vehiclemodels
+  # parameters_vehicle*.py, p.tire.*; formulas in vehiclemodels/utils/tireModel.py), values copied
+  # unchanged. Dimensionless; per unit load (Kx/Fz, Ky/Fz in 1/unit slip, 1/rad). Peaks: mu_x 1.1739
+  # at sigma about 0.15, mu_y 1.0489 at about 8.7 deg; cornering stiffness 21.9 Fz per rad. A
+  # scenario's road mu rescales both peaks (D), keeping B, C, E. Left out (zero here): the shifts
+  # p_hx1 0.0012297, p_vx1 -8.8098e-6, r_hx1 0.0050722, r_hy1 5.7448e-6, r_by3 -0.027856, the
+  # kappa-induced side force r_vy1..r_vy6 and the camber terms (p_dx3, p_dy3, p_hy3, p_vy3): see tyre.py.
+  pacejka:
+    p_cx1: 1.6411           # shape factor Cfx for longitudinal force
+    p_dx1: 1.1739           # longitudinal friction Mux at Fznom
+    p_ex1: 0.46403          # longitudinal curvature Efx at Fznom
+    p_kx1: 22.303           # longitudinal slip stiffness Kfx/Fz at Fznom
+    p_cy1: 1.3507           # shape factor Cfy for lateral forces
+    p_dy1: 1.0489           # lateral friction Muy
+    p_ey1: -0.0074722       # lateral curvature Efy at Fznom
+    p_ky1: -21.92           # maximum value of stiffness Kfy/Fznom (1/rad; < 0 in ISO 8855)
+    r_bx1: 13.276           # slope factor for combined slip Fx reduction
+    r_bx2: -13.778          # variation of slope Fx reduction with kappa
+    r_cx1: 1.2568           # shape factor for combined slip Fx reduction
+    r_ex1: 0.65225          # curvature factor of combined Fx
+    r_by1: 7.1433           # slope factor for combined Fy reduction
+    r_by2: 9.1916           # variation of slope Fy reduction with alpha
+    r_cy1: 1.0719           # shape factor for combined Fy reduction
+    r_ey1: -0.27572         # curvature factor of combined Fy
 
 powertrain:
   driven_axle: FWD          # [VW] Passat B6 2.0 TDI

@@ -6,11 +6,11 @@ optional below. SI units throughout; angles in the YAML are in degrees (``*_deg`
 in radians.
 """
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import Optional
 
 from iesp_common.config import read_yaml
-
 
 from .tyre import MagicCurve
 
@@ -31,6 +31,28 @@ class RoadCurves:
     mu_peak_trasv: float     # peak of mu_trasv(alpha) (-)
     alpha_peak: float        # slip angle at that peak, at the nominal load (rad)
     mu_slide_trasv: float    # mu_trasv at alpha = 90 deg (-)
+
+
+@dataclass(frozen=True)
+class PacejkaCoefficients:
+    """Magic Formula coefficients of the ``pacejka`` inflated-tyre model (``tyre.PacejkaTyre``), all
+    dimensionless, ISO 8855 signs (p_ky1 < 0). YAML block ``tyre.pacejka``, same names."""
+    p_cx1: float     # shape factor C of Fx0
+    p_dx1: float     # longitudinal peak mu at the nominal load
+    p_ex1: float     # curvature factor E of Fx0 (<= 1)
+    p_kx1: float     # longitudinal slip stiffness Kx/Fz
+    p_cy1: float     # shape factor C of Fy0
+    p_dy1: float     # lateral peak mu
+    p_ey1: float     # curvature factor E of Fy0 (<= 1)
+    p_ky1: float     # cornering stiffness Ky/Fz (1/rad, < 0)
+    r_bx1: float     # slope factor of the combined-slip Fx reduction Gxa
+    r_bx2: float     # variation of that slope with sigma
+    r_cx1: float     # shape factor of Gxa
+    r_ex1: float     # curvature factor of Gxa (<= 1)
+    r_by1: float     # slope factor of the combined-slip Fy reduction Gyk
+    r_by2: float     # variation of that slope with alpha
+    r_cy1: float     # shape factor of Gyk
+    r_ey1: float     # curvature factor of Gyk (<= 1)
 
 
 @dataclass(frozen=True)
@@ -84,6 +106,8 @@ class VehicleParams:
     deflation_duration: float
     # road condition -> RoadCurves
     roads: dict = field(hash=False, compare=True)
+    # optional tyre.pacejka block (None: absent; needed only by tyre model 'pacejka')
+    pacejka: Optional[PacejkaCoefficients] = None
 
     @property
     def wheelbase(self):
@@ -166,10 +190,20 @@ _ROAD_SPEC = [
     ("mu_peak_trasv", "pos"), ("alpha_peak_deg", "deg_pos"), ("mu_slide_trasv", "pos"),
 ]
 
+# tyre.pacejka (optional block): kind per coefficient. "shape" in (0, 2), "le1" <= 1, "neg" < 0, "any" finite.
+_PACEJKA_SPEC = {
+    "p_cx1": "shape", "p_dx1": "pos", "p_ex1": "le1", "p_kx1": "pos",
+    "p_cy1": "shape", "p_dy1": "pos", "p_ey1": "le1", "p_ky1": "neg",
+    "r_bx1": "pos", "r_bx2": "any", "r_cx1": "shape", "r_ex1": "le1",
+    "r_by1": "pos", "r_by2": "any", "r_cy1": "shape", "r_ey1": "le1",
+}
+assert set(_PACEJKA_SPEC) == {f.name for f in fields(PacejkaCoefficients)}
+
 _KIND_TEXT = {
     "pos": "must be > 0", "nonneg": "must be >= 0", "frac": "must be in [0, 1]",
     "frac_open": "must be in (0, 1)", "frac_open1": "must be in (0, 1]", "ge1": "must be >= 1",
-    "deg_pos": "must be in (0, 45) deg",
+    "deg_pos": "must be in (0, 45) deg", "shape": "must be in (0, 2)", "le1": "must be <= 1",
+    "neg": "must be < 0 (ISO 8855: the side force opposes the slip angle)", "any": "must be finite",
 }
 
 
@@ -177,6 +211,7 @@ def _ok(kind, x):
     return {
         "pos": x > 0.0, "nonneg": x >= 0.0, "frac": 0.0 <= x <= 1.0, "frac_open": 0.0 < x < 1.0,
         "frac_open1": 0.0 < x <= 1.0, "ge1": x >= 1.0, "deg_pos": 0.0 < x < 45.0,
+        "shape": 0.0 < x < 2.0, "le1": x <= 1.0, "neg": x < 0.0, "any": True,
     }[kind]
 
 
@@ -260,4 +295,14 @@ def load_vehicle_params(path):
             mu_peak_trasv=vals["mu_peak_trasv"], alpha_peak=vals["alpha_peak_deg"],
             mu_slide_trasv=vals["mu_slide_trasv"])
     kw["roads"] = roads
+    pac = rd.section("tyre").get("pacejka")
+    if pac is not None:
+        if not isinstance(pac, dict):
+            rd.fail("tyre.pacejka", "must be a mapping of Magic Formula coefficients", pac)
+        unknown = sorted(set(pac) - set(_PACEJKA_SPEC))
+        if unknown:
+            rd.fail(f"tyre.pacejka.{unknown[0]}", f"is not a coefficient (known: {', '.join(_PACEJKA_SPEC)})",
+                    pac[unknown[0]])
+        kw["pacejka"] = PacejkaCoefficients(**{key: rd.number(pac, "tyre.pacejka", key, kind)
+                                               for key, kind in _PACEJKA_SPEC.items()})
     return VehicleParams(**kw)
