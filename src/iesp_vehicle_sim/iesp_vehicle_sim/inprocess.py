@@ -81,7 +81,8 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
     wall0 = time.perf_counter()
     params = scenario.vehicle_params()
     T = scenario.control_period
-    veh = Vehicle(params, road_mu=scenario.road_mu, road=scenario.road_condition, dt=scenario.integration_step)
+    veh = Vehicle(params, road_mu=scenario.road_mu, road=scenario.road_condition, dt=scenario.integration_step,
+                  tyre_model=scenario.tyre_model)
     tspec = scenario.trajectory_spec
     veh.reset(x=tspec["x0"], y=tspec["y0"], psi=tspec["psi0"], speed=scenario.initial_speed)
     if scenario.burst is not None:

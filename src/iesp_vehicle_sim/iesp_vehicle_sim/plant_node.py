@@ -24,6 +24,7 @@ from .lockstep import FAILSAFE_NONE, LockstepGate
 from .model import Inputs, Vehicle
 from .params import ParameterError, load_vehicle_params
 from .sensors import SensorModel, SensorNoise
+from .tyre import DEFAULT_TYRE_MODEL, TYRE_MODELS, tyre_model_problem
 
 SENSOR_TOPICS = ("/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering", "/vehicle/ground_truth")
 MAX_ROAD_WHEEL_ANGLE = 0.8  # rad: beyond any car's steering lock; a larger command is refused
@@ -68,7 +69,8 @@ class PlantNode(Node):
         super().__init__("plant")
         p = self._read_parameters()
         self.T = p["control_period"]
-        self.vehicle = Vehicle(p["vehicle"], road_mu=p["road_mu"], road=p["road"], dt=p["integration_step"])
+        self.vehicle = Vehicle(p["vehicle"], road_mu=p["road_mu"], road=p["road"], dt=p["integration_step"],
+                               tyre_model=p["tyre_model"])
         self.vehicle.reset(x=p["initial_x"], y=p["initial_y"], psi=p["initial_yaw"], speed=p["initial_speed"])
         self.sensor_model = SensorModel(p["noise"], seed=p["noise_seed"])
         self.max_sim_time = p["max_sim_time"]
@@ -104,6 +106,7 @@ class PlantNode(Node):
         self.timeout_poll = min(0.05, p["command_timeout"] / 10)
         self.get_logger().info(
             f"{'real-time' if self.realtime else 'lockstep'} plant: {p['vehicle'].name}, road {p['road']} mu {p['road_mu']}, "
+            f"tyre {p['tyre_model']}, "
             f"period {self.T * 1e3:g} ms, step {p['integration_step'] * 1e3:g} ms, v0 {p['initial_speed']:g} m/s")
 
     # -- parameters -----------------------------------------------------------------------------
@@ -117,6 +120,8 @@ class PlantNode(Node):
             "vehicle_params_file": d("vehicle_params_file", default_car, "car parameter YAML (empty: the installed config/saloon.yaml)") or default_car,
             "road": d("road", "dry", "road condition of the undamaged tyres' curves: dry, wet, snow, ice"),
             "road_mu": d("road_mu", 0.9, "peak friction of the undamaged tyres (the paper: 0.9)", "1"),
+            "tyre_model": d("tyre_model", DEFAULT_TYRE_MODEL, "inflated-tyre model: " + " or ".join(TYRE_MODELS)
+                            + " (iesp_vehicle_sim.tyre.TYRE_MODELS; the burst's deflated tyre is the same for all)"),
             "integration_step": d("integration_step", 0.001, "fixed integration step of the car model", "s"),
             "control_period": d("control_period", 0.005, "lockstep period T: sensors out, commands in, every T", "s"),
             "mode": d("mode", "lockstep", "'lockstep' (deterministic, waits for the ECUs) or 'realtime' (paced to the wall clock)"),
@@ -147,6 +152,9 @@ class PlantNode(Node):
             if not (isinstance(p[name], (int, float)) and math.isfinite(p[name]) and lo <= p[name] <= hi):
                 raise bad(name, f"must be a number in [{lo}, {hi}]")
             p[name] = float(p[name])
+        why = tyre_model_problem(p["tyre_model"])
+        if why:
+            raise bad("tyre_model", why)
         if p["mode"] not in ("lockstep", "realtime"):
             raise bad("mode", "must be 'lockstep' or 'realtime'")
         n = p["control_period"] / p["integration_step"]

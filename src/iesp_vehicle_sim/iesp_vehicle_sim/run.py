@@ -46,6 +46,7 @@ def node_parameters(sc: Scenario, summary_file: Path) -> dict:
         "/**": {"ros__parameters": {"control_period": sc.control_period}},
         "plant": {"ros__parameters": {
             "vehicle_params_file": str(sc.car_params_file), "road": sc.road_condition, "road_mu": sc.road_mu,
+            "tyre_model": sc.tyre_model,
             "integration_step": sc.integration_step, "initial_speed": sc.initial_speed,
             "initial_x": tr["x0"], "initial_y": tr["y0"], "initial_yaw": tr["psi0"],
             "max_engine_torque": -1.0 if sc.max_engine_torque is None else float(sc.max_engine_torque),

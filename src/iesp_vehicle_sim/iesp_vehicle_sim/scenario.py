@@ -14,6 +14,7 @@ Schema (``?`` = optional, with its default)::
       params_file: saloon.yaml              # car parameter file: absolute, relative to the scenario
                                             #   file, or a file of iesp_vehicle_sim/config
       max_engine_torque: 320.0              # ? N m, overrides the car file's powertrain.max_engine_torque
+      tyre_model: paper                     # ? inflated-tyre model: a name of tyre.TYRE_MODELS (paper | pacejka)
     road:
       condition: dry                        # dry | wet | snow | ice (shape of the undamaged tyre curves)
       mu: 0.9                               # peak friction of the undamaged tyres (paper: 0.9), (0, 1.5]
@@ -64,6 +65,8 @@ from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_autopilot_config
 from iesp_autopilot.trajectory import Segment, Trajectory, lateral_shift
+
+from .tyre import DEFAULT_TYRE_MODEL, tyre_model_problem
 
 ROADS = ("dry", "wet", "snow", "ice")
 
@@ -118,6 +121,7 @@ class Scenario:
     seed: int
     integration_step: float
     control_period: float
+    tyre_model: str = DEFAULT_TYRE_MODEL   # inflated-tyre model (tyre.TYRE_MODELS)
 
     def trajectory(self) -> Trajectory:
         """A fresh Trajectory (projection state is per user)."""
@@ -253,11 +257,15 @@ def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
     if not isinstance(desc, str):
         v.fail("description", desc, "must be a string")
 
-    car = v.mapping("car", top["car"], ("params_file",), ("max_engine_torque",))
+    car = v.mapping("car", top["car"], ("params_file",), ("max_engine_torque", "tyre_model"))
     params_file = _resolve_params_file(v, "car.params_file", v.string("car.params_file", car["params_file"]), base_dir)
     met = car.get("max_engine_torque")
     if met is not None:
         met = v.number("car.max_engine_torque", met, 0.0, 5000.0)
+    tyre_model = car.get("tyre_model", DEFAULT_TYRE_MODEL)
+    why = tyre_model_problem(tyre_model)
+    if why:
+        v.fail("car.tyre_model", tyre_model, why)
 
     road = v.mapping("road", top["road"], ("condition", "mu"))
     cond = v.choice("road.condition", road["condition"], ROADS)
@@ -344,7 +352,8 @@ def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
     return Scenario(name=name, description=desc, source=str(source), car_params_file=params_file,
                     max_engine_torque=met, road_condition=cond, road_mu=mu, trajectory_spec=tspec,
                     initial_speed=v0, pedals=pedals, burst=burst, controller=ctrl, duration=duration,
-                    stop_below_speed=stop_v, seed=seed, integration_step=h, control_period=T)
+                    stop_below_speed=stop_v, seed=seed, integration_step=h, control_period=T,
+                    tyre_model=tyre_model)
 
 
 def load_scenario(path) -> Scenario:
