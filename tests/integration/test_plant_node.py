@@ -102,6 +102,7 @@ def test_missing_or_invalid_commands_trigger_hold_then_release(graph, probe):
     ("control_period:=0.0045", "parameter 'control_period' = 0.0045: must be a whole multiple of integration_step"),
     ("mode:=fast", "parameter 'mode' = 'fast'"),
     ("vehicle_params_file:=/nonexistent/car.yaml", "/nonexistent/car.yaml"),
+    ("tyre_model:=magic", "parameter 'tyre_model' = 'magic': must be a registered tyre model: one of paper, pacejka"),
 ])
 def test_bad_parameters_refuse_to_start(graph, param, expected):
     g = graph.start(plant(param))

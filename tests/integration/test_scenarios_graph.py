@@ -2,8 +2,10 @@
 code path), scored by the scenario node, and the same numbers as the in-process mode."""
 import math
 import subprocess
+from pathlib import Path
 
 import pytest
+import yaml
 
 from conftest import HERE
 from iesp_vehicle_sim.inprocess import run_scenario
@@ -17,15 +19,16 @@ _cache = {}
 
 def graph_run(tmp_path_factory, name, controller=None):
     """Summary of a scenario run through the node graph (cached per session), checked equal to the
-    in-process mode's summary to the last bit."""
+    in-process mode's summary to the last bit. ``name``: a file of scenarios/ or a Path."""
     key = (name, controller)
+    path = name if isinstance(name, Path) else SCEN / name
     if key not in _cache:
-        code, run_dir, record = run(str(SCEN / name), tmp_path_factory.mktemp("runs"), controller=controller,
+        code, run_dir, record = run(str(path), tmp_path_factory.mktemp("runs"), controller=controller,
                                     timeout=600, quiet=True)
         logs = "\n".join(p.read_text()[-3000:] for p in sorted((run_dir / "logs").glob("*.log")))
         assert code == 0, f"run of {name} failed (code {code}):\n{logs}"
-        assert record["controller"] == (controller or load_scenario(SCEN / name).controller)   # the run's, not the file's
-        sc = load_scenario(SCEN / name)
+        assert record["controller"] == (controller or load_scenario(path).controller)   # the run's, not the file's
+        sc = load_scenario(path)
         if controller:
             sc.controller = controller
         inproc = run_scenario(sc, record=False).summary.as_dict()
@@ -53,6 +56,20 @@ def test_paper_example_with_iesp_keeps_beta_and_the_path(tmp_path_factory):
     assert not s["spin"], s
     assert s["max_abs_beta_deg"] < 2.5, s
     assert s["max_trajectory_error"] < 0.8, s
+
+
+def test_pacejka_tyre_through_the_graph_gives_the_in_process_numbers(tmp_path_factory):
+    """car.tyre_model reaches the plant node (run.node_parameters -> parameter tyre_model): the
+    headline case without IESP on the Pacejka tyre, graph == in-process to the last bit (graph_run)."""
+    data = yaml.safe_load((SCEN / "paper_bend100_rr_burst_none.yaml").read_text())
+    data["car"]["tyre_model"] = "pacejka"
+    path = tmp_path_factory.mktemp("pacejka") / "paper_bend100_rr_burst_none_pacejka.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    s = graph_run(tmp_path_factory, path)
+    assert math.isfinite(s["max_abs_beta_deg"]) and math.isfinite(s["max_trajectory_error"]), s
+    # not the paper tyre's run (which the in-process check of graph_run would equally accept)
+    paper = run_scenario(load_scenario(SCEN / "paper_bend100_rr_burst_none.yaml"), record=False).summary
+    assert s["max_trajectory_error"] != paper.max_trajectory_error, s
 
 
 def test_front_burst_iesp_avoids_the_spin_and_halves_the_error(tmp_path_factory):

@@ -5,6 +5,7 @@ plant:
     vehicle_params_file: ""          # empty here = the installed config/saloon.yaml (the node's default)
     road: dry                        # undamaged tyres' curves: dry, wet, snow, ice
     road_mu: 0.9                     # [1] peak friction of the undamaged tyres (the paper: 0.9)
+    tyre_model: paper                # inflated tyre: paper | pacejka (iesp_vehicle_sim.tyre.TYRE_MODELS)
     integration_step: 0.001          # [s] fixed step of the car model
     control_period: 0.005            # [s] lockstep period T
     mode: lockstep                   # lockstep | realtime

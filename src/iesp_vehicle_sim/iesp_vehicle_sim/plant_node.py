@@ -106,8 +106,8 @@ class PlantNode(Node):
         self.timeout_poll = min(0.05, p["command_timeout"] / 10)
         self.get_logger().info(
             f"{'real-time' if self.realtime else 'lockstep'} plant: {p['vehicle'].name}, road {p['road']} mu {p['road_mu']}, "
-            f"tyre {p['tyre_model']}, "
-            f"period {self.T * 1e3:g} ms, step {p['integration_step'] * 1e3:g} ms, v0 {p['initial_speed']:g} m/s")
+            f"period {self.T * 1e3:g} ms, step {p['integration_step'] * 1e3:g} ms, v0 {p['initial_speed']:g} m/s, "
+            f"tyre model {p['tyre_model']}")
 
     # -- parameters -----------------------------------------------------------------------------
     def _param(self, name, default, description, unit=""):
