@@ -1,14 +1,18 @@
 """Scenario files (``scenarios/*.yaml``): schema, loader and validator.
 
-One file = one run. Every field is checked before anything starts; a mistake raises
+One file = one run. Every field is checked before anything starts, by the pydantic models below
+(:class:`ScenarioModel`; ``python -m iesp_vehicle_sim.scenario --schema`` prints their JSON Schema,
+committed as ``scenarios/scenario.schema.json`` for editors). A mistake raises
 :class:`ScenarioError` (a ValueError) whose message names the FILE, the FIELD path (e.g.
-``burst.wheel``), the bad VALUE and the rule it breaks. Unknown keys are errors (a typo must
-not pass silently). Units SI (speeds in m/s, angles rad, curvature 1/m); axes ISO 8855
-(y left, a RIGHT bend has a negative radius/curvature).
+``burst.wheel``, ``trajectory.segments[2].length``), the bad VALUE (cut to a short excerpt) and the
+rule it breaks, one line per problem. Unknown keys are errors (a typo must not pass silently).
+Bounds that a node enforces too (the plant's, the ECUs' control period) come from
+:mod:`iesp_common.limits`, the one definition both read. Units SI (speeds in m/s, angles rad,
+curvature 1/m); axes ISO 8855 (y left, a RIGHT bend has a negative radius/curvature).
 
 Schema (``?`` = optional, with its default)::
 
-    name: str                               # ? file stem
+    name: str                               # ? file stem; a safe file name: [A-Za-z0-9][A-Za-z0-9_.-]{0,127}
     description: str                        # ? ""
     car:
       params_file: saloon.yaml              # car parameter file: absolute, relative to the scenario
@@ -16,7 +20,7 @@ Schema (``?`` = optional, with its default)::
       max_engine_torque: 320.0              # ? N m, overrides the car file's powertrain.max_engine_torque
     road:
       condition: dry                        # dry | wet | snow | ice (shape of the undamaged tyre curves)
-      mu: 0.9                               # peak friction of the undamaged tyres (paper: 0.9), (0, 1.5]
+      mu: 0.9                               # peak friction of the undamaged tyres (paper: 0.9), [0.05, 1.5]
     trajectory:
       start: {x: 0.0, y: 0.0, yaw: 0.0}     # ? start pose (the car starts there, on the path)
       segments:                             # in driving order, at least one
@@ -39,33 +43,46 @@ Schema (``?`` = optional, with its default)::
       wheel: RR                             # FL | FR | RL | RR
       time: 6.0                             # s, start of the deflation, [0, duration]
       deflation_duration: 3.0               # s, [0, 600]
-      mu_long_burst: 0.05                   # (0, 1.2]
-      mu_trasv_burst: 0.05                  # (0, 1.2]
+      mu_long_burst: 0.05                   # [0.01, 1.5]
+      mu_trasv_burst: 0.05                  # [0.01, 1.5]
     controller: iesp                        # a registered controller (iesp | linear | none | plug-ins) or <package>/<executable>
     end:
       duration: 20.0                        # s, (0, 3600]
       stop_below_speed: null                # ? m/s: end earlier once the speed is below it (after 0.5 s)
-    seed: 0                                 # ? int >= 0 (sensor noise; ideal sensors by default)
-    integration_step: 0.001                 # ? s, (0, 0.01]
-    control_period: 0.005                   # ? s, a whole multiple of integration_step
+    seed: 0                                 # ? int in [0, 2**32 - 1] (sensor noise; ideal sensors by default)
+    integration_step: 0.001                 # ? s, [1e-5, 0.01]
+    control_period: 0.005                   # ? s, [1e-4, 0.1], a whole multiple of integration_step
 """
 from __future__ import annotations
 
+import argparse
 import dataclasses
+import json
 import math
+import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Annotated, Literal, Optional, Union
 
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, ValidationInfo
+from pydantic import field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
-from iesp_common import controllers
-from iesp_common.config import config_file, read_yaml
+from iesp_common import controllers, limits
+from iesp_common.config import config_file, excerpt, read_yaml
+from iesp_common.limits import Range
 from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_autopilot_config
 from iesp_autopilot.trajectory import Segment, Trajectory, lateral_shift
 
 ROADS = ("dry", "wet", "snow", "ice")
+SEGMENT_KINDS = ("straight", "arc", "clothoid", "lateral_shift")
+#: a scenario's name names its run directory (``<out>/<name>-...``): one safe path component
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$"
+#: at most this many problems are listed in one ScenarioError
+MAX_LISTED_PROBLEMS = 10
 
 
 def external_node(name: str) -> tuple[str, str] | None:
@@ -146,205 +163,388 @@ class Scenario:
         return k >= self.n_periods or (stop_v is not None and k * self.control_period >= 0.5 and speed < stop_v)
 
 
-# ---------------------------------------------------------------------- validation helpers
+# ---------------------------------------------------------------------- the schema (pydantic)
 
-class _V:
-    def __init__(self, source):
-        self.source = source
+def _problem(why: str, value, *loc):
+    """The error a validator raises for a rule pydantic has no type for: ``why`` about ``value``
+    at ``loc`` (field names / list indices below the validated model)."""
+    return PydanticCustomError("scenario", "{why}", {"why": why, "value": value, "loc": loc})
 
-    def fail(self, path, value, why):
-        raise ScenarioError(f"{self.source}: field '{path}' = {value!r}: {why}")
 
-    def mapping(self, path, value, required, optional=()):
-        if not isinstance(value, dict):
-            self.fail(path or "<top>", value, "must be a mapping")
-        allowed = set(required) | set(optional)
-        for k in value:
-            if k not in allowed:
-                self.fail(f"{path}.{k}" if path else str(k), value[k],
-                          f"unknown key (allowed: {', '.join(sorted(allowed))})")
-        for k in required:
-            if k not in value:
-                self.fail(f"{path}.{k}" if path else k, None, "missing required field")
-        return value
-
-    def number(self, path, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(path, value, "must be a number")
-        v = float(value)
-        if not math.isfinite(v):
-            self.fail(path, value, "must be finite")
-        if v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi):
-            self.fail(path, value, f"must be in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}")
+def _in(r: Range):
+    def check(v):
+        if v not in r:
+            raise _problem(f"must be in {r.text()}", v)
         return v
-
-    def choice(self, path, value, options):
-        if value not in options:
-            self.fail(path, value, f"must be one of {', '.join(options)}")
-        return value
-
-    def string(self, path, value):
-        if not isinstance(value, str) or not value:
-            self.fail(path, value, "must be a non-empty string")
-        return value
+    return AfterValidator(check)
 
 
-def _resolve_params_file(v, path, value, base_dir):
-    p = Path(value)
-    candidates = [p] if p.is_absolute() else [base_dir / p, config_file("iesp_vehicle_sim", value)]
-    for c in candidates:
-        if c.is_file():
-            return c.resolve()
-    v.fail(path, value, "no such car parameter file (looked in " + ", ".join(str(c) for c in candidates) + ")")
+def _number(r: Range, description: str, unit: str | None = None):
+    """An annotated float field within ``r`` (a bool or a string is no number; NaN and inf are
+    refused), with its bounds and ``description`` (+ the unit) in the JSON Schema."""
+    unit = r.unit if unit is None else unit
+    return Annotated[float, Field(strict=True, allow_inf_nan=False,
+                                  description=f"{description} [{unit}]" if unit else description,
+                                  json_schema_extra=r.json_schema()), _in(r)]
 
 
-def _segments(v, raw):
-    v_list = raw
-    if not isinstance(v_list, list) or not v_list:
-        v.fail("trajectory.segments", raw, "must be a non-empty list of pieces")
-    out = []
-    for i, seg in enumerate(v_list):
-        p = f"trajectory.segments[{i}]"
-        if not isinstance(seg, dict) or "kind" not in seg:
-            v.fail(p, seg, "must be a mapping with a 'kind' (straight, arc, clothoid, lateral_shift)")
-        kind = v.choice(f"{p}.kind", seg["kind"], ("straight", "arc", "clothoid", "lateral_shift"))
-        if kind == "straight":
-            v.mapping(p, seg, ("kind", "length"))
-            out.append(Segment.straight(v.number(f"{p}.length", seg["length"], 0.0, 1e5, lo_open=True)))
-        elif kind == "arc":
-            v.mapping(p, seg, ("kind", "length"), ("radius", "curvature"))
-            length = v.number(f"{p}.length", seg["length"], 0.0, 1e5, lo_open=True)
-            if ("radius" in seg) == ("curvature" in seg):
-                v.fail(p, seg, "an arc needs exactly one of 'radius' (m, < 0 = right) or 'curvature' (1/m)")
-            if "radius" in seg:
-                r = v.number(f"{p}.radius", seg["radius"])
-                if abs(r) < 2.0:
-                    v.fail(f"{p}.radius", seg["radius"], "|radius| must be >= 2 m (negative = right bend)")
-                k = 1.0 / r
-            else:
-                k = v.number(f"{p}.curvature", seg["curvature"], -0.5, 0.5)
-                if k == 0.0:
-                    v.fail(f"{p}.curvature", seg["curvature"], "an arc needs a non-zero curvature (use straight)")
-            out.append(Segment.arc(length, k))
-        elif kind == "clothoid":
-            v.mapping(p, seg, ("kind", "length", "curvature_start", "curvature_end"))
-            out.append(Segment.clothoid(v.number(f"{p}.length", seg["length"], 0.0, 1e5, lo_open=True),
-                                        v.number(f"{p}.curvature_start", seg["curvature_start"], -0.5, 0.5),
-                                        v.number(f"{p}.curvature_end", seg["curvature_end"], -0.5, 0.5)))
-        else:
-            v.mapping(p, seg, ("kind", "length", "offset"))
-            length = v.number(f"{p}.length", seg["length"], 0.0, 1e5, lo_open=True)
-            offset = v.number(f"{p}.offset", seg["offset"], -50.0, 50.0)
-            try:
-                out.extend(lateral_shift(offset, length))
-            except ValueError as e:
-                v.fail(p, seg, str(e))
-    return out
+def _optional_number(r: Range, description: str):
+    """:func:`_number` or null (give the field the default None)."""
+    unit = f" [{r.unit}]" if r.unit else ""
+    return Annotated[Optional[Annotated[float, Field(strict=True, allow_inf_nan=False), _in(r)]],
+                     Field(description=description + unit, json_schema_extra=r.json_schema())]
+
+
+LENGTH = Range(0.0, 1e5, "m", lo_open=True)
+CURVATURE = Range(-0.5, 0.5, "1/m")
+MIN_ABS_RADIUS = 2.0   # m
+SPEED = limits.INITIAL_SPEED          # any speed of the car
+TIME = Range(0.0, 1e6, "s")
+FRACTION = Range(0.0, 1.0)
+GAIN = Range(0.0, 100.0)
+DURATION = Range(0.0, 3600.0, "s", lo_open=True)
+
+
+class _Model(BaseModel):
+    """Base of the scenario's models: unknown keys are errors that list the allowed keys."""
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_keys(cls, data):
+        if isinstance(data, dict):
+            allowed = [f.alias or n for n, f in cls.model_fields.items()]
+            for k in data:
+                if k not in allowed:
+                    raise _problem(f"unknown key (allowed: {', '.join(sorted(allowed))})", data[k],
+                                   k if isinstance(k, str) else repr(k))
+        return data
+
+
+class Car(_Model):
+    """The car: its parameter file and the scenario's overrides of it."""
+    params_file: str = Field(min_length=1, description="car parameter file (YAML): absolute, relative to the "
+                             "scenario file, or a file of iesp_vehicle_sim/config (e.g. saloon.yaml)")
+    max_engine_torque: _optional_number(limits.MAX_ENGINE_TORQUE, "overrides the car file's "
+                                        "powertrain.max_engine_torque (null: the car file's)") = None
+
+    @field_validator("params_file")
+    @classmethod
+    def _car_file(cls, value: str, info: ValidationInfo):
+        """The resolved, loaded and valid car file (its own problem is named if it is not)."""
+        from .params import ParameterError, load_vehicle_params
+        base_dir = Path((info.context or {}).get("base_dir") or Path.cwd())
+        p = Path(value)
+        candidates = [p] if p.is_absolute() else [base_dir / p, config_file("iesp_vehicle_sim", value)]
+        found = next((c for c in candidates if c.is_file()), None)
+        if found is None:
+            raise _problem("no such car parameter file (looked in " + ", ".join(str(c) for c in candidates) + ")",
+                           value)
+        try:
+            load_vehicle_params(found)
+        except ParameterError as e:
+            raise _problem(f"not a valid car parameter file: {e}", value) from None
+        return found.resolve()
+
+
+class Road(_Model):
+    condition: Literal[ROADS] = Field(description="road condition: the shape of the undamaged tyres' curves")
+    mu: _number(limits.ROAD_MU, "peak friction coefficient of the undamaged tyres (the paper: 0.9)", unit="1")
+
+
+class Start(_Model):
+    x: _number(limits.INITIAL_POSITION, "start position x in the map frame") = 0.0
+    y: _number(limits.INITIAL_POSITION, "start position y in the map frame (ISO 8855: y to the left)") = 0.0
+    yaw: _number(limits.INITIAL_YAW, "start heading in the map frame (counter-clockwise from x)") = 0.0
+
+
+class Straight(_Model):
+    """A straight piece."""
+    kind: Literal["straight"]
+    length: _number(LENGTH, "arc length of the piece")
+
+    def pieces(self) -> list[Segment]:
+        return [Segment.straight(self.length)]
+
+
+class Arc(_Model):
+    """A piece of constant curvature: exactly one of radius or curvature."""
+    model_config = ConfigDict(json_schema_extra={"oneOf": [{"required": ["radius"]}, {"required": ["curvature"]}]})
+    kind: Literal["arc"]
+    length: _number(LENGTH, "arc length of the piece")
+    radius: Optional[Annotated[float, Field(strict=True, allow_inf_nan=False)]] = Field(
+        None, description=f"radius, |radius| >= {MIN_ABS_RADIUS:g}; < 0: a RIGHT bend [m]")
+    curvature: _optional_number(CURVATURE, "curvature 1/radius, not 0; < 0: a RIGHT bend") = None
+
+    @field_validator("radius")
+    @classmethod
+    def _radius(cls, r):
+        if r is not None and abs(r) < MIN_ABS_RADIUS:
+            raise _problem(f"|radius| must be >= {MIN_ABS_RADIUS:g} m (negative = right bend)", r)
+        return r
+
+    @field_validator("curvature")
+    @classmethod
+    def _curvature(cls, k):
+        if k == 0.0:
+            raise _problem("an arc needs a non-zero curvature (use straight)", k)
+        return k
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        if (self.radius is None) == (self.curvature is None):
+            raise _problem("an arc needs exactly one of 'radius' (m, < 0 = right) or 'curvature' (1/m)",
+                           self.model_dump(exclude_unset=True))
+        return self
+
+    def pieces(self) -> list[Segment]:
+        return [Segment.arc(self.length, 1.0 / self.radius if self.radius is not None else self.curvature)]
+
+
+class Clothoid(_Model):
+    """A piece whose curvature changes linearly with the arc length."""
+    kind: Literal["clothoid"]
+    length: _number(LENGTH, "arc length of the piece")
+    curvature_start: _number(CURVATURE, "curvature at the start of the piece (< 0: right)")
+    curvature_end: _number(CURVATURE, "curvature at the end of the piece (< 0: right)")
+
+    def pieces(self) -> list[Segment]:
+        return [Segment.clothoid(self.length, self.curvature_start, self.curvature_end)]
+
+
+class LateralShift(_Model):
+    """Four clothoids that move the path sideways and end parallel to the start heading."""
+    kind: Literal["lateral_shift"]
+    length: _number(LENGTH, "arc length of the whole shift")
+    offset: _number(Range(-50.0, 50.0, "m"), "sideways offset, + = to the left")
+
+    @model_validator(mode="after")
+    def _solvable(self):
+        try:
+            self.pieces()
+        except ValueError as e:
+            raise _problem(str(e), self.model_dump()) from None
+        return self
+
+    def pieces(self) -> list[Segment]:
+        return lateral_shift(self.offset, self.length)
+
+
+SegmentModel = Annotated[Union[Straight, Arc, Clothoid, LateralShift], Field(discriminator="kind")]
+
+
+class TrajectoryModel(_Model):
+    start: Start = Field(default_factory=Start, description="start pose; the car starts there, on the path")
+    segments: list[SegmentModel] = Field(min_length=1, description="the path's pieces in driving order")
+
+
+def _schedule_point(v):
+    if not (isinstance(v, (list, tuple)) and len(v) == 3):
+        raise _problem("must be [t, throttle, brake]", v)
+    return v
+
+
+SchedulePoint = Annotated[tuple[_number(TIME, "time"), _number(FRACTION, "throttle"), _number(FRACTION, "brake")],
+                          BeforeValidator(_schedule_point)]
+
+
+class SpeedHolderModel(_Model):
+    """A PI controller on the speed that owns the throttle in [from, until)."""
+    speed: _optional_number(SPEED, "speed to hold (null: initial_speed)") = None
+    from_: _number(TIME, "when it takes the throttle") = Field(0.0, alias="from")
+    until: _optional_number(TIME, "when it lets go of the throttle (null: at the end)") = None
+    after: Literal["schedule", "hold"] = Field("schedule", description="afterwards: the schedule's throttle, or "
+                                               "hold the last throttle")
+    kp: _optional_number(GAIN, "proportional gain (null: autopilot.yaml speed_holder.kp)") = None
+    ki: _optional_number(GAIN, "integral gain (null: autopilot.yaml speed_holder.ki)") = None
+    throttle_initial: _optional_number(FRACTION, "throttle at the start (null: autopilot.yaml's)") = None
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.until is not None and self.until < self.from_:
+            raise _problem(f"must be in [{self.from_:g}, {TIME.hi:g}] s (not before 'from')", self.until, "until")
+        return self
+
+
+class Pedals(_Model):
+    schedule: Optional[list[SchedulePoint]] = Field(
+        None, description="[[t, throttle, brake], ...]: piecewise linear in t [s] (non-decreasing), pedals 0..1")
+    speed_holder: Optional[SpeedHolderModel] = None
+
+    @model_validator(mode="after")
+    def _times_in_order(self):
+        for i, (a, b) in enumerate(zip(self.schedule or [], (self.schedule or [])[1:]), start=1):
+            if b[0] < a[0]:
+                raise _problem(f"times must be non-decreasing (previous {a[0]:g})", b[0], "schedule", i, 0)
+        return self
+
+
+class BurstModel(_Model):
+    wheel: Literal[WHEEL_NAMES] = Field(description="the tyre that bursts")
+    time: _number(Range(0.0, math.inf, "s"), "start of the deflation, at most end.duration")
+    deflation_duration: _number(limits.DEFLATION_DURATION, "time to the fully deflated tyre") = 3.0
+    mu_long_burst: _number(limits.BURST_MU, "longitudinal friction coefficient of the burst tyre", unit="1")
+    mu_trasv_burst: _number(limits.BURST_MU, "lateral friction coefficient of the burst tyre", unit="1")
+
+
+class End(_Model):
+    duration: _number(DURATION, "simulated time of the run, a whole number of control periods")
+    stop_below_speed: _optional_number(SPEED, "end earlier once the speed is below it (from 0.5 s on)") = None
+
+
+def _controller(name):
+    why = controller_problem(name)
+    if why:
+        raise _problem(why, name)
+    return name
+
+
+def _name(name):
+    if not re.fullmatch(NAME_PATTERN, name):
+        raise _problem("must be a safe file name (it names the run directory): a letter or digit, then at most "
+                       "127 letters, digits, '_', '.' or '-'", name)
+    return name
+
+
+class ScenarioModel(_Model):
+    """An IESP scenario file: one run of the car through a tyre burst (SI units, ISO 8855 axes)."""
+    model_config = ConfigDict(title="IESP scenario")
+    name: Optional[Annotated[str, Field(strict=True, json_schema_extra={"pattern": NAME_PATTERN}),
+                             AfterValidator(_name)]] = Field(
+        None, description="the scenario's name, which names its run directory (default: the file's stem)")
+    description: str = Field("", strict=True, description="free text")
+    car: Car
+    road: Road
+    trajectory: TrajectoryModel
+    initial_speed: _number(limits.INITIAL_SPEED, "initial forward speed (straight-line steady state)")
+    pedals: Optional[Pedals] = Field(None, description="the driver's pedals (null: released)")
+    burst: Optional[BurstModel] = Field(None, description="the tyre burst (null: none)")
+    controller: Annotated[str, Field(strict=True), AfterValidator(_controller)] = Field(
+        description="a registered controller (iesp, linear, none, or a plug-in's name) or an external node "
+                    "'<package>/<executable>'")
+    end: End
+    seed: Annotated[int, Field(strict=True), _in(limits.SEED)] = Field(
+        0, description="seed of the sensor noise, an integer", json_schema_extra=limits.SEED.json_schema())
+    integration_step: _number(limits.INTEGRATION_STEP, "fixed integration step of the car model") = 0.001
+    control_period: _number(limits.CONTROL_PERIOD, "lockstep period T of the plant and the ECUs, a whole "
+                            "multiple of integration_step") = 0.005
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        h, T = self.integration_step, self.control_period
+        if not limits.is_whole_multiple(T, h):
+            raise _problem(f"must be a whole multiple of integration_step = {h:g}", T, "control_period")
+        if not limits.is_whole_multiple(self.end.duration, T, 1e-6):
+            raise _problem(f"must be a whole number of control periods ({T:g} s)", self.end.duration, "end", "duration")
+        if self.burst is not None and self.burst.time > self.end.duration:
+            raise _problem(f"must be in [0, {self.end.duration:g}] s (within end.duration)", self.burst.time,
+                           "burst", "time")
+        return self
+
+
+def schema() -> dict:
+    """The JSON Schema of a scenario file (``scenarios/scenario.schema.json``)."""
+    s = ScenarioModel.model_json_schema()
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **s}
+
+
+# ---------------------------------------------------------------------- errors
+
+def _field_path(loc) -> str:
+    """pydantic's location as the dotted path users see: ``trajectory.segments[2].length`` (the
+    discriminated union's tag, which pydantic puts after the list index, is left out)."""
+    out = ""
+    prev = None
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif not (isinstance(prev, int) and part in SEGMENT_KINDS and out.endswith("]")):
+            key = part if len(str(part)) <= 60 else str(part)[:60] + "..."
+            out += f".{key}" if out else str(key)
+        prev = part
+    return out or "<top>"
+
+
+_TYPE_WORDS = {
+    "missing": "missing required field",
+    "float_type": "must be a number", "float_parsing": "must be a number",
+    "int_type": "must be an integer", "int_parsing": "must be an integer", "int_from_float": "must be an integer",
+    "finite_number": "must be finite",
+    "string_type": "must be a string", "string_too_short": "must be a non-empty string",
+    "list_type": "must be a list", "too_short": "must be a non-empty list",
+    "model_type": "must be a mapping", "model_attributes_type": "must be a mapping", "dict_type": "must be a mapping",
+    "invalid_key": "keys must be strings",
+    "union_tag_not_found": f"must be a mapping with a 'kind' ({', '.join(SEGMENT_KINDS)})",
+}
+
+
+def _problem_line(source, err) -> str:
+    """One pydantic error as ``<file>: field '<path>' = <value>: <why>``."""
+    loc, value, kind, ctx = list(err["loc"]), err.get("input"), err["type"], err.get("ctx") or {}
+    if kind == "scenario":
+        loc += ctx["loc"]
+        value, why = ctx["value"], ctx["why"]
+    elif kind == "union_tag_invalid":
+        loc.append("kind")
+        value, why = ctx["tag"], f"must be one of {', '.join(SEGMENT_KINDS)}"
+    elif kind == "literal_error":
+        why = "must be one of " + ", ".join(re.findall(r"'([^']*)'", ctx.get("expected", "")))
+    else:
+        why = _TYPE_WORDS.get(kind, err["msg"])
+    if kind == "missing":
+        return f"{source}: field '{_field_path(loc)}': {why}"
+    return f"{source}: field '{_field_path(loc)}' = {excerpt(value)}: {why}"
+
+
+def _scenario_error(source, e: ValidationError) -> ScenarioError:
+    lines = [_problem_line(source, err) for err in e.errors()[:MAX_LISTED_PROBLEMS]]
+    if e.error_count() > MAX_LISTED_PROBLEMS:
+        lines.append(f"{source}: ... and {e.error_count() - MAX_LISTED_PROBLEMS} more problems")
+    return ScenarioError("\n".join(lines))
+
+
+# ---------------------------------------------------------------------- entry points
+
+def _default_name(source) -> str:
+    """The file's stem as a name: characters outside [A-Za-z0-9_.-] become '_'."""
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", Path(str(source)).stem).lstrip("._-")[:128]
+    return name or "scenario"
 
 
 def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
-    """Validate a scenario mapping (as loaded from YAML) into a :class:`Scenario`."""
-    v = _V(source)
-    base_dir = Path(base_dir) if base_dir is not None else Path.cwd()
-    top = v.mapping("", data, ("car", "road", "trajectory", "initial_speed", "controller", "end"),
-                    ("name", "description", "pedals", "burst", "seed", "integration_step", "control_period"))
-    name = v.string("name", top["name"]) if "name" in top else Path(str(source)).stem
-    desc = top.get("description", "")
-    if not isinstance(desc, str):
-        v.fail("description", desc, "must be a string")
-
-    car = v.mapping("car", top["car"], ("params_file",), ("max_engine_torque",))
-    params_file = _resolve_params_file(v, "car.params_file", v.string("car.params_file", car["params_file"]), base_dir)
-    met = car.get("max_engine_torque")
-    if met is not None:
-        met = v.number("car.max_engine_torque", met, 0.0, 5000.0)
-
-    road = v.mapping("road", top["road"], ("condition", "mu"))
-    cond = v.choice("road.condition", road["condition"], ROADS)
-    mu = v.number("road.mu", road["mu"], 0.0, 1.5, lo_open=True)
-
-    tr = v.mapping("trajectory", top["trajectory"], ("segments",), ("start",))
-    start = v.mapping("trajectory.start", tr.get("start", {"x": 0.0, "y": 0.0, "yaw": 0.0}), (), ("x", "y", "yaw"))
-    x0 = v.number("trajectory.start.x", start.get("x", 0.0), -1e6, 1e6)
-    y0 = v.number("trajectory.start.y", start.get("y", 0.0), -1e6, 1e6)
-    psi0 = v.number("trajectory.start.yaw", start.get("yaw", 0.0), -2 * math.pi, 2 * math.pi)
-    segs = _segments(v, tr["segments"])
-    tspec = {"x0": x0, "y0": y0, "psi0": psi0,
+    """Validate a scenario mapping (as loaded from YAML) into a :class:`Scenario`; ScenarioError
+    naming ``source``, the field, its value and the rule on any problem. ``base_dir``: where a
+    relative ``car.params_file`` is looked for first (default: the working directory)."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: field '<top>' = {excerpt(data)}: must be a mapping")
+    try:
+        m = ScenarioModel.model_validate(data, context={"base_dir": base_dir})
+    except ValidationError as e:
+        raise _scenario_error(source, e) from None
+    segs = [piece for seg in m.trajectory.segments for piece in seg.pieces()]
+    start = m.trajectory.start
+    tspec = {"x0": start.x, "y0": start.y, "psi0": start.yaw,
              "segments": [{"kind": s.kind, "length": s.length, "curvature_start": s.curvature_start,
                            "curvature_end": s.curvature_end} for s in segs]}
-
-    v0 = v.number("initial_speed", top["initial_speed"], 0.0, 120.0)
-
-    end = v.mapping("end", top["end"], ("duration",), ("stop_below_speed",))
-    duration = v.number("end.duration", end["duration"], 0.0, 3600.0, lo_open=True)
-    stop_v = end.get("stop_below_speed")
-    if stop_v is not None:
-        stop_v = v.number("end.stop_below_speed", stop_v, 0.0, 120.0)
-
-    ped = v.mapping("pedals", top.get("pedals") or {}, (), ("schedule", "speed_holder"))
-    sched_raw = ped.get("schedule") or []
-    if not isinstance(sched_raw, list):
-        v.fail("pedals.schedule", sched_raw, "must be a list of [t, throttle, brake]")
-    sched, t_prev = [], -math.inf
-    for i, pt in enumerate(sched_raw):
-        p = f"pedals.schedule[{i}]"
-        if not isinstance(pt, (list, tuple)) or len(pt) != 3:
-            v.fail(p, pt, "must be [t, throttle, brake]")
-        t = v.number(f"{p}[0]", pt[0], 0.0, 1e6)
-        if t < t_prev:
-            v.fail(f"{p}[0]", pt[0], f"times must be non-decreasing (previous {t_prev:g})")
-        t_prev = t
-        sched.append((t, v.number(f"{p}[1]", pt[1], 0.0, 1.0), v.number(f"{p}[2]", pt[2], 0.0, 1.0)))
+    ped = m.pedals or Pedals()
     holder = None
-    if ped.get("speed_holder") is not None:
-        sh = v.mapping("pedals.speed_holder", ped["speed_holder"], (),
-                       ("speed", "from", "until", "after", "kp", "ki", "throttle_initial"))
-        defaults = load_autopilot_config()["speed_holder"]
-        speed = v.number("pedals.speed_holder.speed", sh.get("speed", v0), 0.0, 120.0)
-        t_from = v.number("pedals.speed_holder.from", sh.get("from", 0.0), 0.0, 1e6)
-        until = sh.get("until")
-        if until is not None:
-            until = v.number("pedals.speed_holder.until", until, t_from, 1e6)
-        after = v.choice("pedals.speed_holder.after", sh.get("after", "schedule"), ("schedule", "hold"))
-        holder = SpeedHolder(speed=speed,
-                             kp=v.number("pedals.speed_holder.kp", sh.get("kp", defaults["kp"]), 0.0, 100.0),
-                             ki=v.number("pedals.speed_holder.ki", sh.get("ki", defaults["ki"]), 0.0, 100.0),
-                             throttle_initial=v.number("pedals.speed_holder.throttle_initial",
-                                                       sh.get("throttle_initial", defaults["throttle_initial"]), 0.0, 1.0),
-                             from_time=t_from, until=until, after=after)
-    pedals = PedalPlan(sched, holder)
-
-    burst = None
-    if top.get("burst") is not None:
-        b = v.mapping("burst", top["burst"], ("wheel", "time", "mu_long_burst", "mu_trasv_burst"),
-                      ("deflation_duration",))
-        wheel = v.choice("burst.wheel", b["wheel"], WHEEL_NAMES)
-        bt = v.number("burst.time", b["time"], 0.0, duration)
-        dd = v.number("burst.deflation_duration", b.get("deflation_duration", 3.0), 0.0, 600.0)
-        burst = Burst(wheel, bt, dd, v.number("burst.mu_long_burst", b["mu_long_burst"], 0.0, 1.2, lo_open=True),
-                      v.number("burst.mu_trasv_burst", b["mu_trasv_burst"], 0.0, 1.2, lo_open=True))
-
-    ctrl = top["controller"]
-    why = controller_problem(ctrl)
-    if why:
-        v.fail("controller", ctrl, why)
-
-    seed = top.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        v.fail("seed", seed, "must be an integer >= 0")
-    h = v.number("integration_step", top.get("integration_step", 0.001), 0.0, 0.01, lo_open=True)
-    T = v.number("control_period", top.get("control_period", 0.005), 0.0, 0.1, lo_open=True)
-    n = T / h
-    if abs(n - round(n)) > 1e-9:
-        v.fail("control_period", top.get("control_period", 0.005),
-               f"must be a whole multiple of integration_step = {h:g}")
-    nd = duration / T
-    if abs(nd - round(nd)) > 1e-6:
-        v.fail("end.duration", end["duration"], f"must be a whole number of control periods ({T:g} s)")
-    return Scenario(name=name, description=desc, source=str(source), car_params_file=params_file,
-                    max_engine_torque=met, road_condition=cond, road_mu=mu, trajectory_spec=tspec,
-                    initial_speed=v0, pedals=pedals, burst=burst, controller=ctrl, duration=duration,
-                    stop_below_speed=stop_v, seed=seed, integration_step=h, control_period=T)
+    if ped.speed_holder is not None:
+        sh, defaults = ped.speed_holder, load_autopilot_config()["speed_holder"]
+        holder = SpeedHolder(speed=m.initial_speed if sh.speed is None else sh.speed,
+                             kp=defaults["kp"] if sh.kp is None else sh.kp,
+                             ki=defaults["ki"] if sh.ki is None else sh.ki,
+                             throttle_initial=defaults["throttle_initial"] if sh.throttle_initial is None
+                             else sh.throttle_initial,
+                             from_time=sh.from_, until=sh.until, after=sh.after)
+    b = m.burst
+    burst = None if b is None else Burst(b.wheel, b.time, b.deflation_duration, b.mu_long_burst, b.mu_trasv_burst)
+    return Scenario(name=m.name or _default_name(source), description=m.description, source=str(source),
+                    car_params_file=m.car.params_file, max_engine_torque=m.car.max_engine_torque,
+                    road_condition=m.road.condition, road_mu=m.road.mu, trajectory_spec=tspec,
+                    initial_speed=m.initial_speed, pedals=PedalPlan([tuple(p) for p in ped.schedule or []], holder),
+                    burst=burst, controller=m.controller, duration=m.end.duration,
+                    stop_below_speed=m.end.stop_below_speed, seed=m.seed, integration_step=m.integration_step,
+                    control_period=m.control_period)
 
 
 def load_scenario(path) -> Scenario:
@@ -352,3 +552,26 @@ def load_scenario(path) -> Scenario:
     path = Path(path)
     data = read_yaml(path, ScenarioError)
     return parse_scenario(data, source=str(path), base_dir=path.parent)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m iesp_vehicle_sim.scenario",
+                                 description="Check scenario files, or print the scenario file's JSON Schema.")
+    ap.add_argument("--schema", action="store_true", help="print the JSON Schema (scenarios/scenario.schema.json)")
+    ap.add_argument("files", nargs="*", help="scenario files to check")
+    a = ap.parse_args(argv)
+    if a.schema:
+        print(json.dumps(schema(), indent=2))
+    code = 0
+    for f in a.files:
+        try:
+            load_scenario(f)
+            print(f"{f}: ok")
+        except ScenarioError as e:
+            print(e, file=sys.stderr)
+            code = 2
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
