@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The paper's example (section 5, Figures 13-15): RIGHT bend of radius 100 m at 95 km/h, front-left
 # tyre burst 6 s from the beginning of the bend, mu_long_burst = mu_trasv_burst = 0.05, complete
 # deflation in 3 s, undamaged tyres mu 0.9. IESP on.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Autopilot alone on the paper's bend (100 m RIGHT bend, 95 km/h, undamaged tyres mu 0.9): no burst,
 # no stability control. t = 0 at the beginning of the bend (start of the 80 m clothoid entry).
 name: bend100_no_burst

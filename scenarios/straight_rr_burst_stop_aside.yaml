@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Straight road, 95 km/h, rear-right burst at t = 3 s (mu_burst 0.05, 3 s deflation), then the
 # stop-aside manoeuvre as data: the driver brakes gently from t = 4 s (pedal schedule) and the
 # required path pulls over to the shoulder, 3 m to the RIGHT, by four clothoids over 100 m starting

@@ -99,6 +99,7 @@ def test_missing_or_invalid_commands_trigger_hold_then_release(graph, probe):
 
 @pytest.mark.parametrize("param,expected", [
     ("road_mu:=-1.0", "parameter 'road_mu' = -1.0: must be a number in [0.05, 1.5]"),
+    ("integration_step:=0.000000001", "parameter 'integration_step' = 1e-09: must be a number in [1e-05, 0.01] s"),
     ("control_period:=0.0045", "parameter 'control_period' = 0.0045: must be a whole multiple of integration_step"),
     ("mode:=fast", "parameter 'mode' = 'fast'"),
     ("vehicle_params_file:=/nonexistent/car.yaml", "/nonexistent/car.yaml"),

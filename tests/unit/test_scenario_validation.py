@@ -97,3 +97,84 @@ def test_matrix_generator(tmp_path):
     assert len({n.split("_")[3] for n in names}) == 5  # mu 0.8 .. 0.05
     for f in files[::37]:
         load_scenario(f)
+
+
+def test_the_committed_json_schema_is_the_generated_one():
+    """scenarios/scenario.schema.json (what editors check the files with) is not out of date:
+    regenerate it with `python -m iesp_vehicle_sim.scenario --schema > scenarios/scenario.schema.json`."""
+    import json
+    from iesp_vehicle_sim.scenario import schema
+    assert json.loads((SCEN / "scenario.schema.json").read_text()) == schema()
+
+
+def test_the_schema_names_each_field_with_its_unit_and_bounds():
+    import json
+    s = json.loads((SCEN / "scenario.schema.json").read_text())
+    top = s["properties"]
+    assert s["additionalProperties"] is False and s["title"] == "IESP scenario"
+    assert "[m/s]" in top["initial_speed"]["description"]
+    assert top["integration_step"]["minimum"] == 1e-5 and "[s]" in top["integration_step"]["description"]
+    assert top["seed"]["maximum"] == 2**32 - 1
+    burst = s["$defs"]["BurstModel"]["properties"]
+    assert burst["mu_long_burst"]["minimum"] == 0.01 and burst["mu_long_burst"]["description"]
+    segments = s["$defs"]["TrajectoryModel"]["properties"]["segments"]
+    assert segments["items"]["discriminator"]["propertyName"] == "kind"
+    assert set(segments["items"]["discriminator"]["mapping"]) == {"straight", "arc", "clothoid", "lateral_shift"}
+    for name, d in [("<top>", s)] + list(s["$defs"].items()):
+        for field, f in d["properties"].items():
+            assert f.get("description") or field == "kind", f"{name}.{field} has no description"
+
+
+@pytest.mark.parametrize("path", sorted(SCEN.glob("*.yaml")), ids=lambda p: p.name)
+def test_shipped_scenarios_name_the_schema_on_their_first_line(path):
+    assert path.read_text().splitlines()[0] == "# yaml-language-server: $schema=scenario.schema.json"
+
+
+def test_the_bounds_the_nodes_enforce_are_the_schemas():
+    """One definition: the plant and the ECUs read iesp_common.limits, and so does the schema."""
+    from iesp_common import limits
+    from iesp_vehicle_sim.scenario import schema
+    s = schema()
+    top, defs = s["properties"], s["$defs"]
+    for field, r in (("integration_step", limits.INTEGRATION_STEP), ("control_period", limits.CONTROL_PERIOD),
+                     ("initial_speed", limits.INITIAL_SPEED), ("seed", limits.SEED)):
+        assert (top[field]["minimum"], top[field]["maximum"]) == (r.lo, r.hi), field
+    assert (defs["Road"]["properties"]["mu"]["minimum"], defs["Road"]["properties"]["mu"]["maximum"]) == \
+        (limits.ROAD_MU.lo, limits.ROAD_MU.hi)
+    for field, r in (("mu_long_burst", limits.BURST_MU), ("mu_trasv_burst", limits.BURST_MU),
+                     ("deflation_duration", limits.DEFLATION_DURATION)):
+        f = defs["BurstModel"]["properties"][field]
+        assert (f["minimum"], f["maximum"]) == (r.lo, r.hi), field
+    plant = (Path(__file__).resolve().parents[2] / "src" / "iesp_vehicle_sim" / "iesp_vehicle_sim"
+             / "plant_node.py").read_text()
+    for name in ("ROAD_MU", "INTEGRATION_STEP", "CONTROL_PERIOD", "INITIAL_SPEED", "BURST_MU", "DEFLATION_DURATION",
+                 "SEED", "MAX_ENGINE_TORQUE"):
+        assert f"limits.{name}" in plant, name
+
+
+def test_a_number_written_1e_3_is_explained():
+    d = copy.deepcopy(BASE)
+    d["integration_step"] = "1e-3"
+    with pytest.raises(ScenarioError, match=r"write 1\.0e-3"):
+        parse_scenario(d, source="x.yaml", base_dir=SCEN)
+
+
+def test_several_problems_are_listed_one_per_line():
+    d = copy.deepcopy(BASE)
+    d["road"]["mu"] = 7.0
+    d["initial_speed"] = -1.0
+    lines = _bad_lines(d)
+    assert lines == ["bad.yaml: field 'road.mu' = 7.0: must be in [0.05, 1.5]",
+                     "bad.yaml: field 'initial_speed' = -1.0: must be in [0, 120] m/s"], lines
+
+
+def test_a_default_name_from_an_odd_file_name_is_a_safe_name(tmp_path):
+    p = tmp_path / "my scenario (v2).yaml"
+    p.write_text((SCEN / "bend100_no_burst.yaml").read_text().replace("name: bend100_no_burst\n", ""))
+    assert load_scenario(p).name == "my_scenario__v2_"
+
+
+def _bad_lines(d):
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario(d, source="bad.yaml", base_dir=SCEN)
+    return str(e.value).splitlines()

@@ -46,9 +46,13 @@ class Range:
         return f"{span} {self.unit}" if self.unit else span
 
     def json_schema(self) -> dict:
-        """The bounds as JSON Schema keywords."""
-        return {"exclusiveMinimum" if self.lo_open else "minimum": self.lo,
-                "exclusiveMaximum" if self.hi_open else "maximum": self.hi}
+        """The (finite) bounds as JSON Schema keywords."""
+        out = {}
+        if math.isfinite(self.lo):
+            out["exclusiveMinimum" if self.lo_open else "minimum"] = self.lo
+        if math.isfinite(self.hi):
+            out["exclusiveMaximum" if self.hi_open else "maximum"] = self.hi
+        return out
 
 
 #: fixed integration step of the car model

@@ -40,6 +40,7 @@ from rclpy.subscription import Subscription
 from rclpy.utilities import timeout_sec_to_nsec
 from rclpy.waitable import NumberOfEntities
 
+from . import limits
 from .signals import DriverInput, EspCommand, Sensors
 from .stampjoin import StampJoin
 
@@ -254,8 +255,9 @@ class LockstepEcu(Node):
         super().__init__(name)
         self.control_period = self.declare_parameter(
             "control_period", 0.005, describe("lockstep period T, the dt given to the core", "s")).value
-        if not (isinstance(self.control_period, float) and 1e-4 <= self.control_period <= 0.1):
-            raise ValueError(f"parameter 'control_period' = {self.control_period!r}: must be in [0.0001, 0.1] s")
+        if not (isinstance(self.control_period, float) and self.control_period in limits.CONTROL_PERIOD):
+            raise ValueError(f"parameter 'control_period' = {self.control_period!r}: must be in "
+                             f"{limits.CONTROL_PERIOD.text()}")
         items = self.declare_parameter(
             "expected_subscribers", [f"{t}={n}" for t, n in outputs.items()],
             describe("'TOPIC=COUNT' per output: hold the output until it has COUNT matched subscribers "

@@ -13,6 +13,7 @@ from geometry_msgs.msg import Quaternion
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
+from iesp_common import limits
 from iesp_common.config import config_file
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, parse_counts, seconds_of,
                              spin_node, stamp_of)
@@ -27,6 +28,11 @@ from .sensors import SensorModel, SensorNoise
 
 SENSOR_TOPICS = ("/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering", "/vehicle/ground_truth")
 MAX_ROAD_WHEEL_ANGLE = 0.8  # rad: beyond any car's steering lock; a larger command is refused
+# the plant's own parameters (those a scenario sets too are in iesp_common.limits)
+STEERING_RATIO = limits.Range(1.0, 40.0)
+COMMAND_TIMEOUT = limits.Range(1e-3, 600.0, "s")
+FAILSAFE_RELEASE_AFTER = limits.Range(0.0, 60.0, "s")
+MAX_SIM_TIME = limits.Range(0.0, 1e6, "s")
 
 
 class CommandError(ValueError):
@@ -141,29 +147,31 @@ class PlantNode(Node):
         def bad(name, why):
             return ParameterError(f"parameter '{name}' = {p.get(name, noise.get(name))!r}: {why}")
 
-        for name, lo, hi in (("road_mu", 0.05, 1.5), ("integration_step", 1e-5, 0.01), ("control_period", 1e-4, 0.1),
-                             ("initial_speed", 0.0, 120.0), ("steering_ratio", 1.0, 40.0), ("command_timeout", 1e-3, 600.0),
-                             ("failsafe_release_after", 0.0, 60.0), ("max_sim_time", 0.0, 1e6)):
-            if not (isinstance(p[name], (int, float)) and math.isfinite(p[name]) and lo <= p[name] <= hi):
-                raise bad(name, f"must be a number in [{lo}, {hi}]")
+        # the bounds a scenario file can set are the scenario schema's own (iesp_common.limits)
+        for name, r in (("road_mu", limits.ROAD_MU), ("integration_step", limits.INTEGRATION_STEP),
+                        ("control_period", limits.CONTROL_PERIOD), ("initial_speed", limits.INITIAL_SPEED),
+                        ("initial_x", limits.INITIAL_POSITION), ("initial_y", limits.INITIAL_POSITION),
+                        ("initial_yaw", limits.INITIAL_YAW), ("steering_ratio", STEERING_RATIO),
+                        ("command_timeout", COMMAND_TIMEOUT), ("failsafe_release_after", FAILSAFE_RELEASE_AFTER),
+                        ("max_sim_time", MAX_SIM_TIME)):
+            if p[name] not in r:
+                raise bad(name, f"must be a number in {r.text()}")
             p[name] = float(p[name])
+        if not (isinstance(p["noise_seed"], int) and p["noise_seed"] in limits.SEED):
+            raise bad("noise_seed", f"must be an integer in {limits.SEED.text()}")
         if p["mode"] not in ("lockstep", "realtime"):
             raise bad("mode", "must be 'lockstep' or 'realtime'")
-        n = p["control_period"] / p["integration_step"]
-        if abs(n - round(n)) > 1e-9:
+        if not limits.is_whole_multiple(p["control_period"], p["integration_step"]):
             raise bad("control_period", f"must be a whole multiple of integration_step = {p['integration_step']}")
-        for name in ("initial_x", "initial_y", "initial_yaw"):
-            if not math.isfinite(float(p[name])):
-                raise bad(name, "must be finite")
-            p[name] = float(p[name])
         p["expected_subscribers"] = parse_counts("expected_subscribers", p["expected_subscribers"], SENSOR_TOPICS)
         try:
             p["noise"] = SensorNoise(**{k: float(v) for k, v in noise.items()})
         except (TypeError, ValueError) as e:
             raise ParameterError(f"parameter 'noise.*': {e}") from None
         if not (isinstance(p["max_engine_torque"], float) and math.isfinite(p["max_engine_torque"])
-                and p["max_engine_torque"] <= 5000.0):
-            raise bad("max_engine_torque", "must be a number <= 5000 (< 0: the car file's value)")
+                and (p["max_engine_torque"] < 0.0 or p["max_engine_torque"] in limits.MAX_ENGINE_TORQUE)):
+            raise bad("max_engine_torque", f"must be a number in {limits.MAX_ENGINE_TORQUE.text()} "
+                      "(< 0: the car file's value)")
         p["vehicle"] = load_vehicle_params(p["vehicle_params_file"])  # raises ParameterError naming file and field
         if p["max_engine_torque"] >= 0.0:
             p["vehicle"] = dataclasses.replace(p["vehicle"], max_engine_torque=p["max_engine_torque"])
@@ -189,12 +197,10 @@ class PlantNode(Node):
         try:
             if msg.wheel > 3:
                 raise ValueError(f"field 'wheel' = {msg.wheel}: must be 0..3 (FL, FR, RL, RR)")
-            for f in ("mu_long_burst", "mu_trasv_burst"):
-                v = getattr(msg, f)
-                if not (math.isfinite(v) and 0.0 < v <= 1.5):
-                    raise ValueError(f"field '{f}' = {v!r}: must be in (0, 1.5]")
-            if not (math.isfinite(msg.deflation_duration) and 0.0 <= msg.deflation_duration <= 600.0):
-                raise ValueError(f"field 'deflation_duration' = {msg.deflation_duration!r}: must be in [0, 600] s")
+            for f, r in (("mu_long_burst", limits.BURST_MU), ("mu_trasv_burst", limits.BURST_MU),
+                         ("deflation_duration", limits.DEFLATION_DURATION)):
+                if getattr(msg, f) not in r:
+                    raise ValueError(f"field '{f}' = {getattr(msg, f)!r}: must be in {r.text()}")
             self.vehicle.start_burst(msg.wheel, t_start=t0, deflation_duration=msg.deflation_duration,
                                      mu_long_burst=msg.mu_long_burst, mu_trasv_burst=msg.mu_trasv_burst)
         except ValueError as e:

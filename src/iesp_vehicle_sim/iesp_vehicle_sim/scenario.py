@@ -248,11 +248,13 @@ class Car(_Model):
 
 
 class Road(_Model):
+    """The road under the undamaged tyres."""
     condition: Literal[ROADS] = Field(description="road condition: the shape of the undamaged tyres' curves")
     mu: _number(limits.ROAD_MU, "peak friction coefficient of the undamaged tyres (the paper: 0.9)", unit="1")
 
 
 class Start(_Model):
+    """The start pose of the car (on the path)."""
     x: _number(limits.INITIAL_POSITION, "start position x in the map frame") = 0.0
     y: _number(limits.INITIAL_POSITION, "start position y in the map frame (ISO 8855: y to the left)") = 0.0
     yaw: _number(limits.INITIAL_YAW, "start heading in the map frame (counter-clockwise from x)") = 0.0
@@ -334,6 +336,8 @@ SegmentModel = Annotated[Union[Straight, Arc, Clothoid, LateralShift], Field(dis
 
 
 class TrajectoryModel(_Model):
+    """The required path: a start pose and pieces in driving order."""
+    model_config = ConfigDict(title="Trajectory")
     start: Start = Field(default_factory=Start, description="start pose; the car starts there, on the path")
     segments: list[SegmentModel] = Field(min_length=1, description="the path's pieces in driving order")
 
@@ -350,6 +354,7 @@ SchedulePoint = Annotated[tuple[_number(TIME, "time"), _number(FRACTION, "thrott
 
 class SpeedHolderModel(_Model):
     """A PI controller on the speed that owns the throttle in [from, until)."""
+    model_config = ConfigDict(title="SpeedHolder")
     speed: _optional_number(SPEED, "speed to hold (null: initial_speed)") = None
     from_: _number(TIME, "when it takes the throttle") = Field(0.0, alias="from")
     until: _optional_number(TIME, "when it lets go of the throttle (null: at the end)") = None
@@ -367,9 +372,11 @@ class SpeedHolderModel(_Model):
 
 
 class Pedals(_Model):
+    """The driver's pedals: a schedule and/or a speed holder (released by default)."""
     schedule: Optional[list[SchedulePoint]] = Field(
         None, description="[[t, throttle, brake], ...]: piecewise linear in t [s] (non-decreasing), pedals 0..1")
-    speed_holder: Optional[SpeedHolderModel] = None
+    speed_holder: Optional[SpeedHolderModel] = Field(None, description="a PI controller on the speed that owns "
+                                                     "the throttle in [from, until) (null: none)")
 
     @model_validator(mode="after")
     def _times_in_order(self):
@@ -380,14 +387,17 @@ class Pedals(_Model):
 
 
 class BurstModel(_Model):
+    """The tyre burst: which tyre, when, how fast it deflates, and its friction afterwards."""
+    model_config = ConfigDict(title="Burst")
     wheel: Literal[WHEEL_NAMES] = Field(description="the tyre that bursts")
-    time: _number(Range(0.0, math.inf, "s"), "start of the deflation, at most end.duration")
+    time: _number(Range(0.0, DURATION.hi, "s"), "start of the deflation, at most end.duration")
     deflation_duration: _number(limits.DEFLATION_DURATION, "time to the fully deflated tyre") = 3.0
     mu_long_burst: _number(limits.BURST_MU, "longitudinal friction coefficient of the burst tyre", unit="1")
     mu_trasv_burst: _number(limits.BURST_MU, "lateral friction coefficient of the burst tyre", unit="1")
 
 
 class End(_Model):
+    """When the run ends."""
     duration: _number(DURATION, "simulated time of the run, a whole number of control periods")
     stop_below_speed: _optional_number(SPEED, "end earlier once the speed is below it (from 0.5 s on)") = None
 
@@ -413,16 +423,16 @@ class ScenarioModel(_Model):
                              AfterValidator(_name)]] = Field(
         None, description="the scenario's name, which names its run directory (default: the file's stem)")
     description: str = Field("", strict=True, description="free text")
-    car: Car
-    road: Road
-    trajectory: TrajectoryModel
+    car: Car = Field(description="the car: its parameter file and overrides")
+    road: Road = Field(description="the road under the undamaged tyres")
+    trajectory: TrajectoryModel = Field(description="the required path the autopilot follows")
     initial_speed: _number(limits.INITIAL_SPEED, "initial forward speed (straight-line steady state)")
     pedals: Optional[Pedals] = Field(None, description="the driver's pedals (null: released)")
     burst: Optional[BurstModel] = Field(None, description="the tyre burst (null: none)")
     controller: Annotated[str, Field(strict=True), AfterValidator(_controller)] = Field(
         description="a registered controller (iesp, linear, none, or a plug-in's name) or an external node "
                     "'<package>/<executable>'")
-    end: End
+    end: End = Field(description="when the run ends")
     seed: Annotated[int, Field(strict=True), _in(limits.SEED)] = Field(
         0, description="seed of the sensor noise, an integer", json_schema_extra=limits.SEED.json_schema())
     integration_step: _number(limits.INTEGRATION_STEP, "fixed integration step of the car model") = 0.001
@@ -478,6 +488,10 @@ _TYPE_WORDS = {
 }
 
 
+#: 1e-3: a number in YAML 1.2 and JSON, a string in YAML 1.1 (PyYAML), which needs the '.'
+_EXPONENT_WITHOUT_DOT = re.compile(r"[-+]?[0-9]+[eE][-+]?[0-9]+")
+
+
 def _problem_line(source, err) -> str:
     """One pydantic error as ``<file>: field '<path>' = <value>: <why>``."""
     loc, value, kind, ctx = list(err["loc"]), err.get("input"), err["type"], err.get("ctx") or {}
@@ -491,6 +505,9 @@ def _problem_line(source, err) -> str:
         why = "must be one of " + ", ".join(re.findall(r"'([^']*)'", ctx.get("expected", "")))
     else:
         why = _TYPE_WORDS.get(kind, err["msg"])
+        if kind == "float_type" and isinstance(value, str) and _EXPONENT_WITHOUT_DOT.fullmatch(value.strip()):
+            mantissa, exponent = value.strip().lower().split("e")
+            why += f" (YAML reads {value.strip()} as text: write {mantissa}.0e{exponent})"
     if kind == "missing":
         return f"{source}: field '{_field_path(loc)}': {why}"
     return f"{source}: field '{_field_path(loc)}' = {excerpt(value)}: {why}"
