@@ -6,6 +6,7 @@ import subprocess
 import pytest
 
 from conftest import HERE
+from hostile_scenarios import write_case
 from iesp_vehicle_sim.inprocess import run_scenario
 from iesp_vehicle_sim.run import run
 from iesp_vehicle_sim.scenario import load_scenario
@@ -84,3 +85,20 @@ def test_straight_burst_with_stop_aside(tmp_path_factory):
     s = graph_run(tmp_path_factory, "straight_rr_burst_stop_aside.yaml")
     assert not s["spin"], s
     assert s["final_speed"] < 1.0 and s["max_trajectory_error"] < 1.0, s
+
+
+@pytest.mark.parametrize("case", ["not_utf8", "billion_laughs", "five_megabyte_value", "car_file_not_a_car",
+                                  "unsafe_name", "burst_mu_tiny"])
+def test_a_hostile_scenario_exits_2_with_a_clear_error_and_no_traceback(tmp_path, case):
+    work = tmp_path / "a" / "b"
+    work.mkdir(parents=True)
+    bad, expected = write_case(work, case)
+    r = subprocess.run([str(ROOT / "scripts" / "run_scenario.sh"), str(bad), "--out", str(work / "runs")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr, r.stderr
+    for part in expected:
+        assert part in r.stderr, r.stderr
+    assert len(r.stderr) < 1000, r.stderr[:500]
+    assert not (work / "runs").exists()
+    assert [p.name for p in tmp_path.rglob("*ESCAPED*")] == []

@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from iesp_common.config import read_yaml
+from iesp_common.config import excerpt, read_yaml
 
 
 from .tyre import MagicCurve
@@ -186,7 +186,7 @@ class _Reader:
         self.data = data
 
     def fail(self, key, msg, value=None, show_value=True):
-        shown = f" (got {value!r})" if show_value else ""
+        shown = f" (got {excerpt(value)})" if show_value else ""
         raise ParameterError(f"{self.path}: field '{key}' {msg}{shown}")
 
     def section(self, name):

@@ -145,8 +145,12 @@ class Scenario:
 
     def vehicle_params(self):
         """The car's VehicleParams with the scenario's overrides (dataclasses.replace)."""
-        from .params import load_vehicle_params
-        p = load_vehicle_params(self.car_params_file)
+        from .params import ParameterError, load_vehicle_params
+        try:
+            p = load_vehicle_params(self.car_params_file)
+        except ParameterError as e:   # checked at load; the file changed since
+            raise ScenarioError(f"{self.source}: field 'car.params_file' = {excerpt(str(self.car_params_file))}: "
+                                f"not a valid car parameter file: {e}") from None
         if self.max_engine_torque is not None:
             p = dataclasses.replace(p, max_engine_torque=float(self.max_engine_torque))
         return p
