@@ -96,6 +96,10 @@ def test_speeds_per_trajectory_torque_seed_and_no_burst(tmp_path):
     ({"controller": ["iesp", 3]}, "vary.controller[1]", "3"),
     ({"seed": [-1]}, "vary.seed[0]", "-1"),
     ({"speeds": [90]}, "vary.speeds", "[90]"),
+    ({"speed_kmh": {"zz": [1]}}, "vary.speed_kmh.zz", "'zz'"),
+    ({"speed_kmh": "fast"}, "vary.speed_kmh", "'fast'"),
+    ({"mu_burst": [1.0e-300]}, "vary.mu_burst[0]", "1e-300"),       # the scenario's bound (iesp_common.limits)
+    ({"seed": [1.5]}, "vary.seed[0]", "1.5"),
 ])
 def test_invalid_campaign_names_file_field_and_value(tmp_path, vary, field, value):
     p = campaign(tmp_path, vary)
@@ -120,6 +124,14 @@ def test_an_invalid_expanded_scenario_names_the_campaign_the_scenario_and_the_fi
     (tmp_path / "b.yaml").write_text(yaml.safe_dump(base))
     with pytest.raises(CampaignError, match=r"field 'base' = 'b.yaml': invalid base scenario: .*b.yaml: "
                                             r"field 'initial_speed' = 500.0"):
+        load_campaign(campaign(tmp_path, {}, base="b.yaml"))
+
+
+def test_a_hostile_base_scenario_is_refused_by_the_yaml_limits(tmp_path):
+    from hostile_scenarios import laughs
+    (tmp_path / "b.yaml").write_text(laughs(9))
+    with pytest.raises(CampaignError, match=r"c.yaml: field 'base' = 'b.yaml': cannot read the base scenario: "
+                                            r".*b.yaml: refused: its aliases expand to"):
         load_campaign(campaign(tmp_path, {}, base="b.yaml"))
 
 

@@ -58,11 +58,17 @@ from pathlib import Path
 
 import yaml
 
-from iesp_common.config import read_yaml
+from typing import Annotated, Literal, Optional, Union
 
+from pydantic import AfterValidator, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
+
+from iesp_common import limits
+from iesp_common.config import excerpt, read_yaml
+from iesp_common.limits import Range
 from iesp_common.wheels import WHEEL_NAMES
 
-from .scenario import ScenarioError, controller_problem, external_node, parse_scenario
+from .scenario import (ScenarioError, StrictModel, controller_problem, error_text, external_node, number,
+                       optional_number, parse_scenario, problem, safe_name, within)
 
 TRAJECTORIES = ("none", "straight", "bend100", "bend50")
 VARY_KEYS = ("burst_wheel", "mu_burst", "trajectory", "speed_kmh", "max_engine_torque", "controller", "seed")
@@ -94,53 +100,77 @@ class Item:
 
 
 def _fail(src, path, value, why):
-    raise CampaignError(f"{src}: field '{path}' = {value!r}: {why}")
+    raise CampaignError(f"{src}: field '{path}' = {excerpt(value)}: {why}")
 
 
-def _values(src, key, raw, check):
-    if not isinstance(raw, list) or not raw:
-        _fail(src, f"vary.{key}", raw, "must be a non-empty list")
-    out = [check(f"vary.{key}[{i}]", x) for i, x in enumerate(raw)]
-    if len(set(map(repr, out))) != len(out):
-        _fail(src, f"vary.{key}", raw, "has duplicate values")
-    return out
+def _distinct(values):
+    if values is not None and len(set(map(repr, values))) != len(values):
+        raise problem("has duplicate values", values)
+    return values
 
 
-def _number(src, lo, hi, lo_open=False, allow_none=False):
-    def check(path, x):
-        if x is None and allow_none:
-            return None
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-            _fail(src, path, x, "must be a number" + (" or null" if allow_none else ""))
-        if x < lo or x > hi or (lo_open and x == lo):
-            _fail(src, path, x, f"must be in {'(' if lo_open else '['}{lo:g}, {hi:g}]")
-        return float(x)
-    return check
+def _values(item, description):
+    """A non-empty list of distinct ``item`` values (a vary key)."""
+    return Annotated[Optional[Annotated[list[item], Field(min_length=1), AfterValidator(_distinct)]],
+                     Field(description=description)]
 
 
-def _choice(src, options):
-    def check(path, x):
-        if x not in options:
-            _fail(src, path, x, f"must be one of {', '.join(options)}")
-        return x
-    return check
+def _controller(name):
+    why = controller_problem(name)
+    if why:
+        raise problem(why, name)
+    return name
 
 
-def _controller(src):
-    def check(path, x):
-        why = controller_problem(x)
-        if why:
-            _fail(src, path, x, why)
-        return x
-    return check
+SPEED_KMH = Range(0.0, 430.0, "km/h")
+SpeedList = Annotated[list[number(SPEED_KMH, "initial speed")], Field(min_length=1), AfterValidator(_distinct)]
 
 
-def _seed(src):
-    def check(path, x):
-        if isinstance(x, bool) or not isinstance(x, int) or x < 0:
-            _fail(src, path, x, "must be an integer >= 0")
-        return x
-    return check
+class Vary(StrictModel):
+    """The campaign's axes: every key is optional; the scenarios are the product of all lists."""
+    burst_wheel: _values(Literal[WHEEL_NAMES + ("none",)], "tyre that bursts, or none (no burst)") = None
+    mu_burst: _values(number(limits.BURST_MU, "friction coefficient"), "sets burst.mu_long_burst and "
+                      "burst.mu_trasv_burst [1]") = None
+    trajectory: _values(Literal[TRAJECTORIES], "a preset path, or none (the base file's path and pedals)") = None
+    speed_kmh: Optional[Annotated[
+        Union[Annotated[SpeedList, Tag("<list>")],
+              Annotated[dict[Literal[TRAJECTORIES], SpeedList], Tag("<per trajectory>")]],
+        Discriminator(lambda v: "<per trajectory>" if isinstance(v, dict) else "<list>")]] = Field(
+        None, description="initial speeds [km/h], or per trajectory: {straight: [95, 250], bend100: [60, 95]}")
+    max_engine_torque: _values(Optional[Annotated[float, Field(strict=True, allow_inf_nan=False),
+                                                  within(limits.MAX_ENGINE_TORQUE)]],
+                               "car.max_engine_torque [N m]; null: the car file's") = None
+    controller: _values(Annotated[str, Field(strict=True), AfterValidator(_controller)],
+                        "a registered controller or '<package>/<executable>'") = None
+    seed: _values(Annotated[int, Field(strict=True), within(limits.SEED)],
+                  "seed of the sensor noise") = None
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _speeds_per_trajectory(cls, data, handler):
+        """Speeds per trajectory: those of exactly the trajectories varied (errors quote the file's value)."""
+        m = handler(data)
+        if isinstance(m.speed_kmh, dict):
+            trajectories = m.trajectory or ["none"]
+            for t in m.speed_kmh:
+                if t not in trajectories:
+                    raise problem(f"not a trajectory of vary.trajectory ({', '.join(trajectories)})",
+                                  data["speed_kmh"][t], "speed_kmh", t)
+            for t in trajectories:
+                if t not in m.speed_kmh:
+                    raise problem("missing: give the speeds of every trajectory", None, "speed_kmh", t)
+        return m
+
+
+class CampaignModel(StrictModel):
+    """An IESP campaign file: a base scenario and the axes it is varied along."""
+    model_config = ConfigDict(title="IESP campaign")
+    name: Optional[Annotated[str, Field(strict=True), AfterValidator(safe_name)]] = Field(
+        None, description="the campaign's name, which names its output directory (default: the file's stem)")
+    description: str = Field("", strict=True, description="free text")
+    base: str = Field(min_length=1, strict=True, description="the base scenario file, relative to the campaign file")
+    timeout: optional_number(Range(0.0, 1e6, "s", lo_open=True), "wall-clock limit of one graph run") = None
+    vary: Optional[Vary] = Field(None, description="the axes (null: the base scenario alone)")
 
 
 #: s of travel over which the straight preset pulls over 3 m: the 4 clothoids' peak curvature is
@@ -182,69 +212,37 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
     path = Path(path)
     src = str(path)
     top = read_yaml(path, CampaignError)
-    for k in top:
-        if k not in ("name", "description", "base", "timeout", "vary"):
-            _fail(src, k, top[k], "unknown key (allowed: base, description, name, timeout, vary)")
-    if "base" not in top:
-        _fail(src, "base", None, "missing required field (the base scenario file)")
-    name = top.get("name", path.stem)
-    if not isinstance(name, str) or not name or "/" in name:
-        _fail(src, "name", name, "must be a non-empty string without '/'")
-    if not isinstance(top.get("description", ""), str):
-        _fail(src, "description", top["description"], "must be a string")
-    timeout = top.get("timeout")
-    if timeout is not None:
-        timeout = _number(src, 0.0, 1e6, lo_open=True)("timeout", timeout)
-    if not isinstance(top["base"], str) or not top["base"]:
-        _fail(src, "base", top["base"], "must be a scenario file name")
-    base_path = (path.parent / top["base"]).resolve()
     try:
-        base = yaml.safe_load(base_path.read_text())
-    except (OSError, yaml.YAMLError) as e:
-        _fail(src, "base", top["base"], f"cannot read the base scenario {base_path}: {e}")
+        m = CampaignModel.model_validate(top)
+    except ValidationError as e:
+        raise CampaignError(error_text(src, e)) from None
+    name = m.name or path.stem
+    base_path = (path.parent / m.base).resolve()
+    try:
+        base = read_yaml(base_path, ScenarioError)
+    except ScenarioError as e:
+        _fail(src, "base", m.base, f"cannot read the base scenario: {e}")
     try:
         base_sc = parse_scenario(base, str(base_path), base_path.parent)
     except ScenarioError as e:
-        _fail(src, "base", top["base"], f"invalid base scenario: {e}")
-    vary = top.get("vary") or {}
-    if not isinstance(vary, dict):
-        _fail(src, "vary", vary, "must be a mapping")
-    for k in vary:
-        if k not in VARY_KEYS:
-            _fail(src, f"vary.{k}", vary[k], f"unknown key (allowed: {', '.join(VARY_KEYS)})")
+        _fail(src, "base", m.base, f"invalid base scenario: {e}")
+    vary = m.vary or Vary()
 
     b = base.get("burst") or {}
     lists = {
-        "burst_wheel": _values(src, "burst_wheel", vary["burst_wheel"], _choice(src, WHEEL_NAMES + ("none",)))
-        if "burst_wheel" in vary else [b.get("wheel", "none")],
-        "mu_burst": _values(src, "mu_burst", vary["mu_burst"], _number(src, 0.0, 1.2, lo_open=True))
-        if "mu_burst" in vary else [b.get("mu_long_burst")],
-        "trajectory": _values(src, "trajectory", vary["trajectory"], _choice(src, TRAJECTORIES))
-        if "trajectory" in vary else ["none"],
-        "max_engine_torque": _values(src, "max_engine_torque", vary["max_engine_torque"],
-                                     _number(src, 0.0, 5000.0, allow_none=True))
-        if "max_engine_torque" in vary else [(base.get("car") or {}).get("max_engine_torque")],
-        "controller": _values(src, "controller", vary["controller"], _controller(src))
-        if "controller" in vary else [base_sc.controller],
-        "seed": _values(src, "seed", vary["seed"], _seed(src)) if "seed" in vary else [base_sc.seed],
+        "burst_wheel": vary.burst_wheel or [b.get("wheel", "none")],
+        "mu_burst": vary.mu_burst or [b.get("mu_long_burst")],
+        "trajectory": vary.trajectory or ["none"],
+        "max_engine_torque": vary.max_engine_torque or [(base.get("car") or {}).get("max_engine_torque")],
+        "controller": vary.controller or [base_sc.controller],
+        "seed": vary.seed or [base_sc.seed],
     }
-    speeds = vary.get("speed_kmh")
-    check_v = _number(src, 0.0, 430.0)
-    if speeds is None:
+    if vary.speed_kmh is None:
         speed_of = {t: [round(base_sc.initial_speed * 3.6, 3)] for t in lists["trajectory"]}
-    elif isinstance(speeds, dict):
-        for t in speeds:
-            if t not in lists["trajectory"]:
-                _fail(src, f"vary.speed_kmh.{t}", speeds[t],
-                      f"not a trajectory of vary.trajectory ({', '.join(lists['trajectory'])})")
-        speed_of = {}
-        for t in lists["trajectory"]:
-            if t not in speeds:
-                _fail(src, f"vary.speed_kmh.{t}", None, "missing: give the speeds of every trajectory")
-            speed_of[t] = _values(src, f"speed_kmh.{t}", speeds[t], check_v)
+    elif isinstance(vary.speed_kmh, dict):
+        speed_of = vary.speed_kmh
     else:
-        v = _values(src, "speed_kmh", speeds, check_v)
-        speed_of = {t: v for t in lists["trajectory"]}
+        speed_of = {t: vary.speed_kmh for t in lists["trajectory"]}
     if "burst" not in base or base["burst"] is None:
         if any(w != "none" for w in lists["burst_wheel"]) and lists["mu_burst"] == [None]:
             _fail(src, "vary.mu_burst", None, "the base scenario has no burst: give mu_burst")
@@ -261,15 +259,15 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
             if nm in seen:
                 if p == seen[nm]:
                     continue    # e.g. burst_wheel none x several mu: one run
-                _fail(src, "vary", vary, f"two scenarios would be named {nm}")
+                _fail(src, "vary", top.get("vary"), f"two scenarios would be named {nm}")
             seen[nm] = p
-            items.append(Item(nm, p, expand(base, base_path, p, nm, top.get("description", ""))))
+            items.append(Item(nm, p, expand(base, base_path, p, nm, m.description)))
     for it in items:
         try:
             parse_scenario(it.data, f"{src}: scenario {it.name} ({params_text(it.params)})", base_path.parent)
         except ScenarioError as e:
             raise CampaignError(str(e)) from None
-    return {"name": name, "description": top.get("description", ""), "timeout": timeout, "source": src,
+    return {"name": name, "description": m.description, "timeout": m.timeout, "source": src,
             "base": str(base_path)}, items
 
 

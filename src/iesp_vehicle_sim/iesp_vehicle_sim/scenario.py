@@ -169,33 +169,37 @@ class Scenario:
 
 # ---------------------------------------------------------------------- the schema (pydantic)
 
-def _problem(why: str, value, *loc):
+def problem(why: str, value, *loc):
     """The error a validator raises for a rule pydantic has no type for: ``why`` about ``value``
     at ``loc`` (field names / list indices below the validated model)."""
     return PydanticCustomError("scenario", "{why}", {"why": why, "value": value, "loc": loc})
 
 
-def _in(r: Range):
-    def check(v):
-        if v not in r:
-            raise _problem(f"must be in {r.text()}", v)
-        return v
-    return AfterValidator(check)
+def in_range(r: Range, v):
+    """``v`` if it is in ``r``, else the error naming the range."""
+    if v not in r:
+        raise problem(f"must be in {r.text()}", v)
+    return v
 
 
-def _number(r: Range, description: str, unit: str | None = None):
+def within(r: Range) -> AfterValidator:
+    """The validator of a value that must be in ``r``."""
+    return AfterValidator(lambda v: in_range(r, v))
+
+
+def number(r: Range, description: str, unit: str | None = None):
     """An annotated float field within ``r`` (a bool or a string is no number; NaN and inf are
     refused), with its bounds and ``description`` (+ the unit) in the JSON Schema."""
     unit = r.unit if unit is None else unit
     return Annotated[float, Field(strict=True, allow_inf_nan=False,
                                   description=f"{description} [{unit}]" if unit else description,
-                                  json_schema_extra=r.json_schema()), _in(r)]
+                                  json_schema_extra=r.json_schema()), within(r)]
 
 
-def _optional_number(r: Range, description: str):
-    """:func:`_number` or null (give the field the default None)."""
+def optional_number(r: Range, description: str):
+    """:func:`number` or null (give the field the default None)."""
     unit = f" [{r.unit}]" if r.unit else ""
-    return Annotated[Optional[Annotated[float, Field(strict=True, allow_inf_nan=False), _in(r)]],
+    return Annotated[Optional[Annotated[float, Field(strict=True, allow_inf_nan=False), within(r)]],
                      Field(description=description + unit, json_schema_extra=r.json_schema())]
 
 
@@ -209,7 +213,7 @@ GAIN = Range(0.0, 100.0)
 DURATION = Range(0.0, 3600.0, "s", lo_open=True)
 
 
-class _Model(BaseModel):
+class StrictModel(BaseModel):
     """Base of the scenario's models: unknown keys are errors that list the allowed keys."""
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=False)
 
@@ -220,16 +224,16 @@ class _Model(BaseModel):
             allowed = [f.alias or n for n, f in cls.model_fields.items()]
             for k in data:
                 if k not in allowed:
-                    raise _problem(f"unknown key (allowed: {', '.join(sorted(allowed))})", data[k],
+                    raise problem(f"unknown key (allowed: {', '.join(sorted(allowed))})", data[k],
                                    k if isinstance(k, str) else repr(k))
         return data
 
 
-class Car(_Model):
+class Car(StrictModel):
     """The car: its parameter file and the scenario's overrides of it."""
     params_file: str = Field(min_length=1, description="car parameter file (YAML): absolute, relative to the "
                              "scenario file, or a file of iesp_vehicle_sim/config (e.g. saloon.yaml)")
-    max_engine_torque: _optional_number(limits.MAX_ENGINE_TORQUE, "overrides the car file's "
+    max_engine_torque: optional_number(limits.MAX_ENGINE_TORQUE, "overrides the car file's "
                                         "powertrain.max_engine_torque (null: the car file's)") = None
 
     @field_validator("params_file")
@@ -242,64 +246,64 @@ class Car(_Model):
         candidates = [p] if p.is_absolute() else [base_dir / p, config_file("iesp_vehicle_sim", value)]
         found = next((c for c in candidates if c.is_file()), None)
         if found is None:
-            raise _problem("no such car parameter file (looked in " + ", ".join(str(c) for c in candidates) + ")",
+            raise problem("no such car parameter file (looked in " + ", ".join(str(c) for c in candidates) + ")",
                            value)
         try:
             load_vehicle_params(found)
         except ParameterError as e:
-            raise _problem(f"not a valid car parameter file: {e}", value) from None
+            raise problem(f"not a valid car parameter file: {e}", value) from None
         return found.resolve()
 
 
-class Road(_Model):
+class Road(StrictModel):
     """The road under the undamaged tyres."""
     condition: Literal[ROADS] = Field(description="road condition: the shape of the undamaged tyres' curves")
-    mu: _number(limits.ROAD_MU, "peak friction coefficient of the undamaged tyres (the paper: 0.9)", unit="1")
+    mu: number(limits.ROAD_MU, "peak friction coefficient of the undamaged tyres (the paper: 0.9)", unit="1")
 
 
-class Start(_Model):
+class Start(StrictModel):
     """The start pose of the car (on the path)."""
-    x: _number(limits.INITIAL_POSITION, "start position x in the map frame") = 0.0
-    y: _number(limits.INITIAL_POSITION, "start position y in the map frame (ISO 8855: y to the left)") = 0.0
-    yaw: _number(limits.INITIAL_YAW, "start heading in the map frame (counter-clockwise from x)") = 0.0
+    x: number(limits.INITIAL_POSITION, "start position x in the map frame") = 0.0
+    y: number(limits.INITIAL_POSITION, "start position y in the map frame (ISO 8855: y to the left)") = 0.0
+    yaw: number(limits.INITIAL_YAW, "start heading in the map frame (counter-clockwise from x)") = 0.0
 
 
-class Straight(_Model):
+class Straight(StrictModel):
     """A straight piece."""
     kind: Literal["straight"]
-    length: _number(LENGTH, "arc length of the piece")
+    length: number(LENGTH, "arc length of the piece")
 
     def pieces(self) -> list[Segment]:
         return [Segment.straight(self.length)]
 
 
-class Arc(_Model):
+class Arc(StrictModel):
     """A piece of constant curvature: exactly one of radius or curvature."""
     model_config = ConfigDict(json_schema_extra={"oneOf": [{"required": ["radius"]}, {"required": ["curvature"]}]})
     kind: Literal["arc"]
-    length: _number(LENGTH, "arc length of the piece")
+    length: number(LENGTH, "arc length of the piece")
     radius: Optional[Annotated[float, Field(strict=True, allow_inf_nan=False)]] = Field(
         None, description=f"radius, |radius| >= {MIN_ABS_RADIUS:g}; < 0: a RIGHT bend [m]")
-    curvature: _optional_number(CURVATURE, "curvature 1/radius, not 0; < 0: a RIGHT bend") = None
+    curvature: optional_number(CURVATURE, "curvature 1/radius, not 0; < 0: a RIGHT bend") = None
 
     @field_validator("radius")
     @classmethod
     def _radius(cls, r):
         if r is not None and abs(r) < MIN_ABS_RADIUS:
-            raise _problem(f"|radius| must be >= {MIN_ABS_RADIUS:g} m (negative = right bend)", r)
+            raise problem(f"|radius| must be >= {MIN_ABS_RADIUS:g} m (negative = right bend)", r)
         return r
 
     @field_validator("curvature")
     @classmethod
     def _curvature(cls, k):
         if k == 0.0:
-            raise _problem("an arc needs a non-zero curvature (use straight)", k)
+            raise problem("an arc needs a non-zero curvature (use straight)", k)
         return k
 
     @model_validator(mode="after")
     def _one_of(self):
         if (self.radius is None) == (self.curvature is None):
-            raise _problem("an arc needs exactly one of 'radius' (m, < 0 = right) or 'curvature' (1/m)",
+            raise problem("an arc needs exactly one of 'radius' (m, < 0 = right) or 'curvature' (1/m)",
                            self.model_dump(exclude_unset=True))
         return self
 
@@ -307,29 +311,29 @@ class Arc(_Model):
         return [Segment.arc(self.length, 1.0 / self.radius if self.radius is not None else self.curvature)]
 
 
-class Clothoid(_Model):
+class Clothoid(StrictModel):
     """A piece whose curvature changes linearly with the arc length."""
     kind: Literal["clothoid"]
-    length: _number(LENGTH, "arc length of the piece")
-    curvature_start: _number(CURVATURE, "curvature at the start of the piece (< 0: right)")
-    curvature_end: _number(CURVATURE, "curvature at the end of the piece (< 0: right)")
+    length: number(LENGTH, "arc length of the piece")
+    curvature_start: number(CURVATURE, "curvature at the start of the piece (< 0: right)")
+    curvature_end: number(CURVATURE, "curvature at the end of the piece (< 0: right)")
 
     def pieces(self) -> list[Segment]:
         return [Segment.clothoid(self.length, self.curvature_start, self.curvature_end)]
 
 
-class LateralShift(_Model):
+class LateralShift(StrictModel):
     """Four clothoids that move the path sideways and end parallel to the start heading."""
     kind: Literal["lateral_shift"]
-    length: _number(LENGTH, "arc length of the whole shift")
-    offset: _number(Range(-50.0, 50.0, "m"), "sideways offset, + = to the left")
+    length: number(LENGTH, "arc length of the whole shift")
+    offset: number(Range(-50.0, 50.0, "m"), "sideways offset, + = to the left")
 
     @model_validator(mode="after")
     def _solvable(self):
         try:
             self.pieces()
         except ValueError as e:
-            raise _problem(str(e), self.model_dump()) from None
+            raise problem(str(e), self.model_dump()) from None
         return self
 
     def pieces(self) -> list[Segment]:
@@ -339,7 +343,7 @@ class LateralShift(_Model):
 SegmentModel = Annotated[Union[Straight, Arc, Clothoid, LateralShift], Field(discriminator="kind")]
 
 
-class TrajectoryModel(_Model):
+class TrajectoryModel(StrictModel):
     """The required path: a start pose and pieces in driving order."""
     model_config = ConfigDict(title="Trajectory")
     start: Start = Field(default_factory=Start, description="start pose; the car starts there, on the path")
@@ -348,34 +352,34 @@ class TrajectoryModel(_Model):
 
 def _schedule_point(v):
     if not (isinstance(v, (list, tuple)) and len(v) == 3):
-        raise _problem("must be [t, throttle, brake]", v)
+        raise problem("must be [t, throttle, brake]", v)
     return v
 
 
-SchedulePoint = Annotated[tuple[_number(TIME, "time"), _number(FRACTION, "throttle"), _number(FRACTION, "brake")],
+SchedulePoint = Annotated[tuple[number(TIME, "time"), number(FRACTION, "throttle"), number(FRACTION, "brake")],
                           BeforeValidator(_schedule_point)]
 
 
-class SpeedHolderModel(_Model):
+class SpeedHolderModel(StrictModel):
     """A PI controller on the speed that owns the throttle in [from, until)."""
     model_config = ConfigDict(title="SpeedHolder")
-    speed: _optional_number(SPEED, "speed to hold (null: initial_speed)") = None
-    from_: _number(TIME, "when it takes the throttle") = Field(0.0, alias="from")
-    until: _optional_number(TIME, "when it lets go of the throttle (null: at the end)") = None
+    speed: optional_number(SPEED, "speed to hold (null: initial_speed)") = None
+    from_: number(TIME, "when it takes the throttle") = Field(0.0, alias="from")
+    until: optional_number(TIME, "when it lets go of the throttle (null: at the end)") = None
     after: Literal["schedule", "hold"] = Field("schedule", description="afterwards: the schedule's throttle, or "
                                                "hold the last throttle")
-    kp: _optional_number(GAIN, "proportional gain (null: autopilot.yaml speed_holder.kp)") = None
-    ki: _optional_number(GAIN, "integral gain (null: autopilot.yaml speed_holder.ki)") = None
-    throttle_initial: _optional_number(FRACTION, "throttle at the start (null: autopilot.yaml's)") = None
+    kp: optional_number(GAIN, "proportional gain (null: autopilot.yaml speed_holder.kp)") = None
+    ki: optional_number(GAIN, "integral gain (null: autopilot.yaml speed_holder.ki)") = None
+    throttle_initial: optional_number(FRACTION, "throttle at the start (null: autopilot.yaml's)") = None
 
     @model_validator(mode="after")
     def _order(self):
         if self.until is not None and self.until < self.from_:
-            raise _problem(f"must be in [{self.from_:g}, {TIME.hi:g}] s (not before 'from')", self.until, "until")
+            raise problem(f"must be in [{self.from_:g}, {TIME.hi:g}] s (not before 'from')", self.until, "until")
         return self
 
 
-class Pedals(_Model):
+class Pedals(StrictModel):
     """The driver's pedals: a schedule and/or a speed holder (released by default)."""
     schedule: Optional[list[SchedulePoint]] = Field(
         None, description="[[t, throttle, brake], ...]: piecewise linear in t [s] (non-decreasing), pedals 0..1")
@@ -386,72 +390,72 @@ class Pedals(_Model):
     def _times_in_order(self):
         for i, (a, b) in enumerate(zip(self.schedule or [], (self.schedule or [])[1:]), start=1):
             if b[0] < a[0]:
-                raise _problem(f"times must be non-decreasing (previous {a[0]:g})", b[0], "schedule", i, 0)
+                raise problem(f"times must be non-decreasing (previous {a[0]:g})", b[0], "schedule", i, 0)
         return self
 
 
-class BurstModel(_Model):
+class BurstModel(StrictModel):
     """The tyre burst: which tyre, when, how fast it deflates, and its friction afterwards."""
     model_config = ConfigDict(title="Burst")
     wheel: Literal[WHEEL_NAMES] = Field(description="the tyre that bursts")
-    time: _number(Range(0.0, DURATION.hi, "s"), "start of the deflation, at most end.duration")
-    deflation_duration: _number(limits.DEFLATION_DURATION, "time to the fully deflated tyre") = 3.0
-    mu_long_burst: _number(limits.BURST_MU, "longitudinal friction coefficient of the burst tyre", unit="1")
-    mu_trasv_burst: _number(limits.BURST_MU, "lateral friction coefficient of the burst tyre", unit="1")
+    time: number(Range(0.0, DURATION.hi, "s"), "start of the deflation, at most end.duration")
+    deflation_duration: number(limits.DEFLATION_DURATION, "time to the fully deflated tyre") = 3.0
+    mu_long_burst: number(limits.BURST_MU, "longitudinal friction coefficient of the burst tyre", unit="1")
+    mu_trasv_burst: number(limits.BURST_MU, "lateral friction coefficient of the burst tyre", unit="1")
 
 
-class End(_Model):
+class End(StrictModel):
     """When the run ends."""
-    duration: _number(DURATION, "simulated time of the run, a whole number of control periods")
-    stop_below_speed: _optional_number(SPEED, "end earlier once the speed is below it (from 0.5 s on)") = None
+    duration: number(DURATION, "simulated time of the run, a whole number of control periods")
+    stop_below_speed: optional_number(SPEED, "end earlier once the speed is below it (from 0.5 s on)") = None
 
 
 def _controller(name):
     why = controller_problem(name)
     if why:
-        raise _problem(why, name)
+        raise problem(why, name)
     return name
 
 
-def _name(name):
+def safe_name(name):
     if not re.fullmatch(NAME_PATTERN, name):
-        raise _problem("must be a safe file name (it names the run directory): a letter or digit, then at most "
+        raise problem("must be a safe file name (it names the run directory): a letter or digit, then at most "
                        "127 letters, digits, '_', '.' or '-'", name)
     return name
 
 
-class ScenarioModel(_Model):
+class ScenarioModel(StrictModel):
     """An IESP scenario file: one run of the car through a tyre burst (SI units, ISO 8855 axes)."""
     model_config = ConfigDict(title="IESP scenario")
     name: Optional[Annotated[str, Field(strict=True, json_schema_extra={"pattern": NAME_PATTERN}),
-                             AfterValidator(_name)]] = Field(
+                             AfterValidator(safe_name)]] = Field(
         None, description="the scenario's name, which names its run directory (default: the file's stem)")
     description: str = Field("", strict=True, description="free text")
     car: Car = Field(description="the car: its parameter file and overrides")
     road: Road = Field(description="the road under the undamaged tyres")
     trajectory: TrajectoryModel = Field(description="the required path the autopilot follows")
-    initial_speed: _number(limits.INITIAL_SPEED, "initial forward speed (straight-line steady state)")
+    initial_speed: number(limits.INITIAL_SPEED, "initial forward speed (straight-line steady state)")
     pedals: Optional[Pedals] = Field(None, description="the driver's pedals (null: released)")
     burst: Optional[BurstModel] = Field(None, description="the tyre burst (null: none)")
     controller: Annotated[str, Field(strict=True), AfterValidator(_controller)] = Field(
         description="a registered controller (iesp, linear, none, or a plug-in's name) or an external node "
                     "'<package>/<executable>'")
     end: End = Field(description="when the run ends")
-    seed: Annotated[int, Field(strict=True), _in(limits.SEED)] = Field(
+    seed: Annotated[int, Field(strict=True), within(limits.SEED)] = Field(
         0, description="seed of the sensor noise, an integer", json_schema_extra=limits.SEED.json_schema())
-    integration_step: _number(limits.INTEGRATION_STEP, "fixed integration step of the car model") = 0.001
-    control_period: _number(limits.CONTROL_PERIOD, "lockstep period T of the plant and the ECUs, a whole "
+    integration_step: number(limits.INTEGRATION_STEP, "fixed integration step of the car model") = 0.001
+    control_period: number(limits.CONTROL_PERIOD, "lockstep period T of the plant and the ECUs, a whole "
                             "multiple of integration_step") = 0.005
 
     @model_validator(mode="after")
     def _consistent(self):
         h, T = self.integration_step, self.control_period
         if not limits.is_whole_multiple(T, h):
-            raise _problem(f"must be a whole multiple of integration_step = {h:g}", T, "control_period")
+            raise problem(f"must be a whole multiple of integration_step = {h:g}", T, "control_period")
         if not limits.is_whole_multiple(self.end.duration, T, 1e-6):
-            raise _problem(f"must be a whole number of control periods ({T:g} s)", self.end.duration, "end", "duration")
+            raise problem(f"must be a whole number of control periods ({T:g} s)", self.end.duration, "end", "duration")
         if self.burst is not None and self.burst.time > self.end.duration:
-            raise _problem(f"must be in [0, {self.end.duration:g}] s (within end.duration)", self.burst.time,
+            raise problem(f"must be in [0, {self.end.duration:g}] s (within end.duration)", self.burst.time,
                            "burst", "time")
         return self
 
@@ -465,7 +469,7 @@ def schema() -> dict:
 # ---------------------------------------------------------------------- errors
 
 def _field_path(loc) -> str:
-    """pydantic's location as the dotted path users see: ``trajectory.segments[2].length`` (the
+    """pydantic's location as the dotted path users see: ``trajectory.segments[2].length`` (a
     discriminated union's tag, which pydantic puts after the list index, is left out)."""
     out = ""
     prev = None
@@ -498,7 +502,11 @@ _EXPONENT_WITHOUT_DOT = re.compile(r"[-+]?[0-9]+[eE][-+]?[0-9]+")
 
 def _problem_line(source, err) -> str:
     """One pydantic error as ``<file>: field '<path>' = <value>: <why>``."""
-    loc, value, kind, ctx = list(err["loc"]), err.get("input"), err["type"], err.get("ctx") or {}
+    # left out: the tags '<...>' of a union told apart by the value's type (a callable
+    # Discriminator), and the '[key]' pydantic appends for a bad key of a mapping
+    loc = [part for part in err["loc"] if not (isinstance(part, str) and (part == "[key]" or
+                                                                          part.startswith("<") and part.endswith(">")))]
+    value, kind, ctx = err.get("input"), err["type"], err.get("ctx") or {}
     if kind == "scenario":
         loc += ctx["loc"]
         value, why = ctx["value"], ctx["why"]
@@ -517,11 +525,13 @@ def _problem_line(source, err) -> str:
     return f"{source}: field '{_field_path(loc)}' = {excerpt(value)}: {why}"
 
 
-def _scenario_error(source, e: ValidationError) -> ScenarioError:
+def error_text(source, e: ValidationError) -> str:
+    """A pydantic ValidationError as the lines users read: one ``<file>: field ...`` per problem
+    (at most MAX_LISTED_PROBLEMS)."""
     lines = [_problem_line(source, err) for err in e.errors()[:MAX_LISTED_PROBLEMS]]
     if e.error_count() > MAX_LISTED_PROBLEMS:
         lines.append(f"{source}: ... and {e.error_count() - MAX_LISTED_PROBLEMS} more problems")
-    return ScenarioError("\n".join(lines))
+    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------------- entry points
@@ -541,7 +551,7 @@ def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
     try:
         m = ScenarioModel.model_validate(data, context={"base_dir": base_dir})
     except ValidationError as e:
-        raise _scenario_error(source, e) from None
+        raise ScenarioError(error_text(source, e)) from None
     segs = [piece for seg in m.trajectory.segments for piece in seg.pieces()]
     start = m.trajectory.start
     tspec = {"x0": start.x, "y0": start.y, "psi0": start.yaw,
