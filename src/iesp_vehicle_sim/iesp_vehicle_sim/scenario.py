@@ -58,7 +58,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import re
 import sys
 from dataclasses import dataclass
