@@ -213,7 +213,8 @@ DURATION = Range(0.0, 3600.0, "s", lo_open=True)
 
 
 class StrictModel(BaseModel):
-    """Base of the scenario's models: unknown keys are errors that list the allowed keys."""
+    """Base of the scenario's (and the campaign's) models: unknown keys are errors that list the
+    allowed keys (the YAML names, i.e. the aliases)."""
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=False)
 
     @model_validator(mode="before")
@@ -229,7 +230,9 @@ class StrictModel(BaseModel):
 
 
 class Car(StrictModel):
-    """The car: its parameter file and the scenario's overrides of it."""
+    """The car: its parameter file and the scenario's overrides of it. A new optional field is one
+    annotated attribute with its default (and a ``field_validator`` for a rule of its own); the
+    Scenario dataclass and :func:`parse_scenario` then pass it on."""
     params_file: str = Field(min_length=1, description="car parameter file (YAML): absolute, relative to the "
                              "scenario file, or a file of iesp_vehicle_sim/config (e.g. saloon.yaml)")
     max_engine_torque: optional_number(limits.MAX_ENGINE_TORQUE, "overrides the car file's "
