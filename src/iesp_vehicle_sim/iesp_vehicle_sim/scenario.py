@@ -230,9 +230,10 @@ class StrictModel(BaseModel):
 
 
 class Car(StrictModel):
-    """The car: its parameter file and the scenario's overrides of it. A new optional field is one
-    annotated attribute with its default (and a ``field_validator`` for a rule of its own); the
-    Scenario dataclass and :func:`parse_scenario` then pass it on."""
+    """The car: its parameter file and the scenario's overrides of it."""
+    # (the class docstring is the schema's description.) A new optional field is one annotated
+    # attribute with its default (and a field_validator for a rule of its own); the Scenario
+    # dataclass and parse_scenario then pass it on.
     params_file: str = Field(min_length=1, description="car parameter file (YAML): absolute, relative to the "
                              "scenario file, or a file of iesp_vehicle_sim/config (e.g. saloon.yaml)")
     max_engine_torque: optional_number(limits.MAX_ENGINE_TORQUE, "overrides the car file's "
