@@ -1,5 +1,5 @@
 # IESP workspace. `make test` and `make demo` set up whatever is missing first (see scripts/setup.sh).
-.PHONY: setup test demo bench clean
+.PHONY: setup test lint demo bench clean
 
 setup:
 	@bash scripts/setup.sh
@@ -7,6 +7,10 @@ setup:
 ## make test [PYTEST_ARGS="-k plant -x"]: set up, then run every test
 test: setup
 	@bash scripts/test.sh $(PYTEST_ARGS)
+
+## make lint: set up, then ruff check the whole tree (rules in ruff.toml)
+lint: setup
+	@bash -c 'source scripts/env.sh && ruff check .'
 
 clean:
 	rm -rf build install log

@@ -69,7 +69,7 @@ def main(n=2000):
     print(f"  compiled evaluate()                  : {t_fis * us:9.1f} us/call"
           f"   speed-up x{t_nocache / t_fis:.0f} (x{t_cache / t_fis:.0f} vs cached)")
     print(f"  compiled engine torque cut (Sugeno)  : {t_cut * us:9.1f} us/call")
-    print(f"whole IESP tick (checks, speed, reference, beta, 2 fuzzy, loads, dispenser):")
+    print("whole IESP tick (checks, speed, reference, beta, 2 fuzzy, loads, dispenser):")
     print(f"  Iesp.step()                          : {t_tick * us:9.1f} us/tick"
           f"   one compute() / tick = {t_nocache / t_tick:.0f} (cached novel: {t_cache / t_tick:.0f}, cache hit: {t_hit / t_tick:.0f})")
     print(f"  Abs.step() (4 fuzzy modulators)      : {t_abs * us:9.1f} us/tick")

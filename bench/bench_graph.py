@@ -133,7 +133,7 @@ def graph_run(scenario: Path, out: Path):
     stamps = []
     for path in sorted((run_dir / "bag").glob("*.mcap")):
         with open(path, "rb") as f:
-            for _schema, channel, msg in make_reader(f).iter_messages(topics=["/vehicle/ground_truth"]):
+            for _schema, _channel, msg in make_reader(f).iter_messages(topics=["/vehicle/ground_truth"]):
                 if msg.log_time <= end_ns:
                     stamps.append((msg.log_time, msg.publish_time))
     stamps.sort()

@@ -7,7 +7,6 @@ bench/.venv-peer (created on first use; not part of the project's environment).
 Run inside the workspace environment: source scripts/env.sh; python bench/bench_peer.py
 """
 import subprocess
-import sys
 import venv
 from pathlib import Path
 

@@ -32,7 +32,7 @@ def machine() -> str:
 
 
 def main():
-    out = [f"# Benchmark results\n", f"{datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}\n",
+    out = ["# Benchmark results\n", f"{datetime.datetime.now().isoformat(timespec='seconds')} on {machine()}\n",
            "Each section is one benchmark's output, measured in one run.\n"]
     worst = 0
     for name in BENCHES:

@@ -108,7 +108,7 @@ def test_running_ecu_node_answers_parameter_requests(graph, probe):
         esp.header.stamp = msgs["imu"].header.stamp
         msgs["esp"] = esp
         plant.send(k, msgs, ["esp", "driver", "imu", "wheels", "steering"])
-        probe.spin_until(lambda: len(got) > k, f"the answer to sample {k}", graph=g)
+        probe.spin_until(lambda: len(got) > k, f"the answer to sample {k}", graph=g)  # noqa: B023 - called here
     client = probe.node.create_client(GetParameters, "/abs/get_parameters")
     probe.spin_until(client.service_is_ready, "the abs node's parameter service", graph=g)
     future = client.call_async(GetParameters.Request(names=["control_period", "expected_subscribers"]))

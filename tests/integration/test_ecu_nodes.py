@@ -74,7 +74,7 @@ def test_controller_node_equals_its_core(graph, probe, kind):
         plant.send(k, msgs, ["driver", "imu", "wheels", "steering"] if k % 2 else ["steering", "wheels", "imu", "driver"])
         expected.append(core.step(sensors_from(msgs["imu"], msgs["wheels"], msgs["steering"]), driver_from(msgs["driver"]), T))
         # lockstep, as the plant does it: the next sample only after this one was answered
-        probe.spin_until(lambda: len(got) > k and len(diags) > k, f"the answer to sample {k}", graph=g)
+        probe.spin_until(lambda: len(got) > k and len(diags) > k, f"the answer to sample {k}", graph=g)  # noqa: B023 - called here
     assert [key(m.header.stamp) for m in got] == [key(stamp_of(k * T)) for k in range(N)]  # once each, in order
     for k, (m, d, (cmd, diag)) in enumerate(zip(got, diags, expected)):
         assert tuple(m.brake_torque_request) == cmd.brake_delta, k
@@ -112,7 +112,7 @@ def test_abs_node_equals_its_core(graph, probe):
         plant.send(k, msgs, ["esp", "driver", "imu", "wheels", "steering"])
         expected.append(core.step(sensors_from(msgs["imu"], msgs["wheels"], msgs["steering"]),
                                   driver_from(msgs["driver"]), esp_from(esp), T))
-        probe.spin_until(lambda: len(got) > k, f"the answer to sample {k}", graph=g)
+        probe.spin_until(lambda: len(got) > k, f"the answer to sample {k}", graph=g)  # noqa: B023 - called here
     assert [key(m.header.stamp) for m in got] == [key(stamp_of(k * T)) for k in range(N)]
     for k, (m, a) in enumerate(zip(got, expected)):
         assert (tuple(m.brake_torque), m.throttle) == (a.brake_torque, a.throttle), k

@@ -55,7 +55,7 @@ def test_nan_sensors_never_raise():
 def test_locked_wheel_is_released():
     a = Abs(CFG)
     v = 20.0
-    for k in range(40):   # braking hard, front-left wheel stopped: its factor must drop
+    for _ in range(40):   # braking hard, front-left wheel stopped: its factor must drop
         s = Sensors(ax=-7.0, wheel_speeds=(0.0, v / RW, v / RW, v / RW))
         a.step(s, DriverInput(brake_pedal=1.0), EspCommand(), 0.005)
         v -= 7.0 * 0.005

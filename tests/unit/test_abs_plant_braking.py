@@ -83,7 +83,7 @@ def max_slip_after_first_cycle(run, wheels=range(4)):
 def release_cycles(run, wheel, drop=0.1):
     """Pressure-release events of one wheel: the apply factor falls by > drop from a local high."""
     n, high, low, releasing = 0, 1.0, 1.0, False
-    for _, v, _, factor, *_ in run["trace"]:
+    for _, _v, _, factor, *_ in run["trace"]:
         k = factor[wheel]
         if not releasing:
             high = max(high, k)

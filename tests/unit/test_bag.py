@@ -1,7 +1,6 @@
 """bag.py without ROS: writer/reader round trip (mcap and rosbags' AnyReader), stamps as bag time,
 metadata.yaml, a truncated bag read up to its last chunk and recovered, foreign files refused with
 a clear error by iesp-bag (exit 2, no traceback), CSV export."""
-import io
 import os
 import subprocess
 import sys

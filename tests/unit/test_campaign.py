@@ -339,7 +339,8 @@ def test_the_code_fingerprint_is_stable_and_sees_a_source_change(tmp_path, monke
     a = c.code_fingerprint()
     assert a == c.code_fingerprint() and len(a) == 64
     # a copy of iesp_abs with one byte changed is another code version
-    import shutil, importlib
+    import shutil
+    import importlib
     pkg = Path(importlib.import_module("iesp_abs").__file__).resolve().parent
     shutil.copytree(pkg.parent, tmp_path / "abs", ignore=shutil.ignore_patterns("__pycache__"))
     f = tmp_path / "abs" / "iesp_abs" / "abs.py"

@@ -7,7 +7,6 @@ slip rate) -> brake torque = apply factor * request; throttle = driver throttle 
 (no brake command from a NaN), NaN accelerations as 0 (static loads), a NaN wheel speed
 gives a NaN slip (modulator holds that wheel); all named in ``flags``.
 """
-import math
 
 
 from iesp_common.config import config_file, read_yaml

@@ -32,7 +32,7 @@ import copy
 import math
 from bisect import bisect_right
 from dataclasses import dataclass, field
-from typing import List, Sequence, Tuple
+from typing import List
 
 STRAIGHT, ARC, CLOTHOID = 0, 1, 2          # = iesp_msgs/TrajectorySegment constants
 KIND_NAMES = {STRAIGHT: "straight", ARC: "arc", CLOTHOID: "clothoid"}

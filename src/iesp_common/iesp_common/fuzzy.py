@@ -247,7 +247,7 @@ class CompiledFis:
         # inputs: universes and sampled MFs as Python lists (scalar access is faster)
         self._in = []
         flat = {}
-        for j, (name, spec) in enumerate(defn["inputs"].items()):
+        for j, (_name, spec) in enumerate(defn["inputs"].items()):
             u = universe(spec["universe"])
             mfs = [membership(u, mf) for mf in spec["terms"].values()]
             # per grid interval: value and slope of every term (np.interp's formula)
@@ -413,8 +413,8 @@ class CompiledFis:
                         if mk > a:
                             a = mk
                 if j != j_open:
-                    if j_open >= 0:
-                        da, dm = _segment(xa, x1, ya, y1)
+                    if j_open >= 0:   # xa, x1, ya, y1 were set when j_open was
+                        da, dm = _segment(xa, x1, ya, y1)  # noqa: F821
                         area += da
                         mom += dm
                     j_open = j

@@ -94,7 +94,7 @@ def _register_schema(ts, name, text):
     """Register the types of an embedded ``ros2msg`` schema (definition + dependencies)."""
     from rosbags.typesys import get_types_from_msg
     sep = "=" * 80 + "\n"
-    types, current, body = {}, name, []
+    types, current = {}, name
     for part in text.split(sep):
         if part.startswith("MSG: "):
             first, _, rest = part.partition("\n")
@@ -173,7 +173,7 @@ class BagWriter:
         self.flush_period, self.fsync = flush_period, fsync
         self.custom_data = dict(custom_data or {})
         self._w = Writer(self._f, chunk_size=chunk_size, compression=kinds[compression])
-        self._w.start(profile="ros2", library=f"iesp_vehicle_sim.bag (mcap-python)")
+        self._w.start(profile="ros2", library="iesp_vehicle_sim.bag (mcap-python)")
         if scenario_file:
             try:
                 text = Path(scenario_file).read_text()

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from iesp_common.constants import G
-from iesp_common.wheels import FL, FR, RL, RR, N_WHEELS, WHEEL_NAMES, wheel_index
+from iesp_common.wheels import N_WHEELS, WHEEL_NAMES, wheel_index
 
 from .params import ROAD_CONDITIONS, ParameterError
 from .tyre import DEFAULT_TYRE_MODEL, deflated_mu, make_tyre, slips

@@ -253,9 +253,9 @@ def load_vehicle_params(path):
     data = read_yaml(path, ParameterError)
     rd = _Reader(path, data)
     kw = {"source": path, "name": str(data.get("name", path.stem))}
-    for secname, fields in _SPEC.items():
+    for secname, spec in _SPEC.items():
         sec = rd.section(secname)
-        for key, attr, kind in fields:
+        for key, attr, kind in spec:
             x = rd.number(sec, secname, key, kind)
             if attr is not None:
                 kw[attr] = x
