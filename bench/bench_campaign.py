@@ -27,7 +27,7 @@ SLICE = {"burst_wheel": ["FL", "RR"], "mu_burst": [0.05], "trajectory": ["straig
 
 
 def run(campaign: Path, out: Path, workers: int, mode: str):
-    from iesp_vehicle_sim.campaign import run_campaign
+    from iesp_tools.campaign import run_campaign
 
     t0 = time.perf_counter()
     code = run_campaign(campaign, out, workers=workers, mode=mode, stream=io.StringIO())
@@ -40,7 +40,7 @@ def run(campaign: Path, out: Path, workers: int, mode: str):
 
 
 def main():
-    from iesp_vehicle_sim.campaign import compare, load_campaign
+    from iesp_tools.campaign import compare, load_campaign
 
     _, paper_items = load_campaign(PAPER)
     paper_sim = sum(it.data["end"]["duration"] for it in paper_items)

@@ -124,7 +124,7 @@ def publish_cost(subscribers: int, gap: float, n: int = 1000) -> float:
 
 def graph_run(scenario: Path, out: Path):
     from mcap.reader import make_reader
-    from iesp_vehicle_sim.run import run
+    from iesp_tools.run import run
 
     code, run_dir, record = run(str(scenario), out, quiet=True)
     if code != 0:
@@ -151,8 +151,8 @@ def main():
     ap.add_argument("--round-trips", type=int, default=2000)
     args = ap.parse_args()
     from iesp_common.ros import executor_choice
-    from iesp_vehicle_sim.inprocess import run_scenario
-    from iesp_vehicle_sim.scenario import load_scenario
+    from iesp_tools.inprocess import run_scenario
+    from iesp_scenario.scenario import load_scenario
 
     print(f"bench_graph on {platform.machine()}, {platform.processor() or 'cpu'}, "
           f"python {platform.python_version()}, {platform.platform()}")

@@ -54,8 +54,8 @@ def peer_python() -> Path:
 
 
 def main():
-    from iesp_vehicle_sim.inprocess import run_scenario
-    from iesp_vehicle_sim.scenario import load_scenario
+    from iesp_tools.inprocess import run_scenario
+    from iesp_scenario.scenario import load_scenario
 
     r = subprocess.run([str(peer_python()), "-c", PEER_CODE], capture_output=True, text=True, check=True)
     peer_rtf, us_per_call, n_states = (float(v) for v in r.stdout.split())

@@ -100,8 +100,8 @@ def node_main(argv=None) -> int:
     from rclpy.node import Node
     from iesp_common.ros import CHAIN_QOS, LockstepEcu, nanoseconds, spin_node, stamp_of
     from iesp_common.stampjoin import StampJoin
-    from iesp_vehicle_sim.bag import GRAPH_TOPICS
-    from iesp_vehicle_sim.recorder_node import message_class
+    from iesp_tools.bag import GRAPH_TOPICS
+    from iesp_tools.recorder_node import message_class
 
     pattern = PATTERNS[a.pattern]
     inputs, outputs = pattern[a.role]
@@ -166,7 +166,7 @@ def skeleton_run(pattern_name: str, periods: int = 1000, period: float = 0.005, 
         params = tmp / "recorder.yaml"
         params.write_text(yaml.safe_dump({"recorder": {"ros__parameters": {
             "bag_path": str(tmp / "bag"), "topics": sorted(subscriber_counts(pattern))}}}))
-        specs = [parse_node(f"iesp_vehicle_sim recorder --ros-args --params-file {params}")] if recorder else []
+        specs = [parse_node(f"iesp_tools recorder --ros-args --params-file {params}")] if recorder else []
         for role in pattern:
             extra = f" --periods {periods} --period {period} --result {result}" if role == "plant" else ""
             extra += "" if recorder else " --no-recorder"

@@ -14,11 +14,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 try:
-    from iesp_vehicle_sim.campaign import CampaignError, load_campaign, write_scenarios
+    from iesp_tools.campaign import CampaignError, load_campaign, write_scenarios
 except ImportError:  # run from a checkout without scripts/env.sh: use the sources
     for pkg in ("iesp_vehicle_sim", "iesp_common", "iesp_autopilot"):
         sys.path.insert(0, str(ROOT / "src" / pkg))
-    from iesp_vehicle_sim.campaign import CampaignError, load_campaign, write_scenarios
+    from iesp_tools.campaign import CampaignError, load_campaign, write_scenarios
 
 PAPER = ROOT / "campaigns" / "paper.yaml"
 

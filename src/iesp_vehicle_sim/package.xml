@@ -3,15 +3,12 @@
 <package format="3">
   <name>iesp_vehicle_sim</name>
   <version>0.1.0</version>
-  <description>Vehicle plant of the IESP project: 14-DOF car, inflated and deflated tyre-road models, tyre burst, lockstep plant node, scenario, recorder and bag tools.</description>
+  <description>Vehicle plant of the IESP project: 14-DOF car, inflated (paper, Pacejka) and deflated tyre-road models, tyre burst, the lockstep plant node.</description>
   <maintainer email="iesp-maintainers@example.com">IESP maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- the plant alone: no driver, ECU, scenario or tool package (tests/unit/test_layering.py) -->
   <exec_depend>iesp_common</exec_depend>
-  <!-- scenario files, the in-process mode and the run scripts use the driver's and the ECUs' cores -->
-  <exec_depend>iesp_autopilot</exec_depend>
-  <exec_depend>iesp_controller</exec_depend>
-  <exec_depend>iesp_abs</exec_depend>
   <exec_depend>iesp_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
@@ -20,9 +17,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <!-- scikit-fuzzy, mcap and rosbags come from PyPI (requirements/base.txt): no rosdep keys -->
 
   <test_depend>python3-pytest</test_depend>

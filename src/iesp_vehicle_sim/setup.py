@@ -17,16 +17,11 @@ setup(
     zip_safe=True,
     maintainer="IESP maintainers",
     maintainer_email="iesp-maintainers@example.com",
-    description="Vehicle plant of the IESP project: 14-DOF car, inflated and deflated tyre-road models, tyre burst, lockstep plant node, scenario, recorder and bag tools.",
+    description="Vehicle plant of the IESP project: 14-DOF car, inflated (paper, Pacejka) and deflated tyre-road models, tyre burst, the lockstep plant node.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "plant = iesp_vehicle_sim.plant_node:main",
-            "scenario = iesp_vehicle_sim.scenario_node:main",
-            "recorder = iesp_vehicle_sim.recorder_node:main",
-            "replay = iesp_vehicle_sim.replay_node:main",
-            "iesp-bag = iesp_vehicle_sim.bag_cli:main",
-            "iesp-campaign = iesp_vehicle_sim.campaign:main",
         ],
     },
 )

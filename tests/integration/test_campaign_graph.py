@@ -13,8 +13,8 @@ import yaml
 
 from conftest import HERE
 from campaign_waits import kill_after_first_result
-from iesp_vehicle_sim.inprocess import run_scenario
-from iesp_vehicle_sim.scenario import load_scenario
+from iesp_tools.inprocess import run_scenario
+from iesp_scenario.scenario import load_scenario
 
 ROOT = HERE.parents[1]
 BASE = ROOT / "campaigns" / "smoke_base.yaml"
@@ -27,7 +27,7 @@ def tiny(tmp_path, vary):
 
 
 def cli(*args):
-    return [sys.executable, "-m", "iesp_vehicle_sim.campaign", *map(str, args)]
+    return [sys.executable, "-m", "iesp_tools.campaign", *map(str, args)]
 
 
 def results(out):

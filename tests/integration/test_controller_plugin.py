@@ -53,7 +53,7 @@ def plugin_env(tmp_path_factory):
 
 
 def inprocess(env, controller):
-    r = subprocess.run([sys.executable, "-m", "iesp_vehicle_sim.inprocess", str(HEADLINE), "--controller", controller,
+    r = subprocess.run([sys.executable, "-m", "iesp_tools.inprocess", str(HEADLINE), "--controller", controller,
                         "--json"], capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     d = json.loads(r.stdout)
@@ -82,7 +82,7 @@ def test_a_plugin_controller_runs_in_process_and_through_the_graph_alike(plugin_
 
 
 def test_an_unknown_controller_is_refused_naming_the_installed_ones(plugin_env, tmp_path):
-    r = subprocess.run([sys.executable, "-m", "iesp_vehicle_sim.inprocess", str(HEADLINE), "--controller", "nosuch"],
+    r = subprocess.run([sys.executable, "-m", "iesp_tools.inprocess", str(HEADLINE), "--controller", "nosuch"],
                        capture_output=True, text=True, env=plugin_env, timeout=120)
     assert r.returncode == 2, r.stdout + r.stderr
     assert "no controller 'nosuch' is registered in 'iesp.controllers'; installed: bangbang, iesp, linear, none" \

@@ -160,7 +160,7 @@ def test_an_idle_node_stops_cleanly_on_sigint_and_sigterm(graph, executor, sig):
 def test_a_replay_stops_cleanly_on_sigint_and_sigterm(graph, executor, sig, tmp_path):
     """A replay paced at 1/1000 of real time (it waits between its samples): the signal alone ends
     it with exit 0 and says so, with either executor (the nodes' stop_signals, as for the others)."""
-    from iesp_vehicle_sim.bag import BagWriter, typestore
+    from iesp_tools.bag import BagWriter, typestore
     ts = typestore()
     T = ts.types
     w = BagWriter(tmp_path / "b", {"/clock": "rosgraph_msgs/msg/Clock"})
@@ -169,7 +169,7 @@ def test_a_replay_stops_cleanly_on_sigint_and_sigterm(graph, executor, sig, tmp_
         w.write("/clock", ts.serialize_cdr(T["rosgraph_msgs/msg/Clock"](clock=t), "rosgraph_msgs/msg/Clock"))
     w.close()
     graph.env["IESP_EXECUTOR"] = executor
-    g = graph.start(f"iesp_vehicle_sim replay --ros-args -p bag_path:={tmp_path / 'b'} -p rate:=0.001")
+    g = graph.start(f"iesp_tools replay --ros-args -p bag_path:={tmp_path / 'b'} -p rate:=0.001")
     p = g.procs[0]
     _wait_for_line(p, "10 samples")      # its start-up line: playing, waiting for the second sample
     time.sleep(0.2)

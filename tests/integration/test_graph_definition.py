@@ -7,8 +7,8 @@ import yaml
 
 from conftest import DISCOVERY_TIMEOUT
 from iesp_common import graph as topology
-from iesp_vehicle_sim import run as run_mod
-from iesp_vehicle_sim.scenario import load_scenario
+from iesp_tools import run as run_mod
+from iesp_scenario.scenario import load_scenario
 from test_recording import short_scenario
 
 

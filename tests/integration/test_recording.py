@@ -16,9 +16,9 @@ import pytest
 import yaml
 
 from conftest import HERE
-from iesp_vehicle_sim import run as run_mod
-from iesp_vehicle_sim.bag import GRAPH_TOPICS, LATCHED_TOPICS, analyse, open_bag, read_rosbags, summary_record
-from iesp_vehicle_sim.scenario import load_scenario
+from iesp_tools import run as run_mod
+from iesp_tools.bag import GRAPH_TOPICS, LATCHED_TOPICS, analyse, open_bag, read_rosbags, summary_record
+from iesp_scenario.scenario import load_scenario
 
 ROOT = HERE.parents[1]
 PAPER = ROOT / "scenarios" / "paper_bend100_rr_burst_iesp.yaml"
@@ -124,7 +124,7 @@ def _bump(params: dict, n: int):
 def _probe_counter(probe):
     from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
-    from iesp_vehicle_sim.recorder_node import message_class
+    from iesp_tools.recorder_node import message_class
     chain = QoSProfile(history=QoSHistoryPolicy.KEEP_ALL, reliability=QoSReliabilityPolicy.RELIABLE,
                        durability=QoSDurabilityPolicy.VOLATILE)
     latched = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
@@ -173,12 +173,12 @@ def test_recorder_loses_nothing_and_survives_sigkill_and_sigint(graph, probe, tm
     params_file.write_text(yaml.safe_dump(params, sort_keys=False))
     seen = _probe_counter(probe)
     nodes = run_mod.graph_nodes(sc, params_file) + [
-        f"iesp_vehicle_sim recorder --ros-args --params-file {params_file} -r __node:={n}" for n in ("recorder_kill", "recorder_int")]
+        f"iesp_tools recorder --ros-args --params-file {params_file} -r __node:={n}" for n in ("recorder_kill", "recorder_int")]
     g = graph.start(*nodes)
     procs = {p.spec.name: p for p in g.procs}
     # mid-run, once each extra recorder holds ground truth past t = 1.5 s (after the burst) in its
     # file on disk, kill one recorder and interrupt the other: what is on disk then must survive
-    from iesp_vehicle_sim.bag import BagError
+    from iesp_tools.bag import BagError
     on_disk = {}
 
     def written_past(t_ns):
@@ -266,8 +266,8 @@ def test_a_recorded_run_replayed_into_a_controller_gives_the_recorded_commands(r
     pf.write_text(yaml.safe_dump(params))
     # the recorded run's own parameters for the controller: /esp/command=2 (replay, recorder), /esp/diagnostics=1
     g = graph.start(f"iesp_controller controller --ros-args --params-file {run_dir / 'params.yaml'}",
-                    f"iesp_vehicle_sim recorder --ros-args --params-file {pf}",
-                    f"iesp_vehicle_sim replay --ros-args --params-file {pf}")
+                    f"iesp_tools recorder --ros-args --params-file {pf}",
+                    f"iesp_tools replay --ros-args --params-file {pf}")
     t0 = time.monotonic()
     assert g.wait(timeout=300), "replay did not finish"
     replay = next(p for p in g.procs if p.spec.name == "replay")

@@ -9,9 +9,9 @@ import yaml
 
 from conftest import HERE
 from hostile_scenarios import write_case
-from iesp_vehicle_sim.inprocess import run_scenario
-from iesp_vehicle_sim.run import run
-from iesp_vehicle_sim.scenario import load_scenario
+from iesp_tools.inprocess import run_scenario
+from iesp_tools.run import run
+from iesp_scenario.scenario import load_scenario
 
 ROOT = HERE.parents[1]
 SCEN = ROOT / "scenarios"

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
-from iesp_vehicle_sim import bag as B
-from iesp_vehicle_sim.bag_cli import main as cli
+from iesp_tools import bag as B
+from iesp_tools.bag_cli import main as cli
 
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "src" / "iesp_vehicle_sim"
@@ -88,7 +88,7 @@ def test_a_cut_file_is_read_up_to_the_cut(tmp_path):
 def test_iesp_bag_refuses_a_foreign_or_truncated_file_with_a_clear_error(tmp_path, content):
     f = tmp_path / "x.mcap"
     f.write_bytes(content)
-    r = subprocess.run([sys.executable, "-m", "iesp_vehicle_sim.bag_cli", "info", str(f)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "iesp_tools.bag_cli", "info", str(f)], capture_output=True, text=True,
                        env={**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.startswith(f"iesp-bag: error: {f}") or r.stderr.startswith(f"iesp-bag: error: {tmp_path}"), r.stderr

@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from iesp_vehicle_sim.campaign import (CampaignError, Item, compare, finished, load_campaign, main, open_db,
+from iesp_tools.campaign import (CampaignError, Item, compare, finished, load_campaign, main, open_db,
                                        read_results, record, write_scenarios)
-from iesp_vehicle_sim.campaign_report import conclusions, write_report
-from iesp_vehicle_sim.scenario import load_scenario, parse_scenario
+from iesp_tools.campaign_report import conclusions, write_report
+from iesp_scenario.scenario import load_scenario, parse_scenario
 from campaign_waits import kill_after_first_result
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -292,7 +292,7 @@ def test_inprocess_campaign_killed_mid_way_resumes_without_running_anything_twic
     camp = campaign(tmp_path, {"mu_burst": [0.05, 0.4], "controller": ["iesp", "none"], "seed": [1, 2]},
                     timeout=300)   # 8 runs of 4 s, one worker: seven runs of margin for the kill
     total = 8
-    cmd = [sys.executable, "-m", "iesp_vehicle_sim.campaign", "run", str(camp),
+    cmd = [sys.executable, "-m", "iesp_tools.campaign", "run", str(camp),
            "--mode", "inprocess", "--workers", "1", "--out", str(out)]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src" / p) for p in os.listdir(ROOT / "src")]
                                                         + [os.environ.get("PYTHONPATH", "")])}
@@ -335,7 +335,7 @@ def test_a_second_campaign_in_the_same_directory_is_refused(tmp_path, capsys):
 
 
 def test_the_code_fingerprint_is_stable_and_sees_a_source_change(tmp_path, monkeypatch):
-    from iesp_vehicle_sim import campaign as c
+    from iesp_tools import campaign as c
     a = c.code_fingerprint()
     assert a == c.code_fingerprint() and len(a) == 64
     # a copy of iesp_abs with one byte changed is another code version

@@ -33,5 +33,5 @@ def test_every_topic_is_well_formed_and_the_recorder_records_all():
         assert t.publisher in graph.NODES and set(t.subscribers) <= set(graph.NODES) and t.publisher not in t.subscribers
         assert "recorder" in t.subscribers and t.qos in (graph.CHAIN, graph.LATCHED)
     assert graph.LATCHED_TOPICS == {"/scenario/trajectory", "/scenario/burst"}
-    from iesp_vehicle_sim import bag
+    from iesp_tools import bag
     assert bag.GRAPH_TOPICS is graph.GRAPH_TOPICS

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from iesp_vehicle_sim.inprocess import main, run_scenario
-from iesp_vehicle_sim.scenario import load_scenario
+from iesp_tools.inprocess import main, run_scenario
+from iesp_scenario.scenario import load_scenario
 
 SCEN = Path(__file__).resolve().parents[2] / "scenarios"
 _cache = {}

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from iesp_autopilot.trajectory import Segment, Trajectory, bend
-from iesp_vehicle_sim.metrics import RunMetrics, metrics_from_arrays
+from iesp_scenario.metrics import RunMetrics, metrics_from_arrays
 
 DT = 0.01
 

@@ -7,7 +7,7 @@ import pytest
 
 from hostile_scenarios import CASES, write_case
 from iesp_common.config import MAX_YAML_BYTES, excerpt, read_yaml
-from iesp_vehicle_sim.scenario import ScenarioError, load_scenario, parse_scenario
+from iesp_scenario.scenario import ScenarioError, load_scenario, parse_scenario
 
 
 @pytest.mark.parametrize("name", sorted(CASES))

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from iesp_vehicle_sim.scenario import ScenarioError, load_scenario, parse_scenario
+from iesp_scenario.scenario import ScenarioError, load_scenario, parse_scenario
 
 SCEN = Path(__file__).resolve().parents[2] / "scenarios"
 BASE = yaml.safe_load((SCEN / "paper_bend100_rr_burst_iesp.yaml").read_text())
@@ -101,9 +101,9 @@ def test_matrix_generator(tmp_path):
 
 def test_the_committed_json_schema_is_the_generated_one():
     """scenarios/scenario.schema.json (what editors check the files with) is not out of date:
-    regenerate it with `python -m iesp_vehicle_sim.scenario --schema > scenarios/scenario.schema.json`."""
+    regenerate it with `python -m iesp_scenario.scenario --schema > scenarios/scenario.schema.json`."""
     import json
-    from iesp_vehicle_sim.scenario import schema
+    from iesp_scenario.scenario import schema
     assert json.loads((SCEN / "scenario.schema.json").read_text()) == schema()
 
 
@@ -133,7 +133,7 @@ def test_shipped_scenarios_name_the_schema_on_their_first_line(path):
 def test_the_bounds_the_nodes_enforce_are_the_schemas():
     """One definition: the plant and the ECUs read iesp_common.limits, and so does the schema."""
     from iesp_common import limits
-    from iesp_vehicle_sim.scenario import schema
+    from iesp_scenario.scenario import schema
     s = schema()
     top, defs = s["properties"], s["$defs"]
     for field, r in (("integration_step", limits.INTEGRATION_STEP), ("control_period", limits.CONTROL_PERIOD),

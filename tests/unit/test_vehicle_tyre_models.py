@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from iesp_vehicle_sim.inprocess import run_scenario
+from iesp_tools.inprocess import run_scenario
 from iesp_vehicle_sim.model import Vehicle
 from iesp_vehicle_sim.params import ParameterError, load_vehicle_params
-from iesp_vehicle_sim.scenario import ScenarioError, load_scenario, parse_scenario
+from iesp_scenario.scenario import ScenarioError, load_scenario, parse_scenario
 from iesp_vehicle_sim.tyre import TYRE_MODELS, InflatedTyre, PacejkaTyre, make_tyre
 
 ROOT = Path(__file__).resolve().parents[2]

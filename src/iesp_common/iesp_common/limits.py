@@ -1,6 +1,6 @@
 """The one definition of every bound that both a scenario file and a node enforce.
 
-The scenario schema (``iesp_vehicle_sim.scenario``), the plant node's parameter and burst checks
+The scenario schema (``iesp_scenario.scenario``), the plant node's parameter and burst checks
 and the ECUs' ``control_period`` check all read these constants, so a scenario the schema accepts
 is never refused (or crashed on) by a node later, and the two cannot drift apart. SI units.
 

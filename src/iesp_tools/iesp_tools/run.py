@@ -27,8 +27,8 @@ import yaml
 from iesp_common import graph
 from iesp_common.launch import DomainLease, Graph, LaunchError, describe, graph_env, parse_node
 
-from .metrics import Summary
-from .scenario import Scenario, ScenarioError, controller_problem, external_node, load_scenario
+from iesp_scenario.metrics import Summary
+from iesp_scenario.scenario import Scenario, ScenarioError, controller_problem, external_node, load_scenario
 
 
 def controller_node(name: str) -> tuple[str, str]:
@@ -75,7 +75,7 @@ def node_parameters(sc: Scenario, summary_file: Path) -> dict:
 def graph_nodes(sc: Scenario, params_file: Path) -> list[str]:
     ctl_pkg, ctl_exe = controller_node(sc.controller)
     args = f"--ros-args --params-file {params_file}"
-    return [f"iesp_vehicle_sim recorder {args}", f"iesp_vehicle_sim scenario {args}", f"iesp_vehicle_sim plant {args}", f"iesp_autopilot autopilot {args}",
+    return [f"iesp_tools recorder {args}", f"iesp_scenario scenario {args}", f"iesp_vehicle_sim plant {args}", f"iesp_autopilot autopilot {args}",
             f"{ctl_pkg} {ctl_exe} {args}", f"iesp_abs abs {args}"]
 
 

@@ -72,7 +72,7 @@ from iesp_common.config import excerpt, read_yaml
 from iesp_common.limits import Range
 from iesp_common.wheels import WHEEL_NAMES
 
-from .scenario import (ScenarioError, StrictModel, controller_problem, error_text, external_node, number,
+from iesp_scenario.scenario import (ScenarioError, StrictModel, controller_problem, error_text, external_node, number,
                        optional_number, parse_scenario, problem, safe_name, within)
 
 TRAJECTORIES = ("none", "straight", "bend100", "bend50")
@@ -93,7 +93,9 @@ NAMED_WRITES = {"burst_wheel": ("burst",), "mu_burst": ("burst",), "controller":
 #: within about 3 x launch's grace period of 5 s) before killing it [s]
 WORKER_STOP_GRACE = 20.0
 #: the packages whose code and calibration files make a result (their fingerprint is in every row)
-CODE_PACKAGES = ("iesp_common", "iesp_vehicle_sim", "iesp_autopilot", "iesp_abs", "iesp_controller")
+#: (iesp_tools: the in-process mode and the run orchestration; its campaign*.py are left out)
+CODE_PACKAGES = ("iesp_common", "iesp_vehicle_sim", "iesp_scenario", "iesp_tools", "iesp_autopilot", "iesp_abs",
+                 "iesp_controller")
 
 
 class CampaignError(ValueError):
@@ -420,7 +422,8 @@ def code_fingerprint(controller_names=()) -> str:
         d = Path(importlib.import_module(pkg).__file__).resolve().parent
         files = [f for f in sorted(d.rglob("*.py")) if not f.name.startswith("campaign")]
         if pkg in CODE_PACKAGES:
-            files += sorted(config_file(pkg, "x").parent.glob("*.yaml"))
+            cfg = config_file(pkg, "x").parent
+            files += sorted(cfg.glob("*.yaml")) if cfg.is_dir() else []
         for f in files:
             h.update(f"{pkg}/{f.relative_to(d) if f.is_relative_to(d) else 'config/' + f.name}\0".encode())
             h.update(f.read_bytes())
@@ -497,7 +500,7 @@ def run_one(task: dict) -> dict:
     t0 = time.perf_counter()
     if task["mode"] == "inprocess":
         from .inprocess import run_scenario
-        from .scenario import load_scenario
+        from iesp_scenario.scenario import load_scenario
         s = run_scenario(load_scenario(task["path"]), record=False).summary.as_dict()
         code, run_dir = 0, None
     else:

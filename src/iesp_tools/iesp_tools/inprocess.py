@@ -16,7 +16,7 @@ ground truth of every sample 0..N (N = duration / T). Each per-period call is a 
 the previous messages' values, so the ROS nodes (messages mapped 1:1 onto these dataclasses,
 float64 fields) give bit-identical results.
 
-CLI: ``python -m iesp_vehicle_sim.inprocess scenarios/x.yaml [--controller none] [--plot out.png]``.
+CLI: ``python -m iesp_tools.inprocess scenarios/x.yaml [--controller none] [--plot out.png]``.
 """
 from __future__ import annotations
 
@@ -31,10 +31,10 @@ import numpy as np
 
 from iesp_common.signals import Sensors as EcuSensors
 
-from .metrics import RunMetrics, Summary
-from .model import Inputs, Vehicle
-from .scenario import Scenario, ScenarioError, external_node, load_scenario
-from .sensors import SensorModel, SensorNoise
+from iesp_scenario.metrics import RunMetrics, Summary
+from iesp_vehicle_sim.model import Inputs, Vehicle
+from iesp_scenario.scenario import Scenario, ScenarioError, external_node, load_scenario
+from iesp_vehicle_sim.sensors import SensorModel, SensorNoise
 
 HISTORY_FIELDS = ("t", "x", "y", "yaw", "beta", "yaw_rate", "speed", "s", "trajectory_error", "medium_error",
                   "yaw_rate_error", "steering", "throttle", "brake_pedal", "brake_torque", "torque_cut",
@@ -166,7 +166,7 @@ def plot(result: Result, path):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m iesp_vehicle_sim.inprocess",
+    ap = argparse.ArgumentParser(prog="python -m iesp_tools.inprocess",
                                  description="Run a scenario in-process (no DDS) and print its summary.")
     ap.add_argument("scenario", help="scenario YAML file")
     ap.add_argument("--controller", help="override the scenario's controller: any registered one (iesp, linear, none, plug-ins)")

@@ -173,7 +173,7 @@ class BagWriter:
         self.flush_period, self.fsync = flush_period, fsync
         self.custom_data = dict(custom_data or {})
         self._w = Writer(self._f, chunk_size=chunk_size, compression=kinds[compression])
-        self._w.start(profile="ros2", library="iesp_vehicle_sim.bag (mcap-python)")
+        self._w.start(profile="ros2", library="iesp_tools.bag (mcap-python)")
         if scenario_file:
             try:
                 text = Path(scenario_file).read_text()
@@ -524,7 +524,7 @@ def format_info(d: dict) -> str:
 def bag_scenario(bag: Bag):
     """The Scenario embedded in the bag (None if it has none)."""
     import yaml
-    from .scenario import ScenarioError, parse_scenario
+    from iesp_scenario.scenario import ScenarioError, parse_scenario
     rec = bag.scenario_yaml
     if not rec:
         return None
@@ -567,7 +567,7 @@ def analyse(bag: Bag, label: str | None = None) -> Run:
     import numpy as np
     from iesp_autopilot.trajectory import Trajectory
 
-    from .metrics import RunMetrics
+    from iesp_scenario.metrics import RunMetrics
 
     for t in ("/scenario/trajectory", "/vehicle/ground_truth"):
         if bag.counts.get(t, 0) == 0:

@@ -1,7 +1,7 @@
 """Scenario files (``scenarios/*.yaml``): schema, loader and validator.
 
 One file = one run. Every field is checked before anything starts, by the pydantic models below
-(:class:`ScenarioModel`; ``python -m iesp_vehicle_sim.scenario --schema`` prints their JSON Schema,
+(:class:`ScenarioModel`; ``python -m iesp_scenario.scenario --schema`` prints their JSON Schema,
 committed as ``scenarios/scenario.schema.json`` for editors). A mistake raises
 :class:`ScenarioError` (a ValueError) whose message names the FILE, the FIELD path (e.g.
 ``burst.wheel``, ``trajectory.segments[2].length``), the bad VALUE (cut to a short excerpt) and the
@@ -77,7 +77,7 @@ from iesp_common.wheels import WHEEL_NAMES
 from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_autopilot_config
 from iesp_autopilot.trajectory import Segment, Trajectory, lateral_shift
 
-from .tyre import DEFAULT_TYRE_MODEL, tyre_model_problem
+from iesp_vehicle_sim.tyre import DEFAULT_TYRE_MODEL, tyre_model_problem
 
 ROADS = ("dry", "wet", "snow", "ice")
 SEGMENT_KINDS = ("straight", "arc", "clothoid", "lateral_shift")
@@ -148,7 +148,7 @@ class Scenario:
 
     def vehicle_params(self):
         """The car's VehicleParams with the scenario's overrides (dataclasses.replace)."""
-        from .params import ParameterError, load_vehicle_params
+        from iesp_vehicle_sim.params import ParameterError, load_vehicle_params
         try:
             p = load_vehicle_params(self.car_params_file)
         except ParameterError as e:   # checked at load; the file changed since
@@ -250,7 +250,7 @@ class Car(StrictModel):
     @classmethod
     def _car_file(cls, value: str, info: ValidationInfo):
         """The resolved, loaded and valid car file (its own problem is named if it is not)."""
-        from .params import ParameterError, load_vehicle_params
+        from iesp_vehicle_sim.params import ParameterError, load_vehicle_params
         base_dir = Path((info.context or {}).get("base_dir") or Path.cwd())
         p = Path(value)
         candidates = [p] if p.is_absolute() else [base_dir / p, config_file("iesp_vehicle_sim", value)]
@@ -598,7 +598,7 @@ def load_scenario(path) -> Scenario:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m iesp_vehicle_sim.scenario",
+    ap = argparse.ArgumentParser(prog="python -m iesp_scenario.scenario",
                                  description="Check scenario files, or print the scenario file's JSON Schema.")
     ap.add_argument("--schema", action="store_true", help="print the JSON Schema (scenarios/scenario.schema.json)")
     ap.add_argument("files", nargs="*", help="scenario files to check")
