@@ -314,22 +314,18 @@ def test_iesp_bag_metrics_and_compare_give_each_run_its_own_summary(recorded, tm
     live = json.loads((run_dir / "summary.json").read_text())
     rec = json.loads(iesp_bag("metrics", run_dir / "bag"))
     assert rec["summary"] == live["summary"] and rec["scenario"] == live["scenario"] == "paper_to_7s"
-    # the same run cut after its first ~3 s: an incomplete bag (no summary, no metadata.yaml)
-    cut = tmp_path / "cut"
-    cut.mkdir()
-    [mcap] = (run_dir / "bag").glob("*.mcap")
-    data = mcap.read_bytes()
+    # the same run cut at t = 3 s: every message stamped up to then, the latched path and burst
+    # included (they carry log time 0, but the recorder may get them seconds into the run: Fast
+    # DDS sends a transient-local history after its next heartbeat, so a cut by file position
+    # may hold no path at all)
+    from iesp_tools.bag import rewrite
     full = open_bag(run_dir / "bag")
-    lo, hi = 0, len(data)
-    while hi - lo > 4096:   # the byte count whose complete chunks end near t = 3 s
-        mid = (lo + hi) // 2
-        (cut / mcap.name).write_bytes(data[:mid])
-        lo, hi = (mid, hi) if open_bag(cut, partial=True).end_ns < 3_000_000_000 else (lo, mid)
-    (cut / mcap.name).write_bytes(data[:hi])
-    part = json.loads(iesp_bag("metrics", cut, "--partial"))["summary"]
-    assert 2.5 < part["duration"] < 4.0 < full.end_ns / 1e9   # before the burst at 6 s: no spin, a smaller error
+    cut = tmp_path / "cut"
+    rewrite(full, cut, keep=lambda m: m.log_time <= 3_000_000_000)
+    part = json.loads(iesp_bag("metrics", cut))["summary"]
+    assert part["duration"] == pytest.approx(3.0) and full.end_ns / 1e9 > 6.0   # before the burst at 6 s: no spin, a smaller error
     assert part["max_trajectory_error"] < live["summary"]["max_trajectory_error"]
-    out = iesp_bag("compare", run_dir / "bag", cut, "--partial", "--out", tmp_path / "cmp", "--labels", "full,cut")
+    out = iesp_bag("compare", run_dir / "bag", cut, "--out", tmp_path / "cmp", "--labels", "full,cut")
     lines = out.splitlines()
     assert lines[0].split() == ["full", "cut"], out
     table = {line[:27].strip(): line[27:].split() for line in lines[1:8]}

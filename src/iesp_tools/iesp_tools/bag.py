@@ -468,14 +468,20 @@ def read_rosbags(path, topics=None):
 
 def recover(src, dst) -> Bag:
     """Rewrite the readable part of an incomplete bag ``src`` into a new, complete bag ``dst``."""
-    bag = open_bag(src, partial=True)
+    return rewrite(open_bag(src, partial=True), dst, custom_data={"recovered_from": str(Path(src).resolve())})
+
+
+def rewrite(bag: Bag, dst, keep=None, custom_data=None) -> Bag:
+    """A new, complete bag ``dst`` with the messages of ``bag`` for which ``keep(message)`` holds
+    (all of them by default), its embedded scenario included."""
     sc = bag.scenario_yaml
-    w = BagWriter(dst, bag.topics, custom_data={"recovered_from": str(Path(src).resolve())})
+    w = BagWriter(dst, bag.topics, custom_data=dict(custom_data or {}))
     if sc:
         w._w.add_metadata(SCENARIO_METADATA, sc)   # noqa: SLF001
         w.custom_data["iesp_scenario_file"] = sc.get("path", "")
     for m in bag.messages():
-        w.write(m.topic, m.raw, m.log_time, m.publish_time)
+        if keep is None or keep(m):
+            w.write(m.topic, m.raw, m.log_time, m.publish_time)
     w.close()
     return open_bag(dst)
 
