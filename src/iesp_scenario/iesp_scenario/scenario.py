@@ -178,6 +178,17 @@ def problem(why: str, value, *loc):
     return PydanticCustomError("scenario", "{why}", {"why": why, "value": value, "loc": loc})
 
 
+def by_rule(check):
+    """An AfterValidator function for a name a registry's rule decides (``controller_problem``,
+    ``tyre_model_problem``: None when the name is fine, else why): the name, or the error."""
+    def validate(name):
+        why = check(name)
+        if why:
+            raise problem(why, name)
+        return name
+    return validate
+
+
 def in_range(r: Range, v):
     """``v`` if it is in ``r``, else the error naming the range."""
     if v not in r:
@@ -242,7 +253,7 @@ class Car(StrictModel):
                              "scenario file, or a file of iesp_vehicle_sim/config (e.g. saloon.yaml)")
     max_engine_torque: optional_number(limits.MAX_ENGINE_TORQUE, "overrides the car file's "
                                         "powertrain.max_engine_torque (null: the car file's)") = None
-    tyre_model: Annotated[str, Field(strict=True), AfterValidator(lambda name: _registered(tyre_model_problem, name))] = Field(
+    tyre_model: Annotated[str, Field(strict=True), AfterValidator(by_rule(tyre_model_problem))] = Field(
         DEFAULT_TYRE_MODEL, description="the inflated-tyre model, a name of iesp_vehicle_sim.tyre.TYRE_MODELS: "
                                         "paper (the paper's curves) or pacejka (Magic Formula with combined slip)")
 
@@ -420,15 +431,6 @@ class End(StrictModel):
     stop_below_speed: optional_number(SPEED, "end earlier once the speed is below it (from 0.5 s on)") = None
 
 
-def _registered(check, name):
-    """``name`` if ``check`` (a registry's rule: controller_problem, tyre_model_problem) finds
-    nothing wrong with it, else the error naming why."""
-    why = check(name)
-    if why:
-        raise problem(why, name)
-    return name
-
-
 def safe_name(name):
     if not re.fullmatch(NAME_PATTERN, name):
         raise problem("must be a safe file name (it names the run directory): a letter or digit, then at most "
@@ -449,7 +451,7 @@ class ScenarioModel(StrictModel):
     initial_speed: number(limits.INITIAL_SPEED, "initial forward speed (straight-line steady state)")
     pedals: Optional[Pedals] = Field(None, description="the driver's pedals (null: released)")
     burst: Optional[BurstModel] = Field(None, description="the tyre burst (null: none)")
-    controller: Annotated[str, Field(strict=True), AfterValidator(lambda name: _registered(controller_problem, name))] = Field(
+    controller: Annotated[str, Field(strict=True), AfterValidator(by_rule(controller_problem))] = Field(
         description="a registered controller (iesp, linear, none, or a plug-in's name) or an external node "
                     "'<package>/<executable>'")
     end: End = Field(description="when the run ends")

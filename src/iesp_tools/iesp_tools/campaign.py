@@ -72,7 +72,7 @@ from iesp_common.config import excerpt, read_yaml
 from iesp_common.limits import Range
 from iesp_common.wheels import WHEEL_NAMES
 
-from iesp_scenario.scenario import (ScenarioError, StrictModel, controller_problem, error_text, external_node, number,
+from iesp_scenario.scenario import (ScenarioError, StrictModel, by_rule, controller_problem, error_text, external_node, number,
                        optional_number, parse_scenario, problem, safe_name, within)
 
 TRAJECTORIES = ("none", "straight", "bend100", "bend50")
@@ -129,13 +129,6 @@ def _values(item, description):
                      Field(description=description)]
 
 
-def _controller(name):
-    why = controller_problem(name)
-    if why:
-        raise problem(why, name)
-    return name
-
-
 SPEED_KMH = Range(0.0, 430.0, "km/h")
 SpeedList = Annotated[list[number(SPEED_KMH, "initial speed")], Field(min_length=1), AfterValidator(_distinct)]
 
@@ -154,7 +147,7 @@ class Vary(StrictModel):
     max_engine_torque: _values(Optional[Annotated[float, Field(strict=True, allow_inf_nan=False),
                                                   within(limits.MAX_ENGINE_TORQUE)]],
                                "car.max_engine_torque [N m]; null: the car file's") = None
-    controller: _values(Annotated[str, Field(strict=True), AfterValidator(_controller)],
+    controller: _values(Annotated[str, Field(strict=True), AfterValidator(by_rule(controller_problem))],
                         "a registered controller or '<package>/<executable>'") = None
     seed: _values(Annotated[int, Field(strict=True), within(limits.SEED)],
                   "seed of the sensor noise") = None
