@@ -50,7 +50,6 @@ DEFAULT_FLUSH_PERIOD = 1.0
 SCENARIO_METADATA = "iesp_scenario"
 
 
-
 class BagError(Exception):
     """A bag cannot be written or read; the message names the file and what is wrong."""
 
