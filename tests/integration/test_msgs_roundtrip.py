@@ -8,7 +8,7 @@ from msgfill import fill
 
 TYPES = sorted((getattr(iesp_msgs.msg, n) for n in dir(iesp_msgs.msg)
                 if hasattr(getattr(iesp_msgs.msg, n), "SLOT_TYPES")), key=lambda t: t.__name__)
-EXPECTED = {"ActuatorCommand", "BurstEvent", "DriverCommand", "EspCommand", "EspDiagnostics", "PlantStatus",
+EXPECTED = {"ActuatorCommand", "DriverCommand", "EspCommand", "EspDiagnostics", "PlantStatus", "ScenarioEvent", "ScenarioEvents",
             "Steering", "Trajectory", "TrajectorySegment", "VehicleState", "WheelSpeeds"}
 
 

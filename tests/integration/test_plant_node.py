@@ -6,7 +6,9 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu
 
 from conftest import RELIABLE
-from iesp_msgs.msg import ActuatorCommand, DriverCommand, PlantStatus, Steering, VehicleState, WheelSpeeds
+from iesp_common.ros import LATCHED_QOS
+from iesp_msgs.msg import (ActuatorCommand, DriverCommand, PlantStatus, ScenarioEvent, ScenarioEvents, Steering,
+                           VehicleState, WheelSpeeds)
 
 T = 0.005
 
@@ -111,6 +113,22 @@ def test_bad_parameters_refuse_to_start(graph, param, expected):
     results = g.stop()
     assert results[0].returncode == 2 and results[0].exited_by_itself
     assert expected in g.output("plant"), g.output("plant")
+
+
+def test_a_bad_scenario_event_ends_the_plant_with_the_reason(graph, probe):
+    """The plant waits for /scenario/events (wait_for_events) and refuses an event its handler
+    cannot apply: exit 2, the message names the event, field and value, no traceback."""
+    g = graph.start(plant("wait_for_events:=true"))
+    pub = probe.node.create_publisher(ScenarioEvents, "/scenario/events", LATCHED_QOS)
+    pub.publish(ScenarioEvents(events=[ScenarioEvent(type="friction_patch", trigger=ScenarioEvent.TRIGGER_TIME, at=1.0,
+                                                     wheels=[True, False, False, False], names=["mu", "length"],
+                                                     values=[7.0, 10.0])]))
+    assert g.wait(timeout=120), "plant did not exit"
+    results = g.stop()
+    out = g.output("plant")
+    assert results[0].returncode == 2 and results[0].exited_by_itself, out
+    assert "/scenario/events refused: event friction_patch: field 'mu' = 7.0: must be in [0.05, 1.5]" in out, out
+    assert "Traceback" not in out
 
 
 def test_a_bad_iesp_executor_refuses_to_start(graph):

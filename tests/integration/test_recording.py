@@ -104,7 +104,7 @@ def test_a_run_is_recorded_complete_and_both_readers_agree(recorded):
     for t in ECU_TOPICS:
         J = len(mcap_msgs[t]) - 1
         assert J in (K - 1, K) and [ns(r) for r in mcap_msgs[t]] == [k * PERIOD_NS for k in range(J + 1)], t
-    assert counts["/scenario/trajectory"] == counts["/scenario/burst"] == 1
+    assert counts["/scenario/trajectory"] == counts["/scenario/events"] == 1
     assert K >= sc.n_periods   # the run went to the scenario's end
     print(f"\ncounts: plant topics {K + 1} each, ECU topics {[counts[t] for t in ECU_TOPICS]}, "
           f"bag {os.path.getsize(bagdir / meta['relative_file_paths'][0])} bytes, {len(summary.chunk_indexes)} chunks")

@@ -73,6 +73,24 @@ def test_pacejka_tyre_through_the_graph_gives_the_in_process_numbers(tmp_path_fa
     assert s["max_trajectory_error"] != paper.max_trajectory_error, s
 
 
+def test_every_event_type_reaches_the_plant_node_as_in_process(tmp_path_factory):
+    """The one dispatch path of scenario events (scenario node -> /scenario/events -> plant node):
+    a burst by position (the shorthand), a friction patch (the mu-split) and a side-wind gust in
+    one run, graph == in-process to the last bit (graph_run); and they act (not the calm run)."""
+    data = yaml.safe_load((SCEN / "straight_mu_split_braking.yaml").read_text())
+    data.update(name="all_event_types", end={"duration": 4.0},
+                burst={"wheel": "RR", "position": 60.0, "mu_long_burst": 0.3, "mu_trasv_burst": 0.3})
+    data["events"].append({"type": "side_wind", "time": 0.5, "force": -1500.0, "yaw_moment": -500.0,
+                           "duration": 1.0, "rise": 0.2})
+    path = tmp_path_factory.mktemp("events") / "all_event_types.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    assert [e.type for e in load_scenario(path).events] == ["burst", "friction_patch", "side_wind"]
+    s = graph_run(tmp_path_factory, path)
+    calm = load_scenario(path)
+    calm.events = ()
+    assert s["max_trajectory_error"] > 10 * run_scenario(calm, record=False).summary.max_trajectory_error, s
+
+
 def test_front_burst_iesp_avoids_the_spin_and_halves_the_error(tmp_path_factory):
     off = graph_run(tmp_path_factory, "bend100_fl_burst_none.yaml")
     on = graph_run(tmp_path_factory, "bend100_fl_burst_iesp.yaml")

@@ -16,17 +16,19 @@ from iesp_tools.bag_cli import main as cli
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "src" / "iesp_vehicle_sim"
 TOPICS = {"/clock": "rosgraph_msgs/msg/Clock", "/vehicle/wheel_speeds": "iesp_msgs/msg/WheelSpeeds",
-          "/scenario/burst": "iesp_msgs/msg/BurstEvent"}
+          "/scenario/events": "iesp_msgs/msg/ScenarioEvents"}
 
 
 def write_bag(path, n=1000, chunk_size=4096, close=True):
     ts = B.typestore()
     T = ts.types
     w = B.BagWriter(path, TOPICS, chunk_size=chunk_size)
-    w.write("/scenario/burst", ts.serialize_cdr(T["iesp_msgs/msg/BurstEvent"](
+    w.write("/scenario/events", ts.serialize_cdr(T["iesp_msgs/msg/ScenarioEvents"](
         header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=""),
-        wheel=3, start_time=T["builtin_interfaces/msg/Time"](sec=6, nanosec=0), deflation_duration=3.0,
-        mu_long_burst=0.05, mu_trasv_burst=0.05), "iesp_msgs/msg/BurstEvent"))
+        events=[T["iesp_msgs/msg/ScenarioEvent"](
+            type="burst", trigger=0, at=6.0, wheels=np.array([False, False, False, True]),
+            names=["deflation_duration", "mu_long_burst", "mu_trasv_burst"], values=np.array([3.0, 0.05, 0.05]))]),
+        "iesp_msgs/msg/ScenarioEvents"))
     for k in range(n):
         t = T["builtin_interfaces/msg/Time"](sec=k // 200, nanosec=(k % 200) * 5_000_000)
         w.write("/clock", ts.serialize_cdr(T["rosgraph_msgs/msg/Clock"](clock=t), "rosgraph_msgs/msg/Clock"))
@@ -41,7 +43,7 @@ def write_bag(path, n=1000, chunk_size=4096, close=True):
 def test_round_trip_with_both_readers_and_rosbag2_metadata(tmp_path):
     write_bag(tmp_path / "b")
     bag = B.open_bag(tmp_path / "b")
-    assert bag.complete and bag.counts == {"/clock": 1000, "/vehicle/wheel_speeds": 1000, "/scenario/burst": 1}
+    assert bag.complete and bag.counts == {"/clock": 1000, "/vehicle/wheel_speeds": 1000, "/scenario/events": 1}
     assert bag.compression == "zstd" and bag.chunks > 5
     ws = [m for m in bag.messages(["/vehicle/wheel_speeds"])]
     assert [m.log_time for m in ws] == [k * 5_000_000 for k in range(1000)]   # bag time = header stamp
@@ -53,7 +55,7 @@ def test_round_trip_with_both_readers_and_rosbag2_metadata(tmp_path):
     assert meta["relative_file_paths"] == ["b_0.mcap"] and meta["duration"]["nanoseconds"] == 999 * 5_000_000
     qos = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"][0]["durability"]
            for t in meta["topics_with_message_count"]}
-    assert qos == {"/clock": "volatile", "/vehicle/wheel_speeds": "volatile", "/scenario/burst": "transient_local"}
+    assert qos == {"/clock": "volatile", "/vehicle/wheel_speeds": "volatile", "/scenario/events": "transient_local"}
 
 
 def test_an_existing_bag_is_never_overwritten(tmp_path):

@@ -62,7 +62,8 @@ def test_written_scenarios_run_alone_and_equal_the_expansion(tmp_path):
     for it in items:
         sc = load_scenario(it.path)        # reproducible alone: a valid scenario file in the campaign dir
         assert sc.name == it.name and sc.controller == it.params["controller"]
-        assert sc.burst.mu_long_burst == sc.burst.mu_trasv_burst == it.params["mu_burst"]
+        (burst,) = sc.events_of("burst")
+        assert burst.param("mu_long_burst") == burst.param("mu_trasv_burst") == it.params["mu_burst"]
         assert sc.duration == 4.0 and sc.trajectory_spec["segments"][1]["curvature_start"] == -0.01  # base path kept
         assert len(it.sha) == 64
 

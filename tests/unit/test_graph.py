@@ -32,6 +32,6 @@ def test_every_topic_is_well_formed_and_the_recorder_records_all():
         assert re.fullmatch(r"(/[a-z_]+)+", t.name) and re.fullmatch(r"\w+/msg/\w+", t.type), t
         assert t.publisher in graph.NODES and set(t.subscribers) <= set(graph.NODES) and t.publisher not in t.subscribers
         assert "recorder" in t.subscribers and t.qos in (graph.CHAIN, graph.LATCHED)
-    assert graph.LATCHED_TOPICS == {"/scenario/trajectory", "/scenario/burst"}
+    assert graph.LATCHED_TOPICS == {"/scenario/trajectory", "/scenario/events"}
     from iesp_tools import bag
     assert bag.GRAPH_TOPICS is graph.GRAPH_TOPICS

@@ -20,7 +20,9 @@ def test_shipped_scenarios_load(path):
 
 def test_paper_example_fields():
     sc = load_scenario(SCEN / "paper_bend100_rr_burst_iesp.yaml")
-    assert sc.burst.wheel == "RR" and sc.burst.time == 6.0 and sc.burst.mu_long_burst == 0.05
+    (burst,) = sc.events
+    assert burst.type == "burst" and burst.wheel_names == ("RR",) and (burst.trigger, burst.at) == ("time", 6.0)
+    assert burst.param("mu_long_burst") == 0.05 and burst.param("deflation_duration") == 3.0
     assert sc.road_mu == 0.9 and sc.controller == "iesp"
     assert sc.initial_speed * 3.6 == pytest.approx(95.0, abs=1e-3)
     assert sc.trajectory().curvature(200.0) == pytest.approx(-0.01)  # a RIGHT bend
@@ -115,7 +117,7 @@ def test_the_schema_names_each_field_with_its_unit_and_bounds():
     assert "[m/s]" in top["initial_speed"]["description"]
     assert top["integration_step"]["minimum"] == 1e-5 and "[s]" in top["integration_step"]["description"]
     assert top["seed"]["maximum"] == 2**32 - 1
-    burst = s["$defs"]["BurstModel"]["properties"]
+    burst = s["$defs"]["Burst"]["properties"]
     assert burst["mu_long_burst"]["minimum"] == 0.01 and burst["mu_long_burst"]["description"]
     segments = s["$defs"]["TrajectoryModel"]["properties"]["segments"]
     assert segments["items"]["discriminator"]["propertyName"] == "kind"
@@ -143,10 +145,10 @@ def test_the_bounds_the_nodes_enforce_are_the_schemas():
         (limits.ROAD_MU.lo, limits.ROAD_MU.hi)
     for field, r in (("mu_long_burst", limits.BURST_MU), ("mu_trasv_burst", limits.BURST_MU),
                      ("deflation_duration", limits.DEFLATION_DURATION)):
-        f = defs["BurstModel"]["properties"][field]
+        f = defs["Burst"]["properties"][field]
         assert (f["minimum"], f["maximum"]) == (r.lo, r.hi), field
-    plant = (Path(__file__).resolve().parents[2] / "src" / "iesp_vehicle_sim" / "iesp_vehicle_sim"
-             / "plant_node.py").read_text()
+    core = Path(__file__).resolve().parents[2] / "src" / "iesp_vehicle_sim" / "iesp_vehicle_sim"
+    plant = (core / "plant_node.py").read_text() + (core / "events.py").read_text()   # node + event handlers
     for name in ("ROAD_MU", "INTEGRATION_STEP", "CONTROL_PERIOD", "INITIAL_SPEED", "BURST_MU", "DEFLATION_DURATION",
                  "SEED", "MAX_ENGINE_TORQUE"):
         assert f"limits.{name}" in plant, name

@@ -9,7 +9,7 @@ Nodes: ``plant``, ``autopilot`` (the driver), ``controller`` (any stability cont
 topic contract), ``abs``, ``scenario``, ``recorder``. QoS: ``chain`` = reliable, keep all,
 volatile (``iesp_common.ros.CHAIN_QOS``: nothing of the lockstep chain is ever dropped);
 ``latched`` = reliable, keep last 10, transient local (``LATCHED_QOS``: a late joiner still gets
-the scenario's path and burst). ROS-free: usable without rclpy.
+the scenario's path and events). ROS-free: usable without rclpy.
 """
 from __future__ import annotations
 
@@ -52,8 +52,8 @@ TOPICS = (
           "brake torque per wheel, throttle after the cut"),
     Topic("/scenario/trajectory", "iesp_msgs/msg/Trajectory", LATCHED, "scenario", ("autopilot", "recorder"),
           "the required path"),
-    Topic("/scenario/burst", "iesp_msgs/msg/BurstEvent", LATCHED, "scenario", ("plant", "recorder"),
-          "the tyre burst to inject"),
+    Topic("/scenario/events", "iesp_msgs/msg/ScenarioEvents", LATCHED, "scenario", ("plant", "recorder"),
+          "the scenario's events to inject (burst, friction patch, side wind)"),
 )
 BY_NAME = {t.name: t for t in TOPICS}
 #: the plant's start gate counts the subscribers of these (its other topics are not waited for);

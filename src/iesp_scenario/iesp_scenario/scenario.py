@@ -40,10 +40,17 @@ Schema (``?`` = optional, with its default)::
         kp: 0.15                            # ? default: autopilot.yaml speed_holder
         ki: 0.08                            # ?
         throttle_initial: 0.07              # ?
-    burst:                                  # ? null = no burst
+    events:                                 # ? [] : what happens to the car, each with a time or a position
+      - {type: burst, time: 6.0, wheel: RR, deflation_duration: 3.0, mu_long_burst: 0.05, mu_trasv_burst: 0.05}
+      - {type: friction_patch, position: 40.0, wheels: [FL, RL], mu: 0.1, length: 200.0}   # mu <= road.mu
+      - {type: side_wind, time: 2.0, force: 3000.0, yaw_moment: 0.0, duration: 2.0, rise: 0.5}
+                                            # time: s of simulated time, [0, end.duration]; position: m
+                                            #   travelled by the centre of gravity; the types and their
+                                            #   parameters: iesp_vehicle_sim.events (EVENT_TYPES)
+    burst:                                  # ? null; shorthand of one burst event (prepended to events)
       wheel: RR                             # FL | FR | RL | RR
-      time: 6.0                             # s, start of the deflation, [0, duration]
-      deflation_duration: 3.0               # s, [0, 600]
+      time: 6.0                             # s, start of the deflation, [0, duration] (or position: m)
+      deflation_duration: 3.0               # ? s, [0, 600]
       mu_long_burst: 0.05                   # [0.01, 1.5]
       mu_trasv_burst: 0.05                  # [0.01, 1.5]
     controller: iesp                        # a registered controller (iesp | linear | none | plug-ins) or <package>/<executable>
@@ -66,17 +73,20 @@ from pathlib import Path
 from typing import Annotated, Literal, Optional, Union
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, ValidationInfo
+from pydantic import create_model
 from pydantic import field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from iesp_common import controllers, limits
 from iesp_common.config import config_file, excerpt, read_yaml
+from iesp_common.events import POSITION as BY_POSITION, TIME as BY_TIME, EventSpec
 from iesp_common.limits import Range
 from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_autopilot_config
 from iesp_autopilot.trajectory import Segment, Trajectory, lateral_shift
 
+from iesp_vehicle_sim import events as plant_events
 from iesp_vehicle_sim.tyre import DEFAULT_TYRE_MODEL, tyre_model_problem
 
 ROADS = ("dry", "wet", "snow", "ice")
@@ -109,15 +119,6 @@ class ScenarioError(ValueError):
     """An invalid scenario: message ``<file>: field '<path>' = <value>: <why>``."""
 
 
-@dataclass(frozen=True)
-class Burst:
-    wheel: str
-    time: float
-    deflation_duration: float
-    mu_long_burst: float
-    mu_trasv_burst: float
-
-
 @dataclass
 class Scenario:
     name: str
@@ -130,7 +131,7 @@ class Scenario:
     trajectory_spec: dict           # x0, y0, psi0, segments (TrajectorySegment fields) after expansion
     initial_speed: float
     pedals: PedalPlan
-    burst: Optional[Burst]
+    events: tuple                   # iesp_common.events.EventSpec, in order (the burst shorthand first)
     controller: str
     duration: float
     stop_below_speed: Optional[float]
@@ -157,6 +158,10 @@ class Scenario:
         if self.max_engine_torque is not None:
             p = dataclasses.replace(p, max_engine_torque=float(self.max_engine_torque))
         return p
+
+    def events_of(self, type_: str) -> tuple:
+        """The events of one type (e.g. ``burst``), in order."""
+        return tuple(e for e in self.events if e.type == type_)
 
     @property
     def n_periods(self) -> int:
@@ -415,14 +420,65 @@ class Pedals(StrictModel):
         return self
 
 
-class BurstModel(StrictModel):
-    """The tyre burst: which tyre, when, how fast it deflates, and its friction afterwards."""
-    model_config = ConfigDict(title="Burst")
-    wheel: Literal[WHEEL_NAMES] = Field(description="the tyre that bursts")
-    time: number(Range(0.0, DURATION.hi, "s"), "start of the deflation, at most end.duration")
-    deflation_duration: number(limits.DEFLATION_DURATION, "time to the fully deflated tyre") = 3.0
-    mu_long_burst: number(limits.BURST_MU, "longitudinal friction coefficient of the burst tyre", unit="1")
-    mu_trasv_burst: number(limits.BURST_MU, "lateral friction coefficient of the burst tyre", unit="1")
+class EventBase(StrictModel):
+    """What every event has: when it starts, by time or by position (exactly one)."""
+    model_config = ConfigDict(json_schema_extra={"oneOf": [{"required": ["time"]}, {"required": ["position"]}]})
+    time: optional_number(plant_events.EVENT_TIME, "start at this simulated time, at most end.duration "
+                          "(give time or position)") = None
+    position: optional_number(plant_events.EVENT_POSITION, "start once the centre of gravity has travelled "
+                              "this far from the start (along the path while the car follows it)") = None
+
+    @model_validator(mode="after")
+    def _one_trigger(self):
+        if self.time is None and self.position is None:
+            raise problem("missing: give time [s] or position [m], when the event starts", None, "time")
+        if self.time is not None and self.position is not None:
+            raise problem(f"give time (here {self.time:g} s) or position, not both", self.position, "position")
+        return self
+
+    def spec(self) -> EventSpec:
+        """The event as the plant takes it."""
+        handler = _EVENT_OF_MODEL[type(self)]
+        names = getattr(self, "wheels", None) or ([self.wheel] if hasattr(self, "wheel") else [])
+        return EventSpec(handler.NAME, BY_TIME if self.time is not None else BY_POSITION,
+                         self.time if self.time is not None else self.position,
+                         tuple(w in names for w in WHEEL_NAMES),
+                         tuple((k, getattr(self, k)) for k in handler.PARAMS))
+
+
+def _distinct(wheels):
+    if len(set(wheels)) != len(wheels):
+        raise problem("a wheel is named twice", wheels)
+    return wheels
+
+
+_EVENT_OF_MODEL: dict = {}
+
+
+def _event_model(handler, tagged=True):
+    """The schema class of an event type, generated from its plant handler (``PARAMS``,
+    ``WHEELS``, docstring): the plant's bounds are the schema's. ``tagged``: with the ``type``
+    key of an ``events`` item (else: the ``burst:`` shorthand)."""
+    fields = {}
+    if tagged:
+        fields["type"] = (Literal[handler.NAME], Field(description="the event type"))
+    if handler.WHEELS == plant_events.ONE_WHEEL:
+        fields["wheel"] = (Literal[WHEEL_NAMES], Field(description="the wheel it acts on"))
+    elif handler.WHEELS == plant_events.SOME_WHEELS:
+        fields["wheels"] = (Annotated[list[Literal[WHEEL_NAMES]], Field(min_length=1, max_length=len(WHEEL_NAMES)),
+                                      AfterValidator(_distinct)], Field(description="the wheels it acts on"))
+    for name, par in handler.PARAMS.items():
+        fields[name] = (number(par.range, par.description), ... if par.default is None else par.default)
+    title = "".join(w.capitalize() for w in handler.NAME.split("_")) + ("Event" if tagged else "")
+    model = create_model(title, __base__=EventBase, __doc__=" ".join((handler.__doc__ or "").split()),
+                         __module__=__name__, **fields)
+    _EVENT_OF_MODEL[model] = handler
+    return model
+
+
+EventModel = Annotated[Union[tuple(_event_model(h) for h in plant_events.EVENT_TYPES.values())],
+                       Field(discriminator="type")]
+BurstModel = _event_model(plant_events.EVENT_TYPES["burst"], tagged=False)
 
 
 class End(StrictModel):
@@ -450,7 +506,10 @@ class ScenarioModel(StrictModel):
     trajectory: TrajectoryModel = Field(description="the required path the autopilot follows")
     initial_speed: number(limits.INITIAL_SPEED, "initial forward speed (straight-line steady state)")
     pedals: Optional[Pedals] = Field(None, description="the driver's pedals (null: released)")
-    burst: Optional[BurstModel] = Field(None, description="the tyre burst (null: none)")
+    events: list[EventModel] = Field(default_factory=list, description="what happens to the car (a burst, a friction "
+                                     "patch, a side-wind gust), each from a time or a position on; in any order")
+    burst: Optional[BurstModel] = Field(None, description="the tyre burst, shorthand of one event of type burst "
+                                        "before the events (null: none)")
     controller: Annotated[str, Field(strict=True), AfterValidator(by_rule(controller_problem))] = Field(
         description="a registered controller (iesp, linear, none, or a plug-in's name) or an external node "
                     "'<package>/<executable>'")
@@ -468,9 +527,19 @@ class ScenarioModel(StrictModel):
             raise problem(f"must be a whole multiple of integration_step = {h:g}", T, "control_period")
         if not limits.is_whole_multiple(self.end.duration, T, 1e-6):
             raise problem(f"must be a whole number of control periods ({T:g} s)", self.end.duration, "end", "duration")
-        if self.burst is not None and self.burst.time > self.end.duration:
-            raise problem(f"must be in [0, {self.end.duration:g}] s (within end.duration)", self.burst.time,
-                           "burst", "time")
+        located = ([(("burst",), self.burst)] if self.burst is not None else []) + \
+            [(("events", i), e) for i, e in enumerate(self.events)]
+        for loc, ev in located:
+            if ev.time is not None and ev.time > self.end.duration:
+                raise problem(f"must be in [0, {self.end.duration:g}] s (within end.duration)", ev.time, *loc, "time")
+        from iesp_vehicle_sim.params import load_vehicle_params
+        try:   # the plant's own checks of each event on this car and road
+            plant_events.check_events([ev.spec() for _, ev in located], load_vehicle_params(self.car.params_file),
+                                      self.road.mu)
+        except plant_events.EventError as e:
+            loc, ev = located[e.index]
+            field = "wheel" if e.field == "wheels" and hasattr(ev, "wheel") else e.field
+            raise problem(e.why, e.value, *loc, field) from None
         return self
 
 
@@ -482,6 +551,12 @@ def schema() -> dict:
 
 # ---------------------------------------------------------------------- errors
 
+#: the tags of the discriminated unions (segments' kind, events' type), by tag key; pydantic puts
+#: the tag into an error's location after the list index, where the path users see has none
+_UNION_TAGS = {"kind": SEGMENT_KINDS, "type": tuple(plant_events.EVENT_TYPES)}
+_UNION_TAG_VALUES = frozenset(t for tags in _UNION_TAGS.values() for t in tags)
+
+
 def _field_path(loc) -> str:
     """pydantic's location as the dotted path users see: ``trajectory.segments[2].length`` (a
     discriminated union's tag, which pydantic puts after the list index, is left out)."""
@@ -490,7 +565,7 @@ def _field_path(loc) -> str:
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
-        elif not (isinstance(prev, int) and part in SEGMENT_KINDS and out.endswith("]")):
+        elif not (isinstance(prev, int) and part in _UNION_TAG_VALUES and out.endswith("]")):
             key = part if len(str(part)) <= 60 else str(part)[:60] + "..."
             out += f".{key}" if out else str(key)
         prev = part
@@ -506,7 +581,6 @@ _TYPE_WORDS = {
     "list_type": "must be a list", "too_short": "must be a non-empty list",
     "model_type": "must be a mapping", "model_attributes_type": "must be a mapping", "dict_type": "must be a mapping",
     "invalid_key": "keys must be strings",
-    "union_tag_not_found": f"must be a mapping with a 'kind' ({', '.join(SEGMENT_KINDS)})",
 }
 
 
@@ -524,9 +598,14 @@ def _problem_line(source, err) -> str:
     if kind == "scenario":
         loc += ctx["loc"]
         value, why = ctx["value"], ctx["why"]
-    elif kind == "union_tag_invalid":
-        loc.append("kind")
-        value, why = ctx["tag"], f"must be one of {', '.join(SEGMENT_KINDS)}"
+    elif kind in ("union_tag_invalid", "union_tag_not_found"):   # a discriminated union's tag key
+        key = ctx["discriminator"].strip("'")
+        tags = _UNION_TAGS[key]
+        if kind == "union_tag_not_found":
+            why = f"must be a mapping with a '{key}' ({', '.join(tags)})"
+        else:
+            loc.append(key)
+            value, why = ctx["tag"], f"must be one of {', '.join(tags)}"
     elif kind == "literal_error":
         why = "must be one of " + ", ".join(re.findall(r"'([^']*)'", ctx.get("expected", "")))
     else:
@@ -581,13 +660,12 @@ def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
                              throttle_initial=defaults["throttle_initial"] if sh.throttle_initial is None
                              else sh.throttle_initial,
                              from_time=sh.from_, until=sh.until, after=sh.after)
-    b = m.burst
-    burst = None if b is None else Burst(b.wheel, b.time, b.deflation_duration, b.mu_long_burst, b.mu_trasv_burst)
+    events = ((m.burst.spec(),) if m.burst is not None else ()) + tuple(e.spec() for e in m.events)
     return Scenario(name=m.name or _default_name(source), description=m.description, source=str(source),
                     car_params_file=m.car.params_file, max_engine_torque=m.car.max_engine_torque,
                     road_condition=m.road.condition, road_mu=m.road.mu, trajectory_spec=tspec,
                     initial_speed=m.initial_speed, pedals=PedalPlan([tuple(p) for p in ped.schedule or []], holder),
-                    burst=burst, controller=m.controller, duration=m.end.duration,
+                    events=events, controller=m.controller, duration=m.end.duration,
                     stop_below_speed=m.end.stop_below_speed, seed=m.seed, integration_step=m.integration_step,
                     control_period=m.control_period, tyre_model=m.car.tyre_model)
 

@@ -1,8 +1,8 @@
 """ROS 2 node ``scenario``: publishes a scenario's path and burst, scores the run, ends it.
 
 Reads ``scenario_file`` (validated: an invalid file exits with code 2 before anything is published),
-publishes the required path on ``/scenario/trajectory`` and the burst on ``/scenario/burst``
-(both latched), feeds every ground-truth sample to the same ``metrics.RunMetrics`` as the
+publishes the required path on ``/scenario/trajectory`` and the scenario's events (burst, friction
+patch, side wind; possibly none) on ``/scenario/events`` (both latched), feeds every ground-truth sample to the same ``metrics.RunMetrics`` as the
 in-process mode, and at the scenario's end condition writes the summary (JSON) to
 ``summary_file``, logs it and exits 0, which ends the run.
 """
@@ -12,9 +12,9 @@ import json
 import math
 import os
 
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, nanoseconds, spin_node, stamp_of
-from iesp_common.wheels import wheel_index
-from iesp_msgs.msg import BurstEvent, Trajectory, TrajectorySegment, VehicleState
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, nanoseconds, spin_node
+from iesp_common.events import TIME
+from iesp_msgs.msg import ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
 from rclpy.node import Node
 
 from .metrics import RunMetrics
@@ -30,6 +30,17 @@ def trajectory_msg(spec: dict) -> Trajectory:
     msg.segments = [TrajectorySegment(kind=s["kind"] if isinstance(s["kind"], int) else kinds[s["kind"]],
                                       length=s["length"], curvature_start=s["curvature_start"],
                                       curvature_end=s["curvature_end"]) for s in spec["segments"]]
+    return msg
+
+
+def events_msg(specs) -> ScenarioEvents:
+    """The ``ScenarioEvents`` message of the scenario's events (``iesp_common.events.EventSpec``;
+    ``iesp_common.ros.events_from`` reads it back)."""
+    msg = ScenarioEvents()
+    msg.events = [ScenarioEvent(type=e.type, at=float(e.at), wheels=list(e.wheels),
+                                trigger=ScenarioEvent.TRIGGER_TIME if e.trigger == TIME else ScenarioEvent.TRIGGER_POSITION,
+                                names=[k for k, _ in e.params], values=[float(v) for _, v in e.params])
+                  for e in specs]
     return msg
 
 
@@ -55,14 +66,10 @@ class ScenarioNode(Node):
         self.period_ns = round(self.T * 1e9)
         self.next_progress = PROGRESS_EVERY
         self.pub_traj = self.create_publisher(Trajectory, "/scenario/trajectory", LATCHED_QOS)
-        self.pub_burst = self.create_publisher(BurstEvent, "/scenario/burst", LATCHED_QOS)
+        self.pub_events = self.create_publisher(ScenarioEvents, "/scenario/events", LATCHED_QOS)
         self.create_subscription(VehicleState, "/vehicle/ground_truth", self._on_truth, CHAIN_QOS)
         self.pub_traj.publish(trajectory_msg(sc.trajectory_spec))
-        if sc.burst is not None:
-            b = sc.burst
-            ev = BurstEvent(wheel=wheel_index(b.wheel), start_time=stamp_of(b.time), deflation_duration=b.deflation_duration,
-                            mu_long_burst=b.mu_long_burst, mu_trasv_burst=b.mu_trasv_burst)
-            self.pub_burst.publish(ev)
+        self.pub_events.publish(events_msg(sc.events))
         self.get_logger().info(f"scenario {sc.name}: {sc.description} ({sc.duration:g} s, controller {sc.controller})")
 
     def _on_truth(self, gt: VehicleState):

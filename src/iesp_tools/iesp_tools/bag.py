@@ -41,6 +41,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from iesp_common.events import events_from
 from iesp_common.graph import GRAPH_TOPICS, LATCHED_TOPICS   # every topic of the graph (iesp_common.graph)
 from iesp_common.wheels import WHEEL_NAMES
 
@@ -554,13 +555,12 @@ def bag_scenario(bag: Bag):
 
 @dataclass
 class Run:
-    """A bag's run: per-sample series (numpy), the metrics Summary, events."""
+    """A bag's run: per-sample series (numpy), the metrics Summary, the scenario's events."""
     bag: Bag
     label: str
     summary: object
     series: dict
-    burst_time: float | None
-    burst_wheel: str | None
+    events: tuple          # iesp_common.events.EventSpec, from /scenario/events (none in the bag: ())
     trajectory: object
     scenario: object
 
@@ -615,12 +615,14 @@ def analyse(bag: Bag, label: str | None = None) -> Run:
             ts.append(m.log_time / 1e9)
             vs.append(getattr(m.decode(), fieldname))
         series[key + "_t"], series[key] = np.array(ts), np.array(vs)
-    burst = bag.first("/scenario/burst")
-    burst_t = None if burst is None else stamp_ns_msg(burst.start_time) / 1e9
-    wheel = None if burst is None else WHEEL_NAMES[burst.wheel] if burst.wheel < 4 else str(burst.wheel)
+    msg = bag.first("/scenario/events")
+    try:
+        events = () if msg is None else events_from(msg)
+    except ValueError as e:
+        raise BagError(f"{bag.path}: /scenario/events: {e}") from None
     if label is None:
         label = f"{sc.name} ({sc.controller})" if sc is not None else Path(bag.path).name
-    return Run(bag, label, metrics.summary(), series, burst_t, wheel, traj, sc)
+    return Run(bag, label, metrics.summary(), series, events, traj, sc)
 
 
 def stamp_ns_msg(stamp) -> int:
@@ -642,11 +644,21 @@ def summary_record(run: Run) -> dict:
 FIGURES = ("beta_yaw_rate", "trajectory_error", "path", "brakes")
 
 
+def mark_times(axes, marks):
+    """Mark each (time, label) of ``marks`` (the events' starts) on time-series ``axes``: a dotted
+    red line on each, the label at the top of the first (one mark per distinct time and label)."""
+    for t0, label in dict.fromkeys(marks):
+        for a in axes:
+            a.axvline(t0, color="r", ls=":", lw=1)
+        axes[0].text(t0, axes[0].get_ylim()[1], f" {label}", color="r", va="top", fontsize=8)
+
+
+
 def plot(runs: list, out_dir, prefix: str = "") -> list:
     """The figures of one or more runs (several: on the same axes) as PNGs in ``out_dir``:
     ``beta_yaw_rate`` (paper Fig. 13-14), ``trajectory_error`` (Fig. 15: medium and instantaneous),
     ``path`` (x-y with the required path), ``brakes`` (brake torque per wheel, torque cut).
-    The burst time (and place on the path) is marked. Returns the files written."""
+    The events' start times (and places on the path) are marked. Returns the files written."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -657,23 +669,20 @@ def plot(runs: list, out_dir, prefix: str = "") -> list:
     files = []
     title = " vs ".join(r.label for r in runs)
 
-    def mark_burst(axes):
-        done = set()
-        for r in runs:
-            if r.burst_time is not None and r.burst_time not in done:
-                done.add(r.burst_time)
-                for a in axes:
-                    a.axvline(r.burst_time, color="r", ls=":", lw=1)
-                axes[0].text(r.burst_time, axes[0].get_ylim()[1], f" {r.burst_wheel} burst", color="r", va="top")
+    marks = [[(t0, e.label()) for e in r.events
+              if (t0 := e.start_time(r.series["t"], r.series["x"], r.series["y"])) is not None] for r in runs]
+
+    def mark_events(axes):
+        mark_times(axes, [m for ms in marks for m in ms])
 
     def finish(fig, ax, ylabels, name, **legend):
-        """Labels, grid, legend and the burst mark of a two-row time-series figure, then save it."""
+        """Labels, grid, legend and the event marks of a two-row time-series figure, then save it."""
         for a, label in zip(ax, ylabels):
             a.set_ylabel(label)
             a.grid(True, alpha=0.3)
             a.legend(loc="best", **{"fontsize": 8, **legend})
         ax[-1].set_xlabel("t (s)")
-        mark_burst(ax)
+        mark_events(ax)
         save(fig, name)
 
     def save(fig, name):
@@ -707,14 +716,14 @@ def plot(runs: list, out_dir, prefix: str = "") -> list:
     ss = np.linspace(-10.0, min(traj.length, smax + 60.0) + 10.0, 800)   # the path as far as the runs got
     pts = np.array([traj.pose(float(v))[:2] for v in ss])
     a.plot(pts[:, 0], pts[:, 1], "k--", lw=1, label="required path")
-    for r in runs:
+    for r, ms in zip(runs, marks):
         s = r.series
         line, = a.plot(s["x"], s["y"], label=r.label)
-        if r.burst_time is not None and len(s["t"]):
-            i = int(np.argmin(np.abs(s["t"] - r.burst_time)))
+        for t0, _ in ms:
+            i = int(np.argmin(np.abs(s["t"] - t0)))
             a.plot(s["x"][i], s["y"][i], "o", color=line.get_color(), mfc="none")
-    if any(r.burst_time is not None for r in runs):
-        a.plot([], [], "ko", mfc="none", label="burst")
+    if any(marks):
+        a.plot([], [], "ko", mfc="none", label="event start")
     a.set_aspect("equal", adjustable="datalim")
     a.set_xlabel("x (m)")
     a.set_ylabel("y (m)")

@@ -10,8 +10,9 @@ At sample k (t_k = k T, T = control period):
 5. the plant integrates [t_k, t_k + T] holding Inputs(road_wheel_angle = driver.road_wheel_angle,
    throttle = actuators.throttle, clutch = driver.clutch, brake_torque = actuators.brake_torque).
 
-The burst is scheduled on the plant before sample 0 with its start time (as the plant node does
-on the latched /scenario/burst), so it starts exactly at ``burst.time``. The metrics are fed the
+The scenario's events (burst, friction patch, side wind) are added to the plant before sample 0
+(as the plant node does with the latched /scenario/events before its lockstep start), so each
+starts exactly at its trigger. The metrics are fed the
 ground truth of every sample 0..N (N = duration / T). Each per-period call is a plain function of
 the previous messages' values, so the ROS nodes (messages mapped 1:1 onto these dataclasses,
 float64 fields) give bit-identical results.
@@ -85,10 +86,8 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
                   tyre_model=scenario.tyre_model)
     tspec = scenario.trajectory_spec
     veh.reset(x=tspec["x0"], y=tspec["y0"], psi=tspec["psi0"], speed=scenario.initial_speed)
-    if scenario.burst is not None:
-        b = scenario.burst
-        veh.start_burst(b.wheel, t_start=b.time, deflation_duration=b.deflation_duration,
-                        mu_long_burst=b.mu_long_burst, mu_trasv_burst=b.mu_trasv_burst)
+    for spec in scenario.events:
+        veh.add_event(spec)
     sensor_model = SensorModel(SensorNoise(), seed=scenario.seed)
     pilot, esp, abs_ = make_ecus(scenario, controller, pilot_cfg, controller_cfg, abs_cfg)
     metrics = RunMetrics(pilot.trajectory.twin())  # shares the pilot's memo of projections
@@ -130,10 +129,12 @@ class _View:
 
 
 def plot(result: Result, path):
-    """beta, yaw rate, trajectory error vs time (burst marked) into ``path`` (PNG)."""
+    """beta, yaw rate, trajectory error vs time (the events' starts marked) into ``path`` (PNG)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from .bag import mark_times
 
     h, sc = result.history, result.scenario
     fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
@@ -152,10 +153,7 @@ def plot(result: Result, path):
     ax[3].plot(h["t"], h["speed"] * 3.6 / 10.0, label="speed (10 km/h)")
     ax[3].legend(loc="best")
     ax[3].set_xlabel("t (s)")
-    if sc.burst is not None:
-        for a in ax:
-            a.axvline(sc.burst.time, color="r", ls=":", lw=1)
-        ax[0].text(sc.burst.time, ax[0].get_ylim()[1], f" {sc.burst.wheel} burst", color="r", va="top")
+    mark_times(ax, [(t0, e.label()) for e in sc.events if (t0 := e.start_time(h["t"], h["x"], h["y"])) is not None])
     for a in ax:
         a.grid(True, alpha=0.3)
     fig.suptitle(f"{sc.name} ({result.summary.max_abs_beta_deg:.1f} deg max |beta|, "

@@ -51,7 +51,7 @@ def node_parameters(sc: Scenario, summary_file: Path) -> dict:
             "integration_step": sc.integration_step, "initial_speed": sc.initial_speed,
             "initial_x": tr["x0"], "initial_y": tr["y0"], "initial_yaw": tr["psi0"],
             "max_engine_torque": -1.0 if sc.max_engine_torque is None else float(sc.max_engine_torque),
-            "wait_for_burst": sc.burst is not None, "noise_seed": sc.seed,
+            "wait_for_events": True, "noise_seed": sc.seed,   # the scenario node publishes them (maybe none)
             # a scenario run is a measurement: a period must not fall back to the fail-safe because
             # a loaded machine was slow (a node that dies ends the run anyway: the graph stops)
             "command_timeout": 30.0,

@@ -19,7 +19,7 @@ plant:
     max_sim_time: 0.0                # [s] 0 = run until shut down
     expected_subscribers: ["/vehicle/imu=1", "/vehicle/wheel_speeds=1", "/vehicle/steering=1"]
     max_engine_torque: -1.0          # [N m] < 0: the car file's value (the paper varies it)
-    wait_for_burst: false            # lockstep start: wait for the scenario's burst event
+    wait_for_events: false           # lockstep start: wait for the scenario's events (/scenario/events)
     noise_seed: 0
     noise.yaw_rate_std: 0.0          # [rad/s]
     noise.yaw_rate_bias: 0.0         # [rad/s]

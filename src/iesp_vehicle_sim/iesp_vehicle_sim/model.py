@@ -14,13 +14,16 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from iesp_common import limits
 from iesp_common.constants import G
-from iesp_common.wheels import N_WHEELS, WHEEL_NAMES, wheel_index
+from iesp_common.events import TIME, EventSpec
+from iesp_common.wheels import N_WHEELS, WHEEL_NAMES
 
+from .events import Environment, make_event
 from .params import ROAD_CONDITIONS, ParameterError
 from .tyre import DEFAULT_TYRE_MODEL, deflated_mu, make_tyre, slips
 
-MAX_BURST_MU = 1.2  # upper bound accepted for the burst tyre's mu_long / mu_trasv
+MAX_BURST_MU = limits.BURST_MU.hi  # upper bound of the burst tyre's mu_long / mu_trasv (regularisation check)
 
 STATE_NAMES = (
     ("x", "y", "psi", "u", "v", "r", "z", "w", "phi", "p", "theta", "q")
@@ -186,8 +189,10 @@ class Vehicle:
         self.omega = [float(speed) / r0] * N_WHEELS
         self.zw = [0.0] * N_WHEELS
         self.tb = [0.0] * N_WHEELS
-        self._bursts = [None] * N_WHEELS  # (t_start, duration, mu_long, mu_trasv)
-        self.inflation = [1.0] * N_WHEELS
+        self.distance = 0.0               # m travelled by the GC (the events' position trigger)
+        self.events = []                  # events.Event handlers, in the order added
+        self.env = Environment()          # what they impose now
+        self.inflation = self.env.inflation
         self._delta = 0.0
         self._engine_torque = 0.0
         self._evaluate(Inputs())
@@ -198,21 +203,25 @@ class Vehicle:
         return (self.X, self.Y, self.psi, self.u, self.v, self.r, self.z, self.w, self.phi, self.p,
                 self.theta, self.q, *self.omega, *self.zw, *self.tb)
 
+    def add_event(self, spec: EventSpec):
+        """Add a scenario event (``iesp_common.events.EventSpec``: a burst, a friction patch, a side
+        wind, ... see ``events.EVENT_TYPES``); it acts from its trigger on. ``events.EventError``
+        (a ValueError) naming the type, field and value if it cannot be applied."""
+        self.events.append(make_event(spec, self))
+        self._evaluate_events()
+
     def start_burst(self, wheel, t_start=None, deflation_duration=None, mu_long_burst=0.05, mu_trasv_burst=0.05):
-        """Schedule a tyre burst: inflation falls linearly from 1 at ``t_start`` (default: now) to 0
-        after ``deflation_duration`` (default: the parameter file's, 3 s in the paper)."""
-        i = wheel_index(wheel) if isinstance(wheel, str) else int(wheel)
-        if not 0 <= i < N_WHEELS:
-            raise ValueError(f"wheel index must be 0..3, got {wheel!r}")
-        t0 = self.t if t_start is None else float(t_start)
-        dur = self.params.deflation_duration if deflation_duration is None else float(deflation_duration)
-        for name, val in (("t_start", t0), ("deflation_duration", dur)):
-            if not (math.isfinite(val) and val >= 0.0):
-                raise ValueError(f"{name} must be finite and >= 0, got {val!r}")
-        for name, val in (("mu_long_burst", mu_long_burst), ("mu_trasv_burst", mu_trasv_burst)):
-            if not (math.isfinite(val) and 0.0 < val <= MAX_BURST_MU):
-                raise ValueError(f"{name} must be in (0, {MAX_BURST_MU}], got {val!r}")
-        self._bursts[i] = (t0, dur, float(mu_long_burst), float(mu_trasv_burst))
+        """Schedule a tyre burst (``add_event`` of a ``burst``): inflation falls linearly from 1 at
+        ``t_start`` (default: now) to 0 after ``deflation_duration`` (default: the parameter
+        file's, 3 s in the paper)."""
+        flags = tuple(w == (WHEEL_NAMES[wheel] if isinstance(wheel, int) and 0 <= wheel < N_WHEELS else wheel)
+                      for w in WHEEL_NAMES)
+        if not any(flags):
+            raise ValueError(f"wheel must be one of {', '.join(WHEEL_NAMES)} or 0..3, got {wheel!r}")
+        dur = self.params.deflation_duration if deflation_duration is None else deflation_duration
+        self.add_event(EventSpec("burst", TIME, self.t if t_start is None else t_start, flags,
+                                 (("deflation_duration", dur), ("mu_long_burst", mu_long_burst),
+                                  ("mu_trasv_burst", mu_trasv_burst))))
 
     # ------------------------------------------------------------------ integration
     def step(self, inputs, duration=None):
@@ -227,17 +236,15 @@ class Vehicle:
             self._substep(inputs)
         self._evaluate(inputs)
 
-    def _update_inflation(self):
-        t = self.t
-        for i, b in enumerate(self._bursts):
-            if b is not None:
-                t0, dur, _, _ = b
-                if t <= t0:
-                    self.inflation[i] = 1.0
-                elif dur <= 0.0 or t >= t0 + dur:
-                    self.inflation[i] = 0.0
-                else:
-                    self.inflation[i] = 1.0 - (t - t0) / dur
+    def _evaluate_events(self):
+        """The environment the events impose at the current time and travelled distance."""
+        if not self.events:
+            return
+        env, t, s = self.env, self.t, self.distance
+        env.clear()
+        for ev in self.events:
+            if ev.started(t, s):
+                ev.apply(env, t, s)
 
     def _forces(self, inputs, implicit_dt):
         """All forces at the current state; with implicit_dt > 0 also advances wheel spin and brakes.
@@ -245,9 +252,11 @@ class Vehicle:
         The one place where the physics lives (``_substep`` integrates, ``_evaluate`` reports).
         """
         P = self.params
-        self._update_inflation()
-        infl = self.inflation
-        bursts = self._bursts
+        self._evaluate_events()
+        env = self.env
+        infl = env.inflation
+        burst_mu = env.burst_mu
+        mu_scale = env.mu_scale
         delta = inputs.road_wheel_angle
         cd, sd = math.cos(delta), math.sin(delta)
         u, v, r = self.u, self.v, self.r
@@ -324,6 +333,7 @@ class Vehicle:
             if i < 2:
                 vx, vy = vx * cd + vy * sd, -vx * sd + vy * cd
             n = fz[i]
+            nm = n * mu_scale[i]       # the load times the road's friction under this wheel (relative)
             iota = infl[i]
             lost = 1.0 - iota          # deflated share
             rad = r0 - dr * lost
@@ -332,14 +342,14 @@ class Vehicle:
             fx = fy = kx = 0.0
             if iota > 0.0:
                 mux, muy, g = tyre_mu(sg, al, n)
-                fx = iota * mux * n
-                fy = iota * muy * n
+                fx = iota * mux * nm
+                fy = iota * muy * nm
                 # secant dFx/domega: d mu_long/d sigma = g/sec_scale, d sigma/d omega = rad/den
-                kx = iota * n * g * rad / (sec_scale * den)
+                kx = iota * nm * g * rad / (sec_scale * den)
             if iota < 1.0:
-                b = bursts[i]
-                dmx, dmy, k = deflated_mu(vx - om * rad, vy, b[2], b[3], v_defl)
-                c = lost * n
+                mu_l, mu_t = burst_mu[i]
+                dmx, dmy, k = deflated_mu(vx - om * rad, vy, mu_l, mu_t, v_defl)
+                c = lost * nm
                 fx += c * dmx
                 fy += c * dmy
                 kx += c * k * rad
@@ -374,6 +384,9 @@ class Vehicle:
         kd = self._drag_gain * vh
         fx_body = fx_sum - kd * u
         fy_body = fy_sum - kd * v
+        if env.wind:
+            fy_body += env.wind_y
+            mz += env.wind_mz
         fz_sum = fz[0] + fz[1] + fz[2] + fz[3]
         return _Forces(fx_body, fy_body, fz_sum, mx, my, mz, zwd, fz, fxw, fyw, sig, alp, tdrive, delta)
 
@@ -393,6 +406,7 @@ class Vehicle:
         psi = self.psi
         c, s_ = math.cos(psi), math.sin(psi)
         self.X += (u1 * c - v1 * s_) * dt
+        self.distance += math.sqrt(u1 * u1 + v1 * v1) * dt
         self.Y += (u1 * s_ + v1 * c) * dt
         self.psi = psi + r1 * dt
         self.z += w1 * dt

@@ -16,10 +16,11 @@ from sensor_msgs.msg import Imu
 from iesp_common import limits
 from iesp_common.config import config_file
 from iesp_common.graph import PLANT_GATED_TOPICS
+from iesp_common.events import events_from
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, parse_counts, seconds_of,
                              spin_node, stamp_of)
-from iesp_common.wheels import WHEEL_NAMES
-from iesp_msgs.msg import ActuatorCommand, BurstEvent, DriverCommand, PlantStatus, Steering, VehicleState, WheelSpeeds
+from iesp_msgs.msg import (ActuatorCommand, DriverCommand, PlantStatus, ScenarioEvents, Steering, VehicleState,
+                           WheelSpeeds)
 from rclpy.node import Node
 
 from .lockstep import FAILSAFE_NONE, LockstepGate
@@ -84,8 +85,8 @@ class PlantNode(Node):
         self.realtime = p["mode"] == "realtime"
         self.expected = p["expected_subscribers"]
         self.steering_ratio = p["steering_ratio"]
-        self.wait_for_burst = p["wait_for_burst"]
-        self.burst_received = False
+        self.wait_for_events = p["wait_for_events"]
+        self.events_received = False
         self.gate = LockstepGate(timeout=p["command_timeout"],
                                  release_after=math.ceil(p["failsafe_release_after"] / self.T - 1e-9),
                                  initial={"driver": {"road_wheel_angle": 0.0, "throttle": 0.0, "brake_pedal": 0.0, "clutch": 0.0},
@@ -105,7 +106,7 @@ class PlantNode(Node):
                                                    lambda m: self._on_command("driver", driver_command, m), CHAIN_QOS)
         self.sub_act = self.create_subscription(ActuatorCommand, "/abs/actuators",
                                                 lambda m: self._on_command("actuators", actuator_command, m), CHAIN_QOS)
-        self.create_subscription(BurstEvent, "/scenario/burst", self._on_burst, LATCHED_QOS)
+        self.create_subscription(ScenarioEvents, "/scenario/events", self._on_events, LATCHED_QOS)
         self.started = False
         # lockstep: poll the start conditions every 2 ms, then only the command timeout (a sample
         # advances as soon as its commands are in, not on this timer)
@@ -145,8 +146,8 @@ class PlantNode(Node):
             "noise_seed": d("noise_seed", 0, "seed of the sensor noise"),
             "max_engine_torque": d("max_engine_torque", -1.0, "engine maximum torque; < 0: the car file's value "
                                    "(the paper varies it)", "N m"),
-            "wait_for_burst": d("wait_for_burst", False, "lockstep start: wait until a burst event has been received "
-                                "(set by the run scripts for scenarios with a burst)"),
+            "wait_for_events": d("wait_for_events", False, "lockstep start: wait until the scenario's events "
+                                 "(/scenario/events, possibly none) have been received (set by the run scripts)"),
         }
         noise = {f: d(f"noise.{f}", 0.0, f"sensor noise/bias {f}", "SI") for f in SensorNoise.__dataclass_fields__}
 
@@ -201,25 +202,21 @@ class PlantNode(Node):
         if self.gate.offer(name, k, command) and self.gate.ready():
             self._advance(self.gate.poll(time.monotonic()))
 
-    def _on_burst(self, msg: BurstEvent):
-        t0 = seconds_of(msg.start_time)
+    def _on_events(self, msg: ScenarioEvents):
+        """The scenario's events, all or none: a malformed or inapplicable one ends the plant with
+        the error (exit code 2; a run without its scenario's burst would be a wrong run)."""
         try:
-            if msg.wheel > 3:
-                raise ValueError(f"field 'wheel' = {msg.wheel}: must be 0..3 (FL, FR, RL, RR)")
-            for f, r in (("mu_long_burst", limits.BURST_MU), ("mu_trasv_burst", limits.BURST_MU),
-                         ("deflation_duration", limits.DEFLATION_DURATION)):
-                if getattr(msg, f) not in r:
-                    raise ValueError(f"field '{f}' = {getattr(msg, f)!r}: must be in {r.text()}")
-            self.vehicle.start_burst(msg.wheel, t_start=t0, deflation_duration=msg.deflation_duration,
-                                     mu_long_burst=msg.mu_long_burst, mu_trasv_burst=msg.mu_trasv_burst)
-        except ValueError as e:
-            self.get_logger().error(f"/scenario/burst refused: {e}")
-            return
-        self.burst_received = True
-        late = self.vehicle.t - t0
-        self.get_logger().info(f"burst of wheel {WHEEL_NAMES[msg.wheel]} at t = {t0:g} s, deflation "
-                               f"{msg.deflation_duration:g} s, mu {msg.mu_long_burst:g}/{msg.mu_trasv_burst:g}"
-                               + (f" (received {late:.3f} s late)" if late > 0 else ""))
+            specs = events_from(msg)
+            for spec in specs:
+                self.vehicle.add_event(spec)   # EventError naming the type, field and value
+        except ValueError as e:   # events_from's, or an EventError
+            self.get_logger().fatal(f"/scenario/events refused: {e}")
+            raise SystemExit(2) from None
+        self.events_received = True
+        for spec in specs:
+            late = self.vehicle.t - spec.at if spec.trigger == "time" else 0.0
+            self.get_logger().info(f"event {spec.label()}: " + ", ".join(f"{k} {v:g}" for k, v in spec.params)
+                                   + (f" (received {late:.3f} s late)" if late > 0 else ""))
 
     # -- time -----------------------------------------------------------------------------------
     def _tick(self):
@@ -245,7 +242,7 @@ class PlantNode(Node):
     def _graph_ready(self) -> bool:
         pubs = {"/vehicle/imu": self.pub_imu, "/vehicle/wheel_speeds": self.pub_wheels,
                 "/vehicle/steering": self.pub_steer, "/vehicle/ground_truth": self.pub_truth}
-        return ((self.burst_received or not self.wait_for_burst)
+        return ((self.events_received or not self.wait_for_events)
                 and self.sub_driver.get_publisher_count() >= 1 and self.sub_act.get_publisher_count() >= 1
                 and all(pubs[t].get_subscription_count() >= n for t, n in self.expected.items()))
 
