@@ -22,6 +22,10 @@
    share of the time that is not the cores.
 4. The in-process mode on the same scenario: real-time factor and peak RSS.
 5. Peak RSS of every node process of the graph run.
+6. The real-time mode (``run_scenario.sh --realtime``): the same scenario with the plant paced to
+   the wall clock and the recorder on; from the bag's ``/vehicle/status`` ``command_age``, the share
+   of control periods in which the plant applied the commands answering the sample it stepped from
+   (age 0), and the p50 / p99 / max age, over the stepping phase.
 
 Run inside the workspace environment: source scripts/env.sh; python bench/bench_graph.py
 """
@@ -122,11 +126,11 @@ def publish_cost(subscribers: int, gap: float, n: int = 1000) -> float:
     return statistics.median(costs)
 
 
-def graph_run(scenario: Path, out: Path):
+def graph_run(scenario: Path, out: Path, mode: str = "lockstep"):
     from mcap.reader import make_reader
     from iesp_tools.run import run
 
-    code, run_dir, record = run(str(scenario), out, quiet=True)
+    code, run_dir, record = run(str(scenario), out, quiet=True, mode=mode)
     if code != 0:
         raise SystemExit(f"bench_graph: the graph run failed (code {code}); logs in {run_dir}/logs")
     end_ns = round(record["summary"]["duration"] * 1e9)   # the chain runs on a little after the end
@@ -140,6 +144,14 @@ def graph_run(scenario: Path, out: Path):
     sim = (stamps[-1][0] - stamps[0][0]) * 1e-9
     wall = (stamps[-1][1] - stamps[0][1]) * 1e-9
     return sim, wall, record, run_dir
+
+
+def command_ages(run_dir: Path, end_ns: int) -> list:
+    """``command_age`` of every ``/vehicle/status`` in the run's bag up to ``end_ns`` (sample 0's
+    status, before any step, excluded)."""
+    from iesp_tools import bag as B
+    b = B.open_bag(run_dir / "bag")
+    return [m.decode().command_age for m in b.messages(["/vehicle/status"]) if 0 < m.log_time <= end_ns]
 
 
 def cpu_by_node(record) -> dict:
@@ -224,6 +236,21 @@ def main():
           f"graph's {rtf:.2f} x is {100 * rtf / shipped:.0f} % of it: the rest of the time is the cores and the nodes' own work")
     print(f"  one sensor frame instead of IMU + wheel speeds + steering, no /clock, status or diagnostics "
           f"(5 topics): {lean:.2f} x real time ({spread('one_frame')}), x{lean / shipped:.2f} of the shipped topics")
+
+    with tempfile.TemporaryDirectory() as out:
+        sim_rt, wall_rt, record_rt, run_dir = graph_run(HEADLINE, Path(out), mode="realtime")
+        ages = sorted(command_ages(run_dir, round(sc.duration * 1e9)))
+    if ages:
+        def pct(q):
+            return ages[min(len(ages) - 1, int(q * len(ages)))]
+        current = sum(a == 0 for a in ages) / len(ages)
+        print(f"real-time mode, {HEADLINE.name}, recorder on: {sim_rt:.2f} s simulated in {wall_rt:.2f} s "
+              f"(x{sim_rt / wall_rt:.3f}); over {len(ages)} periods the plant applied the current sample's commands "
+              f"in {100 * current:.2f} % (target 99.9 %); command age p50 {pct(0.5) * T * 1e3:g} ms, "
+              f"p99 {pct(0.99) * T * 1e3:g} ms, max {ages[-1] * T * 1e3:g} ms; max |beta| "
+              f"{record_rt['summary']['max_abs_beta_deg']:.2f} deg (lockstep: {record['summary']['max_abs_beta_deg']:.2f})")
+    else:
+        print("real-time mode: no /vehicle/status in the bag")
 
     res = run_scenario(sc, record=False)
     rss_self = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

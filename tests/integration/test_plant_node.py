@@ -159,6 +159,8 @@ def test_realtime_mode_runs_without_waiting_and_applies_the_latest_command(graph
     assert result.returncode == 0 and not result.exited_by_itself, result
     assert abs(straight.yaw_rate) < 1e-6
     assert statuses and all(s.mode == PlantStatus.MODE_REALTIME for s in statuses)
+    # no ABS command ever came: the applied commands are as old as the run (counted from sample -1)
+    assert all(s.command_age == s.step for s in statuses[1:]), [(s.step, s.command_age) for s in statuses[:5]]
     # samples come every period of sim time, whatever the test process missed of them
     stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in truths]
     assert all(b - a == round(T * 1e9) for a, b in zip(stamps, stamps[1:])), "a sample was skipped or repeated"

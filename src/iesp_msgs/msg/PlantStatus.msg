@@ -21,3 +21,7 @@ uint8 failsafe
 string[] missing
 # number of control periods so far that hit the timeout
 uint32 timeouts
+# [periods] real-time mode: how many samples older than the one the plant stepped from the commands
+# it applied are (0: they answer that very sample; the oldest of the driver's and the ABS's
+# command; before a command has arrived, counted from sample -1). Lockstep: always 0.
+uint32 command_age

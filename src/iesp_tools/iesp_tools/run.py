@@ -37,8 +37,9 @@ def controller_node(name: str) -> tuple[str, str]:
     return external_node(name) or ("iesp_controller", "controller")
 
 
-def node_parameters(sc: Scenario, summary_file: Path) -> dict:
-    """The ros__parameters of every node of the scenario's graph, keyed by node name."""
+def node_parameters(sc: Scenario, summary_file: Path, mode: str = "lockstep") -> dict:
+    """The ros__parameters of every node of the scenario's graph, keyed by node name (``mode``:
+    the plant's, lockstep or realtime)."""
     from iesp_autopilot.autopilot_node import pedal_parameters
 
     tr = sc.trajectory_spec
@@ -51,7 +52,7 @@ def node_parameters(sc: Scenario, summary_file: Path) -> dict:
             "integration_step": sc.integration_step, "initial_speed": sc.initial_speed,
             "initial_x": tr["x0"], "initial_y": tr["y0"], "initial_yaw": tr["psi0"],
             "max_engine_torque": -1.0 if sc.max_engine_torque is None else float(sc.max_engine_torque),
-            "wait_for_events": True, "noise_seed": sc.seed,   # the scenario node publishes them (maybe none)
+            "wait_for_events": True, "noise_seed": sc.seed, "mode": mode,   # the scenario node publishes them (maybe none)
             # a scenario run is a measurement: a period must not fall back to the fail-safe because
             # a loaded machine was slow (a node that dies ends the run anyway: the graph stops)
             "command_timeout": 30.0,
@@ -80,8 +81,10 @@ def graph_nodes(sc: Scenario, params_file: Path) -> list[str]:
 
 
 def run(scenario_path: str, out: Path, controller: str | None = None, timeout: float | None = None,
-        quiet: bool = False, domain: int | None = None) -> tuple[int, Path, dict | None]:
-    """Run one scenario; returns (exit code, run directory, summary or None)."""
+        quiet: bool = False, domain: int | None = None, mode: str = "lockstep") -> tuple[int, Path, dict | None]:
+    """Run one scenario; returns (exit code, run directory, summary or None). ``mode``: the plant's:
+    ``lockstep`` (deterministic, as fast as the nodes answer) or ``realtime`` (paced to the wall
+    clock with whatever commands have arrived: an ECU test bench; not bit-reproducible)."""
     sc = load_scenario(scenario_path)
     if controller is not None:
         why = controller_problem(controller)
@@ -92,7 +95,7 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
     run_dir.mkdir(parents=True)
     summary_file = run_dir / "summary.json"
     params_file = run_dir / "params.yaml"
-    params_file.write_text(yaml.safe_dump(node_parameters(sc, summary_file), sort_keys=False))
+    params_file.write_text(yaml.safe_dump(node_parameters(sc, summary_file, mode), sort_keys=False))
     lease = DomainLease(domain)
     specs = [parse_node(n) for n in graph_nodes(sc, params_file)]
     graph = Graph(specs, graph_env(lease.domain_id), run_dir / "logs", echo=None if quiet else sys.stdout)
@@ -187,6 +190,9 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=None, help="wall-clock limit of the run in seconds")
     ap.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default: a free one, leased)")
     ap.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
+    ap.add_argument("--realtime", action="store_true",
+                    help="the plant paced to the wall clock with the newest commands (default: lockstep); "
+                         "/vehicle/status command_age says how old the applied commands were")
     ap.add_argument("--compare-plot", action="store_true",
                     help="after several runs, write their comparison figures (iesp-bag compare) to --plot-dir")
     ap.add_argument("--plot-dir", type=Path, default=None,
@@ -201,7 +207,8 @@ def main(argv=None) -> int:
     records, worst = [], 0
     for path in args.scenarios:
         try:
-            code, run_dir, summary = run(path, args.out, args.controller, args.timeout, args.quiet, args.domain)
+            code, run_dir, summary = run(path, args.out, args.controller, args.timeout, args.quiet, args.domain,
+                                         "realtime" if args.realtime else "lockstep")
         except (ScenarioError, LaunchError) as e:
             print(f"run_scenario: {e}", file=sys.stderr)
             return 2

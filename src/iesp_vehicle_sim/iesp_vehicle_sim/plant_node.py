@@ -94,6 +94,7 @@ class PlantNode(Node):
         self.k = 0
         self.status = PlantStatus(mode=PlantStatus.MODE_REALTIME if self.realtime else PlantStatus.MODE_LOCKSTEP)
         self.latest = dict(self.gate.initial)  # realtime mode: the newest command of each input
+        self.latest_k = {name: -1 for name in self.latest}   # ... and the sample it answers
         self.invalid_commands = 0
 
         self.pub_clock = self.create_publisher(Clock, "/clock", CHAIN_QOS)
@@ -195,10 +196,11 @@ class PlantNode(Node):
             self.invalid_commands += 1
             self.get_logger().error(f"refused: {e} (treated as missing: fail-safe applies)", throttle_duration_sec=1.0)
             return
-        if self.realtime:
-            self.latest[name] = command
-            return
         k = int(round(seconds_of(msg.header.stamp) / self.T))
+        if self.realtime:
+            if k >= self.latest_k[name]:   # the newest sample's answer (a late older one is ignored)
+                self.latest[name], self.latest_k[name] = command, k
+            return
         if self.gate.offer(name, k, command) and self.gate.ready():
             self._advance(self.gate.poll(time.monotonic()))
 
@@ -221,7 +223,9 @@ class PlantNode(Node):
     # -- time -----------------------------------------------------------------------------------
     def _tick(self):
         if not self.started:
-            if self.realtime or self._graph_ready():
+            # real time starts at once, unless the run scripts ask for the whole start gate (as
+            # for lockstep: every subscriber matched, the scenario's events in)
+            if (self.realtime and not self.wait_for_events) or self._graph_ready():
                 self.started = True
                 drop_qos_event_handlers(self)
                 if not self.realtime:
@@ -251,6 +255,8 @@ class PlantNode(Node):
 
     def _advance_with(self, commands, failsafe, missing):
         drv, act = commands["driver"], commands["actuators"]
+        if self.realtime:
+            self.status.command_age = self.k - min(self.latest_k.values())
         inputs = Inputs(road_wheel_angle=drv["road_wheel_angle"], throttle=act["throttle"], clutch=drv["clutch"],
                         brake_torque=tuple(act["brake_torque"]))
         self.vehicle.step(inputs, self.T)
