@@ -6,8 +6,11 @@ scenarios) is run by ``iesp-campaign`` with 1 and then 2 workers, in the graph m
 its own process over DDS) and in the in-process mode. Printed: scenarios per minute, simulated
 seconds per wall-clock second, the speed-up from 1 to 2 workers, and what that makes of the whole
 paper campaign (660 scenarios; its simulated time summed from the scenario files' durations, an
-upper bound: a run can end earlier). Last, whether the graph's and the in-process mode's results
-of the slice are the same to the last bit.
+upper bound: a run can end earlier). Then whether the graph's and the in-process mode's results
+of the slice are the same to the last bit. Last, the whole paper campaign (660 runs) in-process
+with 1 and 2 workers (the issue-16 target: <= 90 s with 2), and its results against the kept ones
+of campaigns/results/paper/ (graph mode, an earlier code version): the same spin verdict in every
+run and every metric of a non-spinning run within 1e-6 relative (``iesp-campaign compare --rtol``).
 
 Run inside the workspace environment: source scripts/env.sh; python bench/bench_campaign.py
 """
@@ -63,6 +66,12 @@ def main():
                   f"with 2 workers")
         print("graph vs in-process (iesp-campaign compare): ", end="")
         compare(tmp / "graph-2", tmp / "inprocess-2")
+        for workers in (1, 2):
+            n, sim, wall = run(PAPER, tmp / f"paper-{workers}", workers, "inprocess")
+            print(f"the paper's campaign in-process, {workers} worker(s): {n} runs ({sim:.0f} s simulated) in "
+                  f"{wall:.1f} s: {sim / wall:.0f} simulated s per s" + (" (target <= 90 s)" if workers == 2 else ""))
+        print("against the kept results (iesp-campaign compare --rtol 1e-6 campaigns/results/paper): ", end="")
+        compare(ROOT / "campaigns" / "results" / "paper", tmp / "paper-2", rtol=1e-6)
 
 
 if __name__ == "__main__":

@@ -64,7 +64,7 @@ def main():
           f"{peer_rtf:.2f} x real time ({us_per_call:.0f} us per derivative call)")
     print(f"this project, in-process (14-DOF plant at 1 ms + driver + IESP + ABS every 5 ms), headline scenario: "
           f"{res.real_time_factor:.2f} x real time")
-    print(f"ratio: {res.real_time_factor / peer_rtf:.1f} x the peer's factor (target 4)")
+    print(f"ratio: {res.real_time_factor / peer_rtf:.1f} x the peer's factor (target 10; in-process target 100 x real time)")
 
 
 if __name__ == "__main__":

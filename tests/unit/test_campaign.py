@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from iesp_tools.campaign import (CampaignError, Item, compare, finished, load_campaign, main, open_db,
+from iesp_tools.campaign import (CampaignError, Item, compare, export_csv, finished, load_campaign, main, open_db,
                                        read_results, record, write_scenarios)
 from iesp_tools.campaign_report import conclusions, write_report
 from iesp_scenario.scenario import load_scenario, parse_scenario
@@ -188,9 +188,38 @@ def test_compare_is_exact_and_names_what_differs(tmp_path, capsys):
     assert "2 runs finished in both" in capsys.readouterr().out
     assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 1
     out = capsys.readouterr().out
-    assert "1 identical in every metric" in out and "s1: max_abs_beta_deg 2.25 vs 2.250000000000001" in out
+    assert "1 the same to the last bit in every metric" in out and "s1: max_abs_beta_deg 2.25 vs 2.250000000000001" in out
     assert main(["compare", str(tmp_path / "a"), str(tmp_path / "nowhere")]) == 2
-    assert "nowhere: no results.sqlite" in capsys.readouterr().err
+    assert "nowhere: no results.sqlite or results.csv" in capsys.readouterr().err
+
+
+def test_compare_with_a_tolerance_fails_on_a_spin_verdict_or_a_calm_run_not_on_a_spinning_one(tmp_path, capsys):
+    """--rtol: the same spin verdict in every run and non-spinning runs within the tolerance; a
+    spinning run's (chaotic) metrics beyond it are listed, not failed. A kept results.csv reads too."""
+    def campaign(d, **runs):
+        (tmp_path / d).mkdir()
+        db = open_db(tmp_path / d / "results.sqlite")
+        for name, over in runs.items():
+            record(db, row(name, "h" + name, **over))
+        db.close()
+    campaign("a", calm={"max_trajectory_error": 1.0, "spin": 0}, wild={"max_trajectory_error": 9.0, "spin": 1})
+    campaign("b", calm={"max_trajectory_error": 1.0 + 1e-9, "spin": 0}, wild={"max_trajectory_error": 7.0, "spin": 1})
+    campaign("c", calm={"max_trajectory_error": 1.0 + 1e-5, "spin": 0}, wild={"max_trajectory_error": 9.0, "spin": 1})
+    campaign("d", calm={"max_trajectory_error": 1.0, "spin": 1}, wild={"max_trajectory_error": 9.0, "spin": 1})
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b"), "--rtol", "1e-6"]) == 0
+    out = capsys.readouterr().out
+    assert "spin verdict: 2 of 2 the same" in out and "wild: max_trajectory_error 9.0 vs 7.0" in out
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 1       # exact by default
+    capsys.readouterr()
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "c"), "--rtol", "1e-6"]) == 1
+    assert "calm: max_trajectory_error 1.0 vs 1.00001" in capsys.readouterr().out
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "d"), "--rtol", "1e-6"]) == 1
+    assert "differs in calm" in capsys.readouterr().out
+    with open_db(tmp_path / "a" / "results.sqlite") as db:                         # as kept: CSV only
+        (tmp_path / "kept").mkdir()
+        export_csv(db, tmp_path / "kept" / "results.csv")
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "kept")]) == 0
+    assert "2 the same to the last bit" in capsys.readouterr().out
 
 
 # ------------------------------------------------------------------ conclusions table

@@ -460,30 +460,64 @@ def export_csv(db, path: Path):
     os.replace(tmp, path)
 
 
-def compare(dir_a: Path, dir_b: Path, stream=None) -> int:
-    """Compare the finished runs of two campaign directories (e.g. the graph and the in-process
-    mode of one campaign), metric by metric, exactly. 0: every run finished in both is the same
-    to the last bit; 1: some differ (listed); CampaignError: a directory holds no results."""
-    stream = stream or sys.stdout
-    rows = []
-    for d in (Path(dir_a), Path(dir_b)):
-        if not (d / "results.sqlite").is_file():
-            raise CampaignError(f"{d}: no results.sqlite (not a campaign directory)")
+def finished_runs(d: Path) -> dict:
+    """The finished runs (status ok) of a campaign directory by name: from its results.sqlite,
+    or from a kept results.csv (campaigns/results/...) where there is no database."""
+    d = Path(d)
+    if (d / "results.sqlite").is_file():
         with sqlite3.connect(d / "results.sqlite") as db:
-            rows.append({r["name"]: r for r in read_results(db) if r["status"] == "ok"})
-    a, b = rows
+            return {r["name"]: r for r in read_results(db) if r["status"] == "ok"}
+    if (d / "results.csv").is_file():
+        with (d / "results.csv").open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        def value(m, v):   # the CSV holds repr()s: float() reads them back exactly
+            return None if v in ("", "None") else int(v) if m == "spin" else float(v)
+        return {r["name"]: {**r, **{m: value(m, r[m]) for m in METRICS}} for r in rows if r["status"] == "ok"}
+    raise CampaignError(f"{d}: no results.sqlite or results.csv (not a campaign directory)")
+
+
+def _close(x, y, rtol) -> bool:
+    if x == y:
+        return True
+    if rtol is None or x is None or y is None:
+        return False
+    return abs(x - y) <= rtol * max(abs(x), abs(y))
+
+
+def compare(dir_a: Path, dir_b: Path, stream=None, rtol: float | None = None) -> int:
+    """Compare the finished runs of two campaign directories (e.g. the graph and the in-process
+    mode of one campaign, or a new code version against kept results), metric by metric.
+    ``rtol`` None: exactly; 0: every run finished in both is the same to the last bit, 1: some
+    differ (listed). With ``rtol``: 0 when every run has the same spin verdict and every metric of
+    a run that does not spin is within ``rtol`` (relative); a spinning run's metrics beyond it are
+    listed as chaotic but do not fail. CampaignError: a directory holds no results."""
+    stream = stream or sys.stdout
+    a, b = finished_runs(dir_a), finished_runs(dir_b)
     both = sorted(a.keys() & b.keys())
-    differ = [(n, m, a[n][m], b[n][m]) for n in both for m in METRICS if a[n][m] != b[n][m]]
+    differ = [(n, m, a[n][m], b[n][m]) for n in both for m in METRICS if not _close(a[n][m], b[n][m], rtol)]
     codes = {r["code_sha"] for r in (*a.values(), *b.values())}
+    tol = "to the last bit" if rtol is None else f"within {rtol:g} relative"
     stream.write(f"{len(both)} runs finished in both ({len(a)} in {dir_a}, {len(b)} in {dir_b}); "
-                 f"{len(both) - len({n for n, *_ in differ})} identical in every metric ({', '.join(METRICS)})\n")
+                 f"{len(both) - len({n for n, *_ in differ})} the same {tol} in every metric ({', '.join(METRICS)})\n")
     if len(codes) > 1:
         stream.write(f"note: the runs come from {len(codes)} different versions of the code (code_sha)\n")
-    for n, m, x, y in differ[:20]:
+    failing = differ
+    if rtol is not None:
+        verdicts = [n for n in both if a[n]["spin"] != b[n]["spin"]]
+        stream.write(f"spin verdict: {len(both) - len(verdicts)} of {len(both)} the same"
+                     + (f"; differs in {', '.join(verdicts[:20])}" if verdicts else "") + "\n")
+        failing = [d for d in differ if d[0] in verdicts or not a[d[0]]["spin"]]
+        chaotic = [d for d in differ if d not in failing]
+        if chaotic:
+            stream.write(f"spinning runs whose metrics differ beyond {rtol:g} (chaotic after the spin; not a "
+                         f"failure): {len({n for n, *_ in chaotic})}\n")
+            for n, m, x, y in chaotic[:20]:
+                stream.write(f"  {n}: {m} {x!r} vs {y!r}\n")
+    for n, m, x, y in failing[:20]:
         stream.write(f"  {n}: {m} {x!r} vs {y!r}\n")
-    if len(differ) > 20:
-        stream.write(f"  ... and {len(differ) - 20} more differences\n")
-    return 1 if differ else 0
+    if len(failing) > 20:
+        stream.write(f"  ... and {len(failing) - 20} more differences\n")
+    return 1 if failing else 0
 
 
 # ------------------------------------------------------------------------------------ running
@@ -677,10 +711,13 @@ def main(argv=None) -> int:
     r.add_argument("--out", type=Path, help="campaign directory (default runs/campaigns/<name>[-inprocess])")
     p = sub.add_parser("report", help="write DIR/report.md with figures from a campaign's results")
     p.add_argument("dir", type=Path, help="campaign directory")
-    c = sub.add_parser("compare", help="compare the finished runs of two campaign directories, exactly "
-                                       "(exit 0: all the same, 1: some differ)")
+    c = sub.add_parser("compare", help="compare the finished runs of two campaign directories (results.sqlite, "
+                                       "or a kept results.csv), exactly (exit 0: all the same, 1: some differ)")
     c.add_argument("dir_a", type=Path)
     c.add_argument("dir_b", type=Path)
+    c.add_argument("--rtol", type=float, default=None,
+                   help="relative tolerance: the same spin verdict everywhere and non-spinning runs within it "
+                        "(spinning runs beyond it are listed, chaotic); default: exact")
     a = ap.parse_args(argv)
     try:
         if a.cmd == "run":
@@ -688,7 +725,7 @@ def main(argv=None) -> int:
                 raise CampaignError(f"--workers = {a.workers}: must be >= 1")
             return run_campaign(a.campaign, a.out, a.workers, a.mode)
         if a.cmd == "compare":
-            return compare(a.dir_a, a.dir_b)
+            return compare(a.dir_a, a.dir_b, rtol=a.rtol)
         from .campaign_report import write_report
         path = write_report(a.dir)
         print(f"report: {path}")
