@@ -196,9 +196,9 @@ def main():
     executor = ("DirectExecutor (the default; IESP_EXECUTOR=rclpy for rclpy's)" if executor_choice() == "direct"
                 else "rclpy's SingleThreadedExecutor (IESP_EXECUTOR=rclpy)")
     print(f"full graph, lockstep, {HEADLINE.name}, nodes spinning with {executor}: {sim:.2f} s simulated in "
-          f"{wall:.2f} s of stepping: real-time factor {rtf:.2f} (target 5)")
+          f"{wall:.2f} s of stepping: real-time factor {rtf:.2f}")
     print(f"  DDS-bound limit: T / (4 hops x RTT/2) = {T * 1e3:g} ms / {2 * rtt * 1e3:.2f} ms = {limit:.1f} x real time; "
-          f"the graph reaches {100 * rtf / limit:.0f} % of it (target 50 %)")
+          f"the graph reaches {100 * rtf / limit:.0f} % of it")
     cpu, cpu_short = cpu_by_node(record), cpu_by_node(record_short)
     periods = (sim - sim_short) / T
     print(f"  per node process: peak RSS; CPU time per period of {T * 1e3:g} ms while stepping (the {sim:g} s run "
@@ -210,7 +210,7 @@ def main():
             continue
         per = (cpu[p["name"]] - cpu_short[p["name"]]) / periods
         chain_cpu += per if p["name"] in CHAIN else 0.0
-        print(f"  {p['name']:<10} {p['peak_rss_kb'] / 1024:4.0f} MiB  {per * 1e6:6.0f} us/period"
+        print(f"  {p['name']:<10} {p['peak_rss_kb'] / 1024:4.0f} MiB (target <= 150)  {per * 1e6:6.0f} us/period"
               + ("  (chain)" if p["name"] in CHAIN else ""))
     print(f"  the chain's nodes ({', '.join(CHAIN)}) use {chain_cpu * 1e6:.0f} us of CPU per period "
           f"({100 * chain_cpu / T:.0f} % of T): were they strictly one after another, T / that = {T / chain_cpu:.1f} x "
@@ -233,7 +233,7 @@ def main():
     print(f"  ring of the chain's 4 hops, one message each, no recorder: {ring:.2f} x real time ({spread('ring')}; "
           f"{T / ring / 4 * 1e6:.0f} us per hop, where the DDS-bound limit above assumes {rtt / 2 * 1e6:.0f})")
     print(f"  the shipped topics (10 per period, all recorded): {shipped:.2f} x real time ({spread('graph')}); the full "
-          f"graph's {rtf:.2f} x is {100 * rtf / shipped:.0f} % of it: the rest of the time is the cores and the nodes' own work")
+          f"graph's {rtf:.2f} x is {100 * rtf / shipped:.0f} % of it (target 90 %): the rest of the time is the cores and the nodes' own work")
     print(f"  one sensor frame instead of IMU + wheel speeds + steering, no /clock, status or diagnostics "
           f"(5 topics): {lean:.2f} x real time ({spread('one_frame')}), x{lean / shipped:.2f} of the shipped topics")
 
@@ -255,7 +255,7 @@ def main():
     res = run_scenario(sc, record=False)
     rss_self = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"in-process mode, same scenario: {res.summary.duration:.1f} s in {res.wall_time:.2f} s: real-time factor "
-          f"{res.real_time_factor:.1f} (target 20); peak RSS of this process {rss_self:.0f} MiB")
+          f"{res.real_time_factor:.1f} (target 100); peak RSS of this process {rss_self:.0f} MiB")
     print(f"in-process vs graph: {res.real_time_factor / rtf:.1f} x faster; same summary: "
           f"{abs(res.summary.max_abs_beta_deg - record['summary']['max_abs_beta_deg']) == 0.0}")
 
