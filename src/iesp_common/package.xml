@@ -15,6 +15,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- scikit-fuzzy, mcap and rosbags come from PyPI (requirements/base.txt): no rosdep keys -->
+  <!-- pydantic 2 (iesp_common.schema) too: the rosdep key python3-pydantic is pydantic 1 on Ubuntu 24.04 -->
 
   <test_depend>python3-pytest</test_depend>
 

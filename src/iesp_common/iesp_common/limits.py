@@ -26,7 +26,8 @@ def _number(x) -> str:
 
 @dataclass(frozen=True)
 class Range:
-    """A closed or half-open interval of a float parameter, with its unit and meaning."""
+    """A closed or half-open interval of a float parameter, with its unit and meaning (``lo`` may
+    be -inf and ``hi`` inf: a half-line; the value itself must always be finite)."""
     lo: float
     hi: float
     unit: str = ""
@@ -44,6 +45,20 @@ class Range:
         """``[lo, hi]`` / ``(lo, hi]``, as in error messages (with the unit, if any)."""
         span = f"{'(' if self.lo_open else '['}{_number(self.lo)}, {_number(self.hi)}{')' if self.hi_open else ']'}"
         return f"{span} {self.unit}" if self.unit else span
+
+    def requirement(self) -> str:
+        """The rule as an error message states it: ``in [lo, hi] unit``, or for a half-line
+        ``> lo`` / ``>= lo`` / ``< hi`` / ``<= hi`` (with the unit), ``finite`` without bounds."""
+        lo, hi = math.isfinite(self.lo), math.isfinite(self.hi)
+        if lo and hi:
+            return f"in {self.text()}"
+        if lo:
+            rule = f"{'>' if self.lo_open else '>='} {_number(self.lo)}"
+        elif hi:
+            rule = f"{'<' if self.hi_open else '<='} {_number(self.hi)}"
+        else:
+            return "finite"
+        return f"{rule} {self.unit}" if self.unit else rule
 
     def json_schema(self) -> dict:
         """The (finite) bounds as JSON Schema keywords."""

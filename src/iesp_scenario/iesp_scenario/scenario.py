@@ -65,13 +65,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal, Optional, Union
 
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, ValidationInfo
+from pydantic import AfterValidator, BeforeValidator, ConfigDict, Field, ValidationError, ValidationInfo
 from pydantic import field_validator, model_validator
-from pydantic_core import PydanticCustomError
 
 from iesp_common import controllers, limits
 from iesp_common.config import config_file, excerpt, read_yaml
 from iesp_common.limits import Range
+from iesp_common.schema import StrictModel, error_text, number, optional_number, problem, within
 from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_autopilot_config
@@ -83,8 +83,6 @@ ROADS = ("dry", "wet", "snow", "ice")
 SEGMENT_KINDS = ("straight", "arc", "clothoid", "lateral_shift")
 #: a scenario's name names its run directory (``<out>/<name>-...``): one safe path component
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$"
-#: at most this many problems are listed in one ScenarioError
-MAX_LISTED_PROBLEMS = 10
 
 
 def external_node(name: str) -> tuple[str, str] | None:
@@ -172,12 +170,6 @@ class Scenario:
 
 # ---------------------------------------------------------------------- the schema (pydantic)
 
-def problem(why: str, value, *loc):
-    """The error a validator raises for a rule pydantic has no type for: ``why`` about ``value``
-    at ``loc`` (field names / list indices below the validated model)."""
-    return PydanticCustomError("scenario", "{why}", {"why": why, "value": value, "loc": loc})
-
-
 def by_rule(check):
     """An AfterValidator function for a name a registry's rule decides (``controller_problem``,
     ``tyre_model_problem``: None when the name is fine, else why): the name, or the error."""
@@ -189,34 +181,6 @@ def by_rule(check):
     return validate
 
 
-def in_range(r: Range, v):
-    """``v`` if it is in ``r``, else the error naming the range."""
-    if v not in r:
-        raise problem(f"must be in {r.text()}", v)
-    return v
-
-
-def within(r: Range) -> AfterValidator:
-    """The validator of a value that must be in ``r``."""
-    return AfterValidator(lambda v: in_range(r, v))
-
-
-def number(r: Range, description: str, unit: str | None = None):
-    """An annotated float field within ``r`` (a bool or a string is no number; NaN and inf are
-    refused), with its bounds and ``description`` (+ the unit) in the JSON Schema."""
-    unit = r.unit if unit is None else unit
-    return Annotated[float, Field(strict=True, allow_inf_nan=False,
-                                  description=f"{description} [{unit}]" if unit else description,
-                                  json_schema_extra=r.json_schema()), within(r)]
-
-
-def optional_number(r: Range, description: str):
-    """:func:`number` or null (give the field the default None)."""
-    unit = f" [{r.unit}]" if r.unit else ""
-    return Annotated[Optional[Annotated[float, Field(strict=True, allow_inf_nan=False), within(r)]],
-                     Field(description=description + unit, json_schema_extra=r.json_schema())]
-
-
 LENGTH = Range(0.0, 1e5, "m", lo_open=True)
 CURVATURE = Range(-0.5, 0.5, "1/m")
 MIN_ABS_RADIUS = 2.0   # m
@@ -225,23 +189,6 @@ TIME = Range(0.0, 1e6, "s")
 FRACTION = Range(0.0, 1.0)
 GAIN = Range(0.0, 100.0)
 DURATION = Range(0.0, 3600.0, "s", lo_open=True)
-
-
-class StrictModel(BaseModel):
-    """Base of the scenario's (and the campaign's) models: unknown keys are errors that list the
-    allowed keys (the YAML names, i.e. the aliases)."""
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=False)
-
-    @model_validator(mode="before")
-    @classmethod
-    def _known_keys(cls, data):
-        if isinstance(data, dict):
-            allowed = [f.alias or n for n, f in cls.model_fields.items()]
-            for k in data:
-                if k not in allowed:
-                    raise problem(f"unknown key (allowed: {', '.join(sorted(allowed))})", data[k],
-                                   k if isinstance(k, str) else repr(k))
-        return data
 
 
 class Car(StrictModel):
@@ -480,74 +427,6 @@ def schema() -> dict:
     return {"$schema": "https://json-schema.org/draft/2020-12/schema", **s}
 
 
-# ---------------------------------------------------------------------- errors
-
-def _field_path(loc) -> str:
-    """pydantic's location as the dotted path users see: ``trajectory.segments[2].length`` (a
-    discriminated union's tag, which pydantic puts after the list index, is left out)."""
-    out = ""
-    prev = None
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        elif not (isinstance(prev, int) and part in SEGMENT_KINDS and out.endswith("]")):
-            key = part if len(str(part)) <= 60 else str(part)[:60] + "..."
-            out += f".{key}" if out else str(key)
-        prev = part
-    return out or "<top>"
-
-
-_TYPE_WORDS = {
-    "missing": "missing required field",
-    "float_type": "must be a number", "float_parsing": "must be a number",
-    "int_type": "must be an integer", "int_parsing": "must be an integer", "int_from_float": "must be an integer",
-    "finite_number": "must be finite",
-    "string_type": "must be a string", "string_too_short": "must be a non-empty string",
-    "list_type": "must be a list", "too_short": "must be a non-empty list",
-    "model_type": "must be a mapping", "model_attributes_type": "must be a mapping", "dict_type": "must be a mapping",
-    "invalid_key": "keys must be strings",
-    "union_tag_not_found": f"must be a mapping with a 'kind' ({', '.join(SEGMENT_KINDS)})",
-}
-
-
-#: 1e-3: a number in YAML 1.2 and JSON, a string in YAML 1.1 (PyYAML), which needs the '.'
-_EXPONENT_WITHOUT_DOT = re.compile(r"[-+]?[0-9]+[eE][-+]?[0-9]+")
-
-
-def _problem_line(source, err) -> str:
-    """One pydantic error as ``<file>: field '<path>' = <value>: <why>``."""
-    # left out: the tags '<...>' of a union told apart by the value's type (a callable
-    # Discriminator), and the '[key]' pydantic appends for a bad key of a mapping
-    loc = [part for part in err["loc"] if not (isinstance(part, str) and (part == "[key]" or
-                                                                          part.startswith("<") and part.endswith(">")))]
-    value, kind, ctx = err.get("input"), err["type"], err.get("ctx") or {}
-    if kind == "scenario":
-        loc += ctx["loc"]
-        value, why = ctx["value"], ctx["why"]
-    elif kind == "union_tag_invalid":
-        loc.append("kind")
-        value, why = ctx["tag"], f"must be one of {', '.join(SEGMENT_KINDS)}"
-    elif kind == "literal_error":
-        why = "must be one of " + ", ".join(re.findall(r"'([^']*)'", ctx.get("expected", "")))
-    else:
-        why = _TYPE_WORDS.get(kind, err["msg"])
-        if kind == "float_type" and isinstance(value, str) and _EXPONENT_WITHOUT_DOT.fullmatch(value.strip()):
-            mantissa, exponent = value.strip().lower().split("e")
-            why += f" (YAML reads {value.strip()} as text: write {mantissa}.0e{exponent})"
-    if kind == "missing":
-        return f"{source}: field '{_field_path(loc)}': {why}"
-    return f"{source}: field '{_field_path(loc)}' = {excerpt(value)}: {why}"
-
-
-def error_text(source, e: ValidationError) -> str:
-    """A pydantic ValidationError as the lines users read: one ``<file>: field ...`` per problem
-    (at most MAX_LISTED_PROBLEMS)."""
-    lines = [_problem_line(source, err) for err in e.errors()[:MAX_LISTED_PROBLEMS]]
-    if e.error_count() > MAX_LISTED_PROBLEMS:
-        lines.append(f"{source}: ... and {e.error_count() - MAX_LISTED_PROBLEMS} more problems")
-    return "\n".join(lines)
-
-
 # ---------------------------------------------------------------------- entry points
 
 def _default_name(source) -> str:
@@ -565,7 +444,7 @@ def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
     try:
         m = ScenarioModel.model_validate(data, context={"base_dir": base_dir})
     except ValidationError as e:
-        raise ScenarioError(error_text(source, e)) from None
+        raise ScenarioError(error_text(source, e, union_tags=SEGMENT_KINDS)) from None
     segs = [piece for seg in m.trajectory.segments for piece in seg.pieces()]
     start = m.trajectory.start
     tspec = {"x0": start.x, "y0": start.y, "psi0": start.yaw,
