@@ -168,13 +168,13 @@ def _car_file(tmp_path, edit):
 
 def test_pacejka_coefficients_are_validated(tmp_path):
     path = _car_file(tmp_path, lambda t: t["pacejka"].update(p_ky1=21.92))
-    with pytest.raises(ParameterError, match=r"car\.yaml: field 'tyre.pacejka.p_ky1' must be < 0 .*\(got 21.92\)"):
+    with pytest.raises(ParameterError, match=r"car\.yaml: field 'tyre.pacejka.p_ky1' = 21.92: must be < 0 \(ISO 8855"):
         load_vehicle_params(path)
     path = _car_file(tmp_path, lambda t: t["pacejka"].pop("r_cy1"))
-    with pytest.raises(ParameterError, match="field 'tyre.pacejka.r_cy1' is missing"):
+    with pytest.raises(ParameterError, match="field 'tyre.pacejka.r_cy1': missing required field"):
         load_vehicle_params(path)
     path = _car_file(tmp_path, lambda t: t["pacejka"].update(p_hx1=0.001))
-    with pytest.raises(ParameterError, match="field 'tyre.pacejka.p_hx1' is not a coefficient"):
+    with pytest.raises(ParameterError, match=r"field 'tyre.pacejka.p_hx1' = 0.001: unknown key \(allowed: p_cx1, p_cy1"):
         load_vehicle_params(path)
     # the block is optional; only the pacejka model needs it
     path = _car_file(tmp_path, lambda t: t.pop("pacejka"))

@@ -1,16 +1,29 @@
 """Vehicle parameters: load one YAML file per car, validate every field, return frozen dataclasses.
 
-Errors name the file, the field (``section.name``) and the value, and are raised as
-:class:`ParameterError`; nothing is silently clipped or defaulted except the few fields marked
-optional below. SI units throughout; angles in the YAML are in degrees (``*_deg``) and are stored
-in radians.
+The file is read by ``iesp_common.config.read_yaml`` (size, UTF-8 and alias limits) and checked
+by the pydantic models below (:class:`CarFile`, one model per YAML section, built with
+``iesp_common.schema`` like the scenario files; ``python -m iesp_vehicle_sim.params --schema``
+prints their JSON Schema). Unknown keys are errors (a typo must not pass silently). A mistake
+raises :class:`ParameterError` whose message names the file, the field (``section.name``, e.g.
+``tyre.roads.wet.mu_slide_long``) and the value, one line per problem; nothing is silently clipped
+or defaulted except the fields marked optional (``name``, ``tyre.pacejka``). SI units
+throughout; angles in the YAML are in degrees (``*_deg``) and are stored in radians.
 """
+from __future__ import annotations
+
+import argparse
+import json
 import math
+import sys
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Optional
+from typing import Literal, Optional
 
-from iesp_common.config import excerpt, read_yaml
+from pydantic import Field, ValidationError, model_validator
+
+from iesp_common.config import read_yaml
+from iesp_common.limits import Range
+from iesp_common.schema import StrictModel, error_text, number, problem
 
 from .tyre import MagicCurve
 
@@ -127,182 +140,244 @@ class VehicleParams:
         return tuple(out)
 
 
-# (yaml key, attribute, kind, check). kind: "pos" > 0, "nonneg" >= 0, "frac" in [0, 1],
-# "frac_open" in (0, 1), "ge1" >= 1, "deg_pos" degrees > 0 (stored in rad).
-_SPEC = {
-    "body": [
-        ("mass", "mass", "pos"),
-        ("inertia_roll", "inertia_roll", "pos"),
-        ("inertia_pitch", "inertia_pitch", "pos"),
-        ("inertia_yaw", "inertia_yaw", "pos"),
-        ("lf", "lf", "pos"),
-        ("lr", "lr", "pos"),
-        ("wheelbase", None, "pos"),
-        ("cg_height", "cg_height", "pos"),
-        ("track_front", "track_front", "pos"),
-        ("track_rear", "track_rear", "pos"),
-        ("drag_area", "drag_area", "nonneg"),
-        ("air_density", "air_density", "nonneg"),
-    ],
-    "suspension": [
-        ("spring_front", "spring_front", "pos"),
-        ("spring_rear", "spring_rear", "pos"),
-        ("damper_front", "damper_front", "pos"),
-        ("damper_rear", "damper_rear", "pos"),
-        ("antiroll_front", "antiroll_front", "nonneg"),
-        ("antiroll_rear", "antiroll_rear", "nonneg"),
-        ("tyre_vertical_stiffness", "tyre_vertical_stiffness", "pos"),
-    ],
-    "wheel": [
-        ("radius", "wheel_radius", "pos"),
-        ("spin_inertia", "wheel_inertia", "pos"),
-        ("rolling_resistance", "rolling_resistance", "nonneg"),
-    ],
-    "tyre": [
-        ("lateral_stiffness_load_sensitivity", "lateral_stiffness_load_sensitivity", "pos"),
-        ("nominal_load", "nominal_load", "pos"),
-        ("low_speed_velocity", "low_speed_velocity", "pos"),
-        ("deflated_sliding_velocity", "deflated_sliding_velocity", "pos"),
-    ],
-    "powertrain": [
-        ("max_engine_torque", "max_engine_torque", "nonneg"),
-        ("max_power", "max_power", "nonneg"),
-        ("max_overall_ratio", "max_overall_ratio", "pos"),
-        ("driveline_efficiency", "driveline_efficiency", "frac_open1"),
-        ("awd_front_share", "awd_front_share", "frac"),
-    ],
-    "brakes": [
-        ("max_torque_front", "brake_max_torque_front", "nonneg"),
-        ("max_torque_rear", "brake_max_torque_rear", "nonneg"),
-        ("time_constant", "brake_time_constant", "pos"),
-        ("max_rate_front", "brake_max_rate_front", "pos"),
-        ("max_rate_rear", "brake_max_rate_rear", "pos"),
-    ],
-    "burst": [
-        ("radius_drop", "deflated_radius_drop", "nonneg"),
-        ("rolling_resistance_factor", "deflated_rolling_resistance_factor", "ge1"),
-        ("deflation_duration", "deflation_duration", "nonneg"),
-    ],
-}
+# ---------------------------------------------------------------------- the schema (pydantic)
 
-_ROAD_SPEC = [
-    ("mu_peak_long", "pos"), ("sigma_peak", "frac_open"), ("mu_slide_long", "pos"),
-    ("mu_peak_trasv", "pos"), ("alpha_peak_deg", "deg_pos"), ("mu_slide_trasv", "pos"),
-]
-
-# tyre.pacejka (optional block): kind per coefficient. "shape" in (0, 2), "le1" <= 1, "neg" < 0, "any" finite.
-_PACEJKA_SPEC = {
-    "p_cx1": "shape", "p_dx1": "pos", "p_ex1": "le1", "p_kx1": "pos",
-    "p_cy1": "shape", "p_dy1": "pos", "p_ey1": "le1", "p_ky1": "neg",
-    "r_bx1": "pos", "r_bx2": "any", "r_cx1": "shape", "r_ex1": "le1",
-    "r_by1": "pos", "r_by2": "any", "r_cy1": "shape", "r_ey1": "le1",
-}
-assert set(_PACEJKA_SPEC) == {f.name for f in fields(PacejkaCoefficients)}
-
-_KIND_TEXT = {
-    "pos": "must be > 0", "nonneg": "must be >= 0", "frac": "must be in [0, 1]",
-    "frac_open": "must be in (0, 1)", "frac_open1": "must be in (0, 1]", "ge1": "must be >= 1",
-    "deg_pos": "must be in (0, 45) deg", "shape": "must be in (0, 2)", "le1": "must be <= 1",
-    "neg": "must be < 0 (ISO 8855: the side force opposes the slip angle)", "any": "must be finite",
-}
+# the rules (units are the fields' own, given with each field)
+POSITIVE = Range(0.0, math.inf, lo_open=True)
+NON_NEGATIVE = Range(0.0, math.inf)
+FRACTION = Range(0.0, 1.0)
+OPEN_FRACTION = Range(0.0, 1.0, lo_open=True, hi_open=True)
+EFFICIENCY = Range(0.0, 1.0, lo_open=True)
+AT_LEAST_ONE = Range(1.0, math.inf)
+PEAK_SLIP_ANGLE = Range(0.0, 45.0, "deg", lo_open=True, hi_open=True)
+SHAPE = Range(0.0, 2.0, lo_open=True, hi_open=True)
+CURVATURE_FACTOR = Range(-math.inf, 1.0)
+NEGATIVE = Range(-math.inf, 0.0, hi_open=True)
+FINITE = Range(-math.inf, math.inf)
+#: |wheelbase - (lf + lr)| allowed [m]
+WHEELBASE_TOLERANCE = 1e-3
 
 
-def _ok(kind, x):
-    return {
-        "pos": x > 0.0, "nonneg": x >= 0.0, "frac": 0.0 <= x <= 1.0, "frac_open": 0.0 < x < 1.0,
-        "frac_open1": 0.0 < x <= 1.0, "ge1": x >= 1.0, "deg_pos": 0.0 < x < 45.0,
-        "shape": 0.0 < x < 2.0, "le1": x <= 1.0, "neg": x < 0.0, "any": True,
-    }[kind]
+class Body(StrictModel):
+    """The sprung body: mass, inertias, geometry and drag."""
+    mass: number(POSITIVE, "total mass", "kg")
+    inertia_roll: number(POSITIVE, "roll moment of inertia about the GC", "kg m^2")
+    inertia_pitch: number(POSITIVE, "pitch moment of inertia about the GC", "kg m^2")
+    inertia_yaw: number(POSITIVE, "yaw moment of inertia about the GC", "kg m^2")
+    lf: number(POSITIVE, "GC to front axle", "m")
+    lr: number(POSITIVE, "GC to rear axle", "m")
+    wheelbase: number(POSITIVE, "wheelbase, lf + lr within 1 mm (a check of the two)", "m")
+    cg_height: number(POSITIVE, "GC height above the road, below the track width", "m")
+    track_front: number(POSITIVE, "front track width", "m")
+    track_rear: number(POSITIVE, "rear track width", "m")
+    drag_area: number(NON_NEGATIVE, "drag coefficient times frontal area, Cd A", "m^2")
+    air_density: number(NON_NEGATIVE, "air density", "kg/m^3")
+
+    @model_validator(mode="after")
+    def _geometry(self):
+        if abs(self.lf + self.lr - self.wheelbase) > WHEELBASE_TOLERANCE:
+            raise problem(f"must equal lf + lr = {self.lf + self.lr:.4f} m within 1 mm", self.wheelbase, "wheelbase")
+        if self.cg_height >= min(self.track_front, self.track_rear):
+            raise problem("must be below the track width (static stability factor t/2h > 0.5)", self.cg_height,
+                          "cg_height")
+        return self
 
 
-class _Reader:
-    def __init__(self, path, data):
-        self.path = path
-        self.data = data
-
-    def fail(self, key, msg, value=None, show_value=True):
-        shown = f" (got {excerpt(value)})" if show_value else ""
-        raise ParameterError(f"{self.path}: field '{key}' {msg}{shown}")
-
-    def section(self, name):
-        sec = self.data.get(name)
-        if sec is None:
-            self.fail(name, "is missing", show_value=False)
-        if not isinstance(sec, dict):
-            self.fail(name, "must be a mapping", sec)
-        return sec
-
-    def number(self, sec, secname, key, kind):
-        full = f"{secname}.{key}"
-        if key not in sec:
-            self.fail(full, "is missing", show_value=False)
-        raw = sec[key]
-        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
-            self.fail(full, "must be a number", raw)
-        x = float(raw)
-        if not math.isfinite(x):
-            self.fail(full, "must be finite", raw)
-        if not _ok(kind, x):
-            self.fail(full, _KIND_TEXT[kind], raw)
-        return math.radians(x) if kind == "deg_pos" else x
+class Suspension(StrictModel):
+    """Springs, dampers and anti-roll bars as wheel rates, per wheel; the tyre's vertical stiffness."""
+    spring_front: number(POSITIVE, "front spring wheel rate", "N/m")
+    spring_rear: number(POSITIVE, "rear spring wheel rate", "N/m")
+    damper_front: number(POSITIVE, "front damper wheel rate", "N s/m")
+    damper_rear: number(POSITIVE, "rear damper wheel rate", "N s/m")
+    antiroll_front: number(NON_NEGATIVE, "front anti-roll bar, per unit left/right travel difference", "N/m")
+    antiroll_rear: number(NON_NEGATIVE, "rear anti-roll bar, per unit left/right travel difference", "N/m")
+    tyre_vertical_stiffness: number(POSITIVE, "tyre vertical stiffness", "N/m")
 
 
-def load_vehicle_params(path):
+class Wheel(StrictModel):
+    """A wheel with its (inflated) tyre."""
+    radius: number(POSITIVE, "rolling radius of the inflated tyre", "m")
+    spin_inertia: number(POSITIVE, "spin moment of inertia of wheel and tyre", "kg m^2")
+    rolling_resistance: number(NON_NEGATIVE, "rolling resistance coefficient", "1")
+
+
+class RoadCurvesModel(StrictModel):
+    """The undamaged tyre's pure-slip curves on one road condition (paper Figs. 2-3)."""
+    mu_peak_long: number(POSITIVE, "peak of mu_long(sigma)", "1")
+    sigma_peak: number(OPEN_FRACTION, "slip ratio at that peak", "1")
+    mu_slide_long: number(POSITIVE, "mu_long at sigma = 1 (locked wheel), below the peak", "1")
+    mu_peak_trasv: number(POSITIVE, "peak of mu_trasv(alpha)", "1")
+    alpha_peak_deg: number(PEAK_SLIP_ANGLE, "slip angle at that peak, at the nominal load (stored in rad)")
+    mu_slide_trasv: number(POSITIVE, "mu_trasv at alpha = 90 deg, below the peak", "1")
+
+    @model_validator(mode="after")
+    def _curves(self):
+        for pk, x_peak, sk, x_slide in (("mu_peak_long", self.sigma_peak, "mu_slide_long", 1.0),
+                                        ("mu_peak_trasv", math.radians(self.alpha_peak_deg), "mu_slide_trasv",
+                                         0.5 * math.pi)):
+            peak, slide = getattr(self, pk), getattr(self, sk)
+            if not slide < peak:
+                raise problem(f"must be < {pk} = {peak}", slide, sk)
+            try:
+                MagicCurve(peak, x_peak, slide, x_slide)
+            except ValueError as exc:
+                raise problem(f"gives no valid tyre curve: {exc}", slide, sk) from None
+        return self
+
+    def curves(self) -> RoadCurves:
+        return RoadCurves(mu_peak_long=self.mu_peak_long, sigma_peak=self.sigma_peak,
+                          mu_slide_long=self.mu_slide_long, mu_peak_trasv=self.mu_peak_trasv,
+                          alpha_peak=math.radians(self.alpha_peak_deg), mu_slide_trasv=self.mu_slide_trasv)
+
+
+class Roads(StrictModel):
+    """The undamaged tyre's curves on every road condition."""
+    dry: RoadCurvesModel
+    wet: RoadCurvesModel
+    snow: RoadCurvesModel
+    ice: RoadCurvesModel
+
+
+assert tuple(Roads.model_fields) == ROAD_CONDITIONS
+
+
+def _coefficient(r: Range, description: str, note: str = ""):
+    return number(r, description, "1", note)
+
+
+class Pacejka(StrictModel):
+    """Magic Formula coefficients of the ``pacejka`` inflated-tyre model (dimensionless, ISO 8855)."""
+    p_cx1: _coefficient(SHAPE, "shape factor C of Fx0")
+    p_dx1: _coefficient(POSITIVE, "longitudinal peak mu at the nominal load")
+    p_ex1: _coefficient(CURVATURE_FACTOR, "curvature factor E of Fx0")
+    p_kx1: _coefficient(POSITIVE, "longitudinal slip stiffness Kx/Fz")
+    p_cy1: _coefficient(SHAPE, "shape factor C of Fy0")
+    p_dy1: _coefficient(POSITIVE, "lateral peak mu")
+    p_ey1: _coefficient(CURVATURE_FACTOR, "curvature factor E of Fy0")
+    p_ky1: _coefficient(NEGATIVE, "cornering stiffness Ky/Fz (1/rad)",
+                        "ISO 8855: the side force opposes the slip angle")
+    r_bx1: _coefficient(POSITIVE, "slope factor of the combined-slip Fx reduction Gxa")
+    r_bx2: _coefficient(FINITE, "variation of that slope with sigma")
+    r_cx1: _coefficient(SHAPE, "shape factor of Gxa")
+    r_ex1: _coefficient(CURVATURE_FACTOR, "curvature factor of Gxa")
+    r_by1: _coefficient(POSITIVE, "slope factor of the combined-slip Fy reduction Gyk")
+    r_by2: _coefficient(FINITE, "variation of that slope with alpha")
+    r_cy1: _coefficient(SHAPE, "shape factor of Gyk")
+    r_ey1: _coefficient(CURVATURE_FACTOR, "curvature factor of Gyk")
+
+
+assert set(Pacejka.model_fields) == {f.name for f in fields(PacejkaCoefficients)}
+
+
+class Tyre(StrictModel):
+    """The tyre model's parameters."""
+    lateral_stiffness_load_sensitivity: number(POSITIVE, "cornering stiffness load sensitivity p_Ky2", "1")
+    nominal_load: number(POSITIVE, "nominal vertical load Fz0", "N")
+    low_speed_velocity: number(POSITIVE, "speed below which the tyre force is viscous (slip regularisation)", "m/s")
+    deflated_sliding_velocity: number(POSITIVE, "the same for the deflated tyre's Coulomb friction", "m/s")
+    roads: Roads = Field(description="the undamaged tyre's curves per road condition")
+    pacejka: Optional[Pacejka] = Field(None, description="coefficients of the inflated-tyre model 'pacejka' "
+                                       "(null: absent; only that model needs them)")
+
+
+class Powertrain(StrictModel):
+    """Engine, gearing and driven axle."""
+    driven_axle: Literal[DRIVEN_AXLES] = Field(description="the driven axle(s)")
+    max_engine_torque: number(NON_NEGATIVE, "maximum engine torque", "N m")
+    max_power: number(NON_NEGATIVE, "maximum engine power", "W")
+    max_overall_ratio: number(POSITIVE, "first gear times final drive (an ideal gearbox above)", "1")
+    driveline_efficiency: number(EFFICIENCY, "driveline efficiency", "1")
+    awd_front_share: number(FRACTION, "front share of the drive torque when driven_axle is AWD", "1")
+
+
+class Brakes(StrictModel):
+    """Brake torques and the hydraulics' lag and rate limits, per wheel."""
+    max_torque_front: number(NON_NEGATIVE, "maximum brake torque of a front wheel", "N m")
+    max_torque_rear: number(NON_NEGATIVE, "maximum brake torque of a rear wheel", "N m")
+    time_constant: number(POSITIVE, "first-order lag of the hydraulics", "s")
+    max_rate_front: number(POSITIVE, "largest rate of a front wheel's brake torque", "N m/s")
+    max_rate_rear: number(POSITIVE, "largest rate of a rear wheel's brake torque", "N m/s")
+
+
+class BurstParams(StrictModel):
+    """The fully deflated tyre."""
+    radius_drop: number(NON_NEGATIVE, "loss of rolling radius", "m")
+    rolling_resistance_factor: number(AT_LEAST_ONE, "rolling resistance relative to the inflated tyre", "1")
+    deflation_duration: number(NON_NEGATIVE, "time to the fully deflated tyre", "s")
+
+
+class CarFile(StrictModel):
+    """An IESP car parameter file (SI units; angles in degrees where the key ends in _deg)."""
+    name: Optional[str] = Field(None, strict=True, description="the car's name (default: the file's stem)")
+    body: Body
+    suspension: Suspension
+    wheel: Wheel
+    tyre: Tyre
+    powertrain: Powertrain
+    brakes: Brakes
+    burst: BurstParams
+
+    def params(self, source: Path) -> VehicleParams:
+        b, s, w, t, pt, br, bu = self.body, self.suspension, self.wheel, self.tyre, self.powertrain, self.brakes, \
+            self.burst
+        return VehicleParams(
+            name=self.name if self.name is not None else source.stem, source=source,
+            mass=b.mass, inertia_roll=b.inertia_roll, inertia_pitch=b.inertia_pitch, inertia_yaw=b.inertia_yaw,
+            lf=b.lf, lr=b.lr, cg_height=b.cg_height, track_front=b.track_front, track_rear=b.track_rear,
+            drag_area=b.drag_area, air_density=b.air_density,
+            spring_front=s.spring_front, spring_rear=s.spring_rear, damper_front=s.damper_front,
+            damper_rear=s.damper_rear, antiroll_front=s.antiroll_front, antiroll_rear=s.antiroll_rear,
+            tyre_vertical_stiffness=s.tyre_vertical_stiffness,
+            wheel_radius=w.radius, wheel_inertia=w.spin_inertia, rolling_resistance=w.rolling_resistance,
+            lateral_stiffness_load_sensitivity=t.lateral_stiffness_load_sensitivity, nominal_load=t.nominal_load,
+            low_speed_velocity=t.low_speed_velocity, deflated_sliding_velocity=t.deflated_sliding_velocity,
+            driven_axle=pt.driven_axle, max_engine_torque=pt.max_engine_torque, max_power=pt.max_power,
+            max_overall_ratio=pt.max_overall_ratio, driveline_efficiency=pt.driveline_efficiency,
+            awd_front_share=pt.awd_front_share,
+            brake_max_torque_front=br.max_torque_front, brake_max_torque_rear=br.max_torque_rear,
+            brake_time_constant=br.time_constant, brake_max_rate_front=br.max_rate_front,
+            brake_max_rate_rear=br.max_rate_rear,
+            deflated_radius_drop=bu.radius_drop, deflated_rolling_resistance_factor=bu.rolling_resistance_factor,
+            deflation_duration=bu.deflation_duration,
+            roads={road: getattr(t.roads, road).curves() for road in ROAD_CONDITIONS},
+            pacejka=None if t.pacejka is None else PacejkaCoefficients(**t.pacejka.model_dump()))
+
+
+def schema() -> dict:
+    """The JSON Schema of a car parameter file."""
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **CarFile.model_json_schema()}
+
+
+# ---------------------------------------------------------------------- entry points
+
+def load_vehicle_params(path) -> VehicleParams:
     """Read and validate a vehicle YAML file; raises ParameterError naming file, field and value."""
     path = Path(path)
     data = read_yaml(path, ParameterError)
-    rd = _Reader(path, data)
-    kw = {"source": path, "name": str(data.get("name", path.stem))}
-    for secname, spec in _SPEC.items():
-        sec = rd.section(secname)
-        for key, attr, kind in spec:
-            x = rd.number(sec, secname, key, kind)
-            if attr is not None:
-                kw[attr] = x
-        if secname == "body":
-            wb = rd.number(sec, secname, "wheelbase", "pos")
-            if abs(kw["lf"] + kw["lr"] - wb) > 1e-3:
-                rd.fail("body.wheelbase", f"must equal lf + lr = {kw['lf'] + kw['lr']:.4f} m within 1 mm", wb)
-            if kw["cg_height"] >= min(kw["track_front"], kw["track_rear"]):
-                rd.fail("body.cg_height", "must be below the track width (static stability factor t/2h > 0.5)",
-                        kw["cg_height"])
-        if secname == "powertrain":
-            axle = sec.get("driven_axle")
-            if axle not in DRIVEN_AXLES:
-                rd.fail("powertrain.driven_axle", f"must be one of {', '.join(DRIVEN_AXLES)}", axle)
-            kw["driven_axle"] = axle
-    roads_sec = rd.section("tyre").get("roads")
-    if not isinstance(roads_sec, dict):
-        rd.fail("tyre.roads", "must be a mapping with the road conditions " + ", ".join(ROAD_CONDITIONS),
-                roads_sec)
-    roads = {}
-    for road in ROAD_CONDITIONS:
-        secname = f"tyre.roads.{road}"
-        sec = roads_sec.get(road)
-        if not isinstance(sec, dict):
-            rd.fail(secname, "is missing or not a mapping", sec, show_value=sec is not None)
-        vals = {key: rd.number(sec, secname, key, kind) for key, kind in _ROAD_SPEC}
-        for pk, xk, sk, x_slide in (("mu_peak_long", "sigma_peak", "mu_slide_long", 1.0),
-                                    ("mu_peak_trasv", "alpha_peak_deg", "mu_slide_trasv", 0.5 * math.pi)):
-            if not vals[sk] < vals[pk]:
-                rd.fail(f"{secname}.{sk}", f"must be < {pk} = {vals[pk]}", vals[sk])
-            try:
-                MagicCurve(vals[pk], vals[xk], vals[sk], x_slide)
-            except ValueError as exc:
-                rd.fail(f"{secname}.{sk}", f"gives no valid tyre curve: {exc}", vals[sk])
-        roads[road] = RoadCurves(
-            mu_peak_long=vals["mu_peak_long"], sigma_peak=vals["sigma_peak"], mu_slide_long=vals["mu_slide_long"],
-            mu_peak_trasv=vals["mu_peak_trasv"], alpha_peak=vals["alpha_peak_deg"],
-            mu_slide_trasv=vals["mu_slide_trasv"])
-    kw["roads"] = roads
-    pac = rd.section("tyre").get("pacejka")
-    if pac is not None:
-        if not isinstance(pac, dict):
-            rd.fail("tyre.pacejka", "must be a mapping of Magic Formula coefficients", pac)
-        unknown = sorted(set(pac) - set(_PACEJKA_SPEC))
-        if unknown:
-            rd.fail(f"tyre.pacejka.{unknown[0]}", f"is not a coefficient (known: {', '.join(_PACEJKA_SPEC)})",
-                    pac[unknown[0]])
-        kw["pacejka"] = PacejkaCoefficients(**{key: rd.number(pac, "tyre.pacejka", key, kind)
-                                               for key, kind in _PACEJKA_SPEC.items()})
-    return VehicleParams(**kw)
+    try:
+        return CarFile.model_validate(data).params(path)
+    except ValidationError as e:
+        raise ParameterError(error_text(path, e)) from None
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m iesp_vehicle_sim.params",
+                                 description="Check car parameter files, or print the car file's JSON Schema.")
+    ap.add_argument("--schema", action="store_true", help="print the JSON Schema of a car parameter file")
+    ap.add_argument("files", nargs="*", help="car parameter files to check")
+    a = ap.parse_args(argv)
+    if a.schema:
+        print(json.dumps(schema(), indent=2))
+    code = 0
+    for f in a.files:
+        try:
+            load_vehicle_params(f)
+            print(f"{f}: ok")
+        except ParameterError as e:
+            print(e, file=sys.stderr)
+            code = 2
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
