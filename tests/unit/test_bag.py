@@ -19,10 +19,10 @@ TOPICS = {"/clock": "rosgraph_msgs/msg/Clock", "/vehicle/wheel_speeds": "iesp_ms
           "/scenario/burst": "iesp_msgs/msg/BurstEvent"}
 
 
-def write_bag(path, n=1000, chunk_size=4096, close=True):
+def write_bag(path, n=1000, chunk_size=4096, close=True, scenario_file=None):
     ts = B.typestore()
     T = ts.types
-    w = B.BagWriter(path, TOPICS, chunk_size=chunk_size)
+    w = B.BagWriter(path, TOPICS, chunk_size=chunk_size, scenario_file=scenario_file)
     w.write("/scenario/burst", ts.serialize_cdr(T["iesp_msgs/msg/BurstEvent"](
         header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=""),
         wheel=3, start_time=T["builtin_interfaces/msg/Time"](sec=6, nanosec=0), deflation_duration=3.0,
@@ -115,3 +115,33 @@ def test_info_and_export(tmp_path, capsys):
     assert "has no field 'beta' (fields: header.stamp.sec" in capsys.readouterr().err
     assert cli(["metrics", str(tmp_path / "b")]) == 2
     assert "no /scenario/trajectory message" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("case", ["billion_laughs", "too_many_aliases", "recursive_alias", "five_megabyte_value"])
+def test_a_hostile_embedded_scenario_gets_the_yaml_limits_of_a_file(tmp_path, case):
+    from hostile_scenarios import CASES
+    content, expected = CASES[case]
+    sc = tmp_path / "s.yaml"
+    sc.write_text(content)
+    write_bag(tmp_path / "b", n=10, scenario_file=sc)
+    where = f"{tmp_path / 'b'} (scenario {sc}): metadata 'iesp_scenario' field 'yaml'"
+    with pytest.raises(B.BagError) as e:
+        B.bag_scenario(B.open_bag(tmp_path / "b"))
+    for part in expected:
+        assert part.format(file=where) in str(e.value), str(e.value)
+    assert len(str(e.value)) < 400
+
+
+def test_a_hostile_metadata_yaml_is_refused_naming_it(tmp_path):
+    from hostile_scenarios import laughs
+    write_bag(tmp_path / "b", n=10)
+    meta = tmp_path / "b" / "metadata.yaml"
+    meta.write_text(laughs(9))
+    with pytest.raises(B.BagError, match=rf"^{meta}: refused: its aliases expand to \d+ nodes"):
+        B.open_bag(tmp_path / "b")
+    meta.write_text("rosbag2_bagfile_information: {storage_identifier: sqlite3, relative_file_paths: [b_0.mcap]}\n")
+    with pytest.raises(B.BagError, match=rf"^{meta}: storage 'sqlite3' is not mcap"):
+        B.open_bag(tmp_path / "b")
+    meta.write_text("[1, 2]\n")
+    with pytest.raises(B.BagError, match=rf"^{meta}: the top level must be a mapping, not list"):
+        B.open_bag(tmp_path / "b")

@@ -102,13 +102,11 @@ def _limited_loader():
 
 def read_yaml(path, error=ValueError) -> dict:
     """The mapping in a YAML file; ``error`` (a ValueError subclass) naming the file if it cannot be
-    read, is larger than MAX_YAML_BYTES, is not UTF-8, is not YAML, overuses aliases (see
-    ``_limited_loader``), or is not a mapping at the top.
+    read, is larger than MAX_YAML_BYTES, is not UTF-8, or breaks a rule of :func:`read_yaml_text`.
 
     Parsed by libyaml where PyYAML has it (``CSafeLoader``: the same safe types, about 8 times
     faster than the pure-Python parser; an in-process run reads five of these files, and the pure
     parser took about 3 % of its time)."""
-    import yaml
     path = Path(path)
     try:
         with open(path, "rb") as f:
@@ -121,15 +119,26 @@ def read_yaml(path, error=ValueError) -> dict:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
         raise error(f"{path}: not UTF-8 text: byte 0x{raw[e.start]:02x} at offset {e.start} ({e.reason})") from None
+    return read_yaml_text(text, path, error)
+
+
+def read_yaml_text(text, source, error=ValueError) -> dict:
+    """The mapping in YAML ``text`` (from ``source``, which the error names: a file, or a bag's
+    embedded document); ``error`` if the text is larger than MAX_YAML_BYTES (UTF-8), is not YAML,
+    overuses aliases (see ``_limited_loader``), nests too deeply, or is not a mapping at the top."""
+    import yaml
+    if not isinstance(text, str):
+        raise error(f"{source}: not YAML text but {type(text).__name__}")
+    if len(text) > MAX_YAML_BYTES or len(text.encode("utf-8", "surrogatepass")) > MAX_YAML_BYTES:
+        raise error(f"{source}: larger than {MAX_YAML_BYTES} bytes (1 MiB): not a config or scenario file")
     try:
         data = yaml.load(text, Loader=_limited_loader())
     except yaml.YAMLError as e:
-        raise error(f"{path}: not valid YAML: {e}") from None
+        raise error(f"{source}: not valid YAML: {e}") from None
     except YamlLimitError as e:
-        raise error(f"{path}: refused: {e}") from None
+        raise error(f"{source}: refused: {e}") from None
     except RecursionError:
-        raise error(f"{path}: refused: nested too deeply") from None
+        raise error(f"{source}: refused: nested too deeply") from None
     if not isinstance(data, dict):
-        raise error(f"{path}: the top level must be a mapping, not {type(data).__name__}")
+        raise error(f"{source}: the top level must be a mapping, not {type(data).__name__}")
     return data
-

@@ -41,6 +41,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from iesp_common.config import excerpt, read_yaml, read_yaml_text
 from iesp_common.graph import GRAPH_TOPICS, LATCHED_TOPICS   # every topic of the graph (iesp_common.graph)
 from iesp_common.wheels import WHEEL_NAMES
 
@@ -346,18 +347,16 @@ def _find_mcap(path: Path) -> tuple[Path, Path, bool]:
         files = sorted(path.glob("*.mcap"))
         has_meta = (path / "metadata.yaml").is_file()
         if has_meta:
-            import yaml
+            meta_path = path / "metadata.yaml"
+            meta = read_yaml(meta_path, BagError)   # size, UTF-8 and alias limits
             try:
-                meta = yaml.safe_load((path / "metadata.yaml").read_text())
                 info = meta["rosbag2_bagfile_information"]
                 files = [path / p for p in info["relative_file_paths"]]
-                if info.get("storage_identifier") != "mcap":
-                    raise BagError(f"{path / 'metadata.yaml'}: storage '{info.get('storage_identifier')}' is not mcap; "
-                                   "this tool reads MCAP bags only")
-            except BagError:
-                raise
+                storage = info.get("storage_identifier")
             except Exception as e:   # noqa: BLE001
-                raise BagError(f"{path / 'metadata.yaml'}: not a rosbag2 metadata file ({type(e).__name__}: {e})") from None
+                raise BagError(f"{meta_path}: not a rosbag2 metadata file ({type(e).__name__}: {excerpt(str(e))})") from None
+            if storage != "mcap":
+                raise BagError(f"{meta_path}: storage {excerpt(storage)} is not mcap; this tool reads MCAP bags only")
         if not files:
             raise BagError(f"{path}: not a bag: no .mcap file in the directory")
         if len(files) > 1:
@@ -528,17 +527,15 @@ def format_info(d: dict) -> str:
 
 def bag_scenario(bag: Bag):
     """The Scenario embedded in the bag (None if it has none)."""
-    import yaml
     from iesp_scenario.scenario import ScenarioError, parse_scenario
     rec = bag.scenario_yaml
     if not rec:
         return None
-    src = f"{bag.path} (scenario {rec.get('path', '?')})"
-    try:
-        data = yaml.safe_load(rec["yaml"])
-    except yaml.YAMLError as e:
-        raise BagError(f"{src}: embedded scenario is not valid YAML: {e}") from None
-    base = Path(rec.get("path", ".")).parent
+    path = str(rec.get("path") or "?")
+    src = f"{bag.path} (scenario {path if len(path) <= 200 else excerpt(path)})"
+    # the same size, alias and nesting limits as a scenario file read from disk
+    data = read_yaml_text(rec.get("yaml"), f"{src}: metadata '{SCENARIO_METADATA}' field 'yaml'", BagError)
+    base = Path(path).parent
     try:
         return parse_scenario(data, source=src, base_dir=base)
     except ScenarioError as e:
