@@ -98,10 +98,14 @@ def test_missing_or_invalid_commands_trigger_hold_then_release(graph, probe):
 
 
 @pytest.mark.parametrize("param,expected", [
-    ("road_mu:=-1.0", "parameter 'road_mu' = -1.0: must be a number in [0.05, 1.5]"),
-    ("integration_step:=0.000000001", "parameter 'integration_step' = 1e-09: must be a number in [1e-05, 0.01] s"),
+    ("road_mu:=-1.0", "parameter 'road_mu' = -1.0: must be in [0.05, 1.5]"),
+    ("road_mu:=.nan", "parameter 'road_mu' = nan: must be finite"),
+    ("road_mu:=1", "parameter 'road_mu' = 1: must be a double (write 1.0)"),
+    ("noise_seed:=0.5", "parameter 'noise_seed' = 0.5: must be an integer"),
+    ("noise.accel_std:=-0.1", "parameter 'noise.accel_std' = -0.1: must be >= 0"),
+    ("integration_step:=0.000000001", "parameter 'integration_step' = 1e-09: must be in [1e-05, 0.01] s"),
     ("control_period:=0.0045", "parameter 'control_period' = 0.0045: must be a whole multiple of integration_step"),
-    ("mode:=fast", "parameter 'mode' = 'fast'"),
+    ("mode:=fast", "parameter 'mode' = 'fast': must be one of lockstep, realtime"),
     ("vehicle_params_file:=/nonexistent/car.yaml", "/nonexistent/car.yaml"),
     ("tyre_model:=magic", "parameter 'tyre_model' = 'magic': must be a registered tyre model: one of paper, pacejka"),
 ])

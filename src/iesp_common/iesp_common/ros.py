@@ -21,16 +21,21 @@
 from __future__ import annotations
 
 import faulthandler
+import math
 import os
 import signal
 import sys
 import time
+from collections.abc import Sequence
 from contextlib import contextmanager
 from functools import partial
+from typing import Literal, get_args, get_origin
 
 import rclpy
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import ParameterDescriptor
+from pydantic import Field, ValidationError
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
@@ -40,7 +45,8 @@ from rclpy.subscription import Subscription
 from rclpy.utilities import timeout_sec_to_nsec
 from rclpy.waitable import NumberOfEntities
 
-from . import limits
+from . import limits, schema
+from .config import excerpt
 from .signals import DriverInput, EspCommand, Sensors
 from .stampjoin import StampJoin
 
@@ -231,8 +237,83 @@ def restore_qos_event_handlers(node: Node) -> None:
     node._dropped_qos_handlers = None
 
 
-def describe(description: str, unit: str = "") -> ParameterDescriptor:
-    return ParameterDescriptor(description=description + (f" [{unit}]" if unit else ""))
+# -- node parameters ----------------------------------------------------------------------------
+def parameter_descriptor(name: str, field, default) -> ParameterDescriptor:
+    """The ROS descriptor of the parameter ``name`` that the pydantic field ``field`` (its default
+    ``default``) defines: its description (with the unit), read-only (every node reads its
+    parameters once, at start), the field's Range as a FloatingPointRange / IntegerRange (when both
+    bounds are finite; ROS ranges are closed, an open end is in ``additional_constraints``) and a
+    string field's choices in ``additional_constraints``."""
+    d = ParameterDescriptor(name=name, description=field.description or "", read_only=True)
+    r = schema.range_of(field)
+    if r is not None:
+        d.additional_constraints = f"must be {r.requirement()}"
+        if math.isfinite(r.lo) and math.isfinite(r.hi) and not isinstance(default, bool):
+            if isinstance(default, int):
+                d.integer_range = [IntegerRange(from_value=int(r.lo), to_value=int(r.hi), step=0)]
+            elif isinstance(default, float):
+                d.floating_point_range = [FloatingPointRange(from_value=float(r.lo), to_value=float(r.hi), step=0.0)]
+    if get_origin(field.annotation) is Literal:
+        d.additional_constraints = "one of " + ", ".join(map(str, get_args(field.annotation)))
+    return d
+
+
+#: what a parameter of the default's type must be, as an error says it
+_ROS_TYPE_WORDS = {bool: "a boolean (true or false)", int: "an integer", float: "a double", str: "a string"}
+_ROS_ARRAY_WORDS = {bool: "a list of booleans", int: "a list of integers", float: "a list of doubles",
+                    str: "a list of strings"}
+
+
+def _type_words(default) -> str:
+    if isinstance(default, (list, tuple)):
+        return _ROS_ARRAY_WORDS.get(type(default[0]) if default else None, "a list")
+    return _ROS_TYPE_WORDS.get(type(default), type(default).__name__)
+
+
+def declare_parameters(node: Node, model, defaults: dict | None = None):
+    """Declare one ROS parameter per field of the pydantic ``model`` (a ``schema.StrictModel``; the
+    parameter's name is the field's alias or name, its default and type the field's default or
+    ``defaults[name]`` (a default known at run time only), its descriptor
+    :func:`parameter_descriptor`), read them (the overrides of the command line or a
+    parameter file) and validate them with the model's rules; returns the model instance.
+
+    ValueError (the node refuses to start, ``construct``) on a value of the wrong type, or one the
+    model refuses (NaN, out of its range, not one of its choices, a rule of its own), one line per
+    problem: ``parameter '<name>' = <value>: <why>``."""
+    values, problems = {}, []
+    for name, field in model.model_fields.items():
+        key = field.alias or name
+        default = (defaults or {}).get(key, field.get_default(call_default_factory=True))
+        try:
+            values[key] = node.declare_parameter(key, default, parameter_descriptor(key, field, default)).value
+        except (InvalidParameterTypeException, InvalidParameterValueException) as e:
+            # refused by rclpy (its type, or out of the descriptor's range): the value as given
+            given = node.declare_parameter(key, None, ParameterDescriptor(dynamic_typing=True)).value
+            if isinstance(e, InvalidParameterTypeException):
+                hint = f" (write {given}.0)" if type(given) is int and type(default) is float else ""
+                problems.append(f"parameter '{key}' = {excerpt(given)}: must be {_type_words(default)}{hint}")
+            values[key] = given
+    if problems:
+        raise ValueError("\n".join(problems))
+    # an array parameter's value may be an array.array: the model's lists are lists
+    values = {k: list(v) if isinstance(v, Sequence) and not isinstance(v, (str, list)) else v
+              for k, v in values.items()}
+    try:
+        return model.model_validate(values)
+    except ValidationError as e:
+        raise ValueError(parameter_error_text(e)) from None
+
+
+def parameter_error_text(e: ValidationError) -> str:
+    """The model's problems with the node's parameters, one ``parameter '<name>' = <value>: <why>``
+    per line (at most ``schema.MAX_LISTED_PROBLEMS``)."""
+    lines = []
+    for err in e.errors()[:schema.MAX_LISTED_PROBLEMS]:
+        path, value, why = schema.problem_parts(err)
+        lines.append(f"parameter '{path}'" + ("" if value is schema.MISSING else f" = {excerpt(value)}") + f": {why}")
+    if e.error_count() > schema.MAX_LISTED_PROBLEMS:
+        lines.append(f"... and {e.error_count() - schema.MAX_LISTED_PROBLEMS} more problems")
+    return "\n".join(lines)
 
 
 def parse_counts(parameter: str, items, topics) -> dict:
@@ -247,22 +328,23 @@ def parse_counts(parameter: str, items, topics) -> dict:
     return counts
 
 
+class EcuParameters(schema.StrictModel):
+    """The parameters every ECU node has (``LockstepEcu``)."""
+    control_period: schema.number(limits.CONTROL_PERIOD, "lockstep period T, the dt given to the core") = 0.005
+    expected_subscribers: list[str] = Field(
+        ["/topic=1"], description="'TOPIC=COUNT' per output: hold the output until it has COUNT matched "
+                                  "subscribers (start-up: nobody misses the first sample); default: the node's outputs")
+
+
 class LockstepEcu(Node):
     """An ECU of the lockstep chain: ``inputs`` maps a name to (message type, topic); ``outputs``
     maps each output topic to the number of matched subscribers it waits for by default."""
 
     def __init__(self, name: str, inputs: dict, outputs: dict):
         super().__init__(name)
-        self.control_period = self.declare_parameter(
-            "control_period", 0.005, describe("lockstep period T, the dt given to the core", "s")).value
-        if not (isinstance(self.control_period, float) and self.control_period in limits.CONTROL_PERIOD):
-            raise ValueError(f"parameter 'control_period' = {self.control_period!r}: must be in "
-                             f"{limits.CONTROL_PERIOD.text()}")
-        items = self.declare_parameter(
-            "expected_subscribers", [f"{t}={n}" for t, n in outputs.items()],
-            describe("'TOPIC=COUNT' per output: hold the output until it has COUNT matched subscribers "
-                     "(start-up: nobody misses the first sample)")).value
-        self.expected = {**outputs, **parse_counts("expected_subscribers", items, tuple(outputs))}
+        p = declare_parameters(self, EcuParameters, {"expected_subscribers": [f"{t}={n}" for t, n in outputs.items()]})
+        self.control_period = p.control_period
+        self.expected = {**outputs, **parse_counts("expected_subscribers", p.expected_subscribers, tuple(outputs))}
         self.join = StampJoin(())
         self._held: list = []  # (publisher, message) waiting for subscribers, in order
         self._released: set = set()  # output topics whose start-up gate has opened

@@ -56,13 +56,36 @@ def described(description: str, unit: str | None) -> str:
     return f"{description} [{unit}]" if unit else description
 
 
+def by_rule(check):
+    """An AfterValidator function for a name a registry's rule decides (e.g. ``controller_problem``,
+    ``tyre_model_problem``: None when the name is fine, else why): the name, or the error."""
+    def validate(name):
+        why = check(name)
+        if why:
+            raise problem(why, name)
+        return name
+    return validate
+
+
 def number(r: Range, description: str, unit: str | None = None, note: str = ""):
     """An annotated float field within ``r`` (a bool or a string is no number; NaN and inf are
     refused), with its bounds and ``description`` (+ the unit: ``unit``, by default ``r``'s) in the
-    JSON Schema. ``note``: why the rule, added to its error."""
+    JSON Schema. ``note``: why the rule, added to its error. ``r`` itself is kept in the field's
+    metadata (:func:`range_of`: a ROS parameter's descriptor range)."""
     return Annotated[float, Field(strict=True, allow_inf_nan=False,
                                   description=described(description, r.unit if unit is None else unit),
-                                  json_schema_extra=r.json_schema()), within(r, note)]
+                                  json_schema_extra=r.json_schema()), within(r, note), r]
+
+
+def integer(r: Range, description: str):
+    """An annotated int field within ``r`` (a bool or a float is no integer), like :func:`number`."""
+    return Annotated[int, Field(strict=True, description=described(description, r.unit),
+                                json_schema_extra=r.json_schema()), within(r), r]
+
+
+def range_of(field) -> Range | None:
+    """The Range a :func:`number` / :func:`integer` field (a pydantic FieldInfo) was built with."""
+    return next((m for m in field.metadata if isinstance(m, Range)), None)
 
 
 def optional_number(r: Range, description: str):

@@ -71,7 +71,7 @@ from pydantic import field_validator, model_validator
 from iesp_common import controllers, limits
 from iesp_common.config import config_file, excerpt, read_yaml
 from iesp_common.limits import Range
-from iesp_common.schema import StrictModel, error_text, number, optional_number, problem, within
+from iesp_common.schema import StrictModel, by_rule, error_text, number, optional_number, problem, within
 from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_autopilot_config
@@ -169,17 +169,6 @@ class Scenario:
 
 
 # ---------------------------------------------------------------------- the schema (pydantic)
-
-def by_rule(check):
-    """An AfterValidator function for a name a registry's rule decides (``controller_problem``,
-    ``tyre_model_problem``: None when the name is fine, else why): the name, or the error."""
-    def validate(name):
-        why = check(name)
-        if why:
-            raise problem(why, name)
-        return name
-    return validate
-
 
 LENGTH = Range(0.0, 1e5, "m", lo_open=True)
 CURVATURE = Range(-0.5, 0.5, "1/m")

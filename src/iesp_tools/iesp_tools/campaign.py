@@ -70,10 +70,10 @@ from pydantic import AfterValidator, ConfigDict, Discriminator, Field, Tag, Vali
 from iesp_common import limits
 from iesp_common.config import excerpt, read_yaml
 from iesp_common.limits import Range
-from iesp_common.schema import StrictModel, error_text, number, optional_number, problem, within
+from iesp_common.schema import StrictModel, by_rule, error_text, number, optional_number, problem, within
 from iesp_common.wheels import WHEEL_NAMES
 
-from iesp_scenario.scenario import ScenarioError, by_rule, controller_problem, external_node, parse_scenario, safe_name
+from iesp_scenario.scenario import ScenarioError, controller_problem, external_node, parse_scenario, safe_name
 
 TRAJECTORIES = ("none", "straight", "bend100", "bend50")
 VARY_KEYS = ("burst_wheel", "mu_burst", "trajectory", "speed_kmh", "max_engine_torque", "controller", "seed")

@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import Annotated, Literal
 
 from geometry_msgs.msg import Quaternion
 from rosgraph_msgs.msg import Clock
@@ -16,15 +17,17 @@ from sensor_msgs.msg import Imu
 from iesp_common import limits
 from iesp_common.config import config_file
 from iesp_common.graph import PLANT_GATED_TOPICS
-from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, parse_counts, seconds_of,
-                             spin_node, stamp_of)
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, declare_parameters, describe, drop_qos_event_handlers,
+                             parse_counts, seconds_of, spin_node, stamp_of)
+from iesp_common.schema import StrictModel, by_rule, integer, number, problem
 from iesp_common.wheels import WHEEL_NAMES
 from iesp_msgs.msg import ActuatorCommand, BurstEvent, DriverCommand, PlantStatus, Steering, VehicleState, WheelSpeeds
+from pydantic import AfterValidator, Field, model_validator
 from rclpy.node import Node
 
 from .lockstep import FAILSAFE_NONE, LockstepGate
 from .model import Inputs, Vehicle
-from .params import ParameterError, load_vehicle_params
+from .params import ROAD_CONDITIONS, load_vehicle_params
 from .sensors import SensorModel, SensorNoise
 from .tyre import DEFAULT_TYRE_MODEL, TYRE_MODELS, tyre_model_problem
 
@@ -35,6 +38,71 @@ STEERING_RATIO = limits.Range(1.0, 40.0)
 COMMAND_TIMEOUT = limits.Range(1e-3, 600.0, "s")
 FAILSAFE_RELEASE_AFTER = limits.Range(0.0, 60.0, "s")
 MAX_SIM_TIME = limits.Range(0.0, 1e6, "s")
+NOISE_STD = limits.Range(0.0, math.inf)
+NOISE_BIAS = limits.Range(-math.inf, math.inf)
+
+
+def _torque_override(v):
+    if v >= 0.0 and v not in limits.MAX_ENGINE_TORQUE:
+        raise problem(f"must be in {limits.MAX_ENGINE_TORQUE.text()} (< 0: the car file's value)", v)
+    return v
+
+
+def _noise(what: str, unit: str, std: bool):
+    return number(NOISE_STD if std else NOISE_BIAS, f"sensor noise: {what}", unit)
+
+
+class PlantParameters(StrictModel):
+    """The plant node's parameters (``wait_for_burst`` apart); the bounds a scenario file sets too
+    are the scenario schema's own (iesp_common.limits)."""
+    vehicle_params_file: str = Field("", strict=True, description="car parameter YAML (empty: the installed "
+                                     "config/saloon.yaml)")
+    road: Literal[ROAD_CONDITIONS] = Field("dry", description="road condition of the undamaged tyres' curves")
+    road_mu: number(limits.ROAD_MU, "peak friction of the undamaged tyres (the paper: 0.9)", "1") = 0.9
+    tyre_model: Annotated[str, Field(strict=True), AfterValidator(by_rule(tyre_model_problem))] = Field(
+        DEFAULT_TYRE_MODEL, description="inflated-tyre model: " + " or ".join(TYRE_MODELS)
+        + " (iesp_vehicle_sim.tyre.TYRE_MODELS; the burst's deflated tyre is the same for all)")
+    integration_step: number(limits.INTEGRATION_STEP, "fixed integration step of the car model") = 0.001
+    control_period: number(limits.CONTROL_PERIOD, "lockstep period T: sensors out, commands in, every T") = 0.005
+    mode: Literal["lockstep", "realtime"] = Field(
+        "lockstep", description="'lockstep' (deterministic, waits for the ECUs) or 'realtime' (paced to the wall clock)")
+    initial_speed: number(limits.INITIAL_SPEED, "initial forward speed, straight-line steady state") = 0.0
+    initial_x: number(limits.INITIAL_POSITION, "initial GC position x in the map frame") = 0.0
+    initial_y: number(limits.INITIAL_POSITION, "initial GC position y in the map frame") = 0.0
+    initial_yaw: number(limits.INITIAL_YAW, "initial heading in the map frame") = 0.0
+    steering_ratio: number(STEERING_RATIO, "hand-wheel angle / road-wheel angle, for /vehicle/steering", "1") = 16.0
+    command_timeout: number(COMMAND_TIMEOUT, "lockstep: wall time to wait for a period's commands before the "
+                            "fail-safe") = 2.0
+    failsafe_release_after: number(FAILSAFE_RELEASE_AFTER, "simulated time a missing command is held before brakes "
+                                   "and throttle are released") = 0.5
+    max_sim_time: number(MAX_SIM_TIME, "stop and exit after this simulated time (0: run until shut down)") = 0.0
+    expected_subscribers: list[str] = Field(
+        ["/vehicle/imu=1", "/vehicle/wheel_speeds=1", "/vehicle/steering=1"],
+        description="lockstep start: wait until each topic has this many matched subscribers ('topic=count')")
+    noise_seed: integer(limits.SEED, "seed of the sensor noise") = 0
+    max_engine_torque: Annotated[float, Field(strict=True, allow_inf_nan=False),
+                                 AfterValidator(_torque_override)] = Field(
+        -1.0, description="engine maximum torque; < 0: the car file's value (the paper varies it) [N m]")
+    noise_yaw_rate_std: _noise("yaw rate, standard deviation", "rad/s", True) = Field(0.0, alias="noise.yaw_rate_std")
+    noise_yaw_rate_bias: _noise("yaw rate, bias", "rad/s", False) = Field(0.0, alias="noise.yaw_rate_bias")
+    noise_accel_std: _noise("ax and ay, standard deviation", "m/s^2", True) = Field(0.0, alias="noise.accel_std")
+    noise_ax_bias: _noise("ax, bias", "m/s^2", False) = Field(0.0, alias="noise.ax_bias")
+    noise_ay_bias: _noise("ay, bias", "m/s^2", False) = Field(0.0, alias="noise.ay_bias")
+    noise_wheel_speed_std: _noise("each wheel speed, standard deviation", "rad/s", True) = Field(
+        0.0, alias="noise.wheel_speed_std")
+    noise_steering_std: _noise("road-wheel angle, standard deviation", "rad", True) = Field(
+        0.0, alias="noise.steering_std")
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if not limits.is_whole_multiple(self.control_period, self.integration_step):
+            raise problem(f"must be a whole multiple of integration_step = {self.integration_step}",
+                          self.control_period, "control_period")
+        return self
+
+
+assert {f"noise.{f}" for f in SensorNoise.__dataclass_fields__} == \
+    {f.alias for f in PlantParameters.model_fields.values() if f.alias}
 
 
 class CommandError(ValueError):
@@ -122,66 +190,16 @@ class PlantNode(Node):
 
     def _read_parameters(self) -> dict:
         default_car = str(config_file("iesp_vehicle_sim", "saloon.yaml"))
+        p = declare_parameters(self, PlantParameters, {"vehicle_params_file": default_car}).model_dump(by_alias=True)
         d = self._param
-        p = {
-            "vehicle_params_file": d("vehicle_params_file", default_car, "car parameter YAML (empty: the installed config/saloon.yaml)") or default_car,
-            "road": d("road", "dry", "road condition of the undamaged tyres' curves: dry, wet, snow, ice"),
-            "road_mu": d("road_mu", 0.9, "peak friction of the undamaged tyres (the paper: 0.9)", "1"),
-            "tyre_model": d("tyre_model", DEFAULT_TYRE_MODEL, "inflated-tyre model: " + " or ".join(TYRE_MODELS)
-                            + " (iesp_vehicle_sim.tyre.TYRE_MODELS; the burst's deflated tyre is the same for all)"),
-            "integration_step": d("integration_step", 0.001, "fixed integration step of the car model", "s"),
-            "control_period": d("control_period", 0.005, "lockstep period T: sensors out, commands in, every T", "s"),
-            "mode": d("mode", "lockstep", "'lockstep' (deterministic, waits for the ECUs) or 'realtime' (paced to the wall clock)"),
-            "initial_speed": d("initial_speed", 0.0, "initial forward speed, straight-line steady state", "m/s"),
-            "initial_x": d("initial_x", 0.0, "initial GC position x in the map frame", "m"),
-            "initial_y": d("initial_y", 0.0, "initial GC position y in the map frame", "m"),
-            "initial_yaw": d("initial_yaw", 0.0, "initial heading in the map frame", "rad"),
-            "steering_ratio": d("steering_ratio", 16.0, "hand-wheel angle / road-wheel angle, for /vehicle/steering", "1"),
-            "command_timeout": d("command_timeout", 2.0, "lockstep: wall time to wait for a period's commands before the fail-safe", "s"),
-            "failsafe_release_after": d("failsafe_release_after", 0.5, "simulated time a missing command is held before brakes and throttle are released", "s"),
-            "max_sim_time": d("max_sim_time", 0.0, "stop and exit after this simulated time (0: run until shut down)", "s"),
-            "expected_subscribers": d("expected_subscribers", ["/vehicle/imu=1", "/vehicle/wheel_speeds=1", "/vehicle/steering=1"],
-                                      "lockstep start: wait until each topic has this many matched subscribers ('topic=count')"),
-            "noise_seed": d("noise_seed", 0, "seed of the sensor noise"),
-            "max_engine_torque": d("max_engine_torque", -1.0, "engine maximum torque; < 0: the car file's value "
-                                   "(the paper varies it)", "N m"),
+        p |= {
             "wait_for_burst": d("wait_for_burst", False, "lockstep start: wait until a burst event has been received "
                                 "(set by the run scripts for scenarios with a burst)"),
         }
-        noise = {f: d(f"noise.{f}", 0.0, f"sensor noise/bias {f}", "SI") for f in SensorNoise.__dataclass_fields__}
-
-        def bad(name, why):
-            return ParameterError(f"parameter '{name}' = {p.get(name, noise.get(name))!r}: {why}")
-
-        # the bounds a scenario file can set are the scenario schema's own (iesp_common.limits)
-        for name, r in (("road_mu", limits.ROAD_MU), ("integration_step", limits.INTEGRATION_STEP),
-                        ("control_period", limits.CONTROL_PERIOD), ("initial_speed", limits.INITIAL_SPEED),
-                        ("initial_x", limits.INITIAL_POSITION), ("initial_y", limits.INITIAL_POSITION),
-                        ("initial_yaw", limits.INITIAL_YAW), ("steering_ratio", STEERING_RATIO),
-                        ("command_timeout", COMMAND_TIMEOUT), ("failsafe_release_after", FAILSAFE_RELEASE_AFTER),
-                        ("max_sim_time", MAX_SIM_TIME)):
-            if p[name] not in r:
-                raise bad(name, f"must be a number in {r.text()}")
-            p[name] = float(p[name])
-        why = tyre_model_problem(p["tyre_model"])
-        if why:
-            raise bad("tyre_model", why)
-        if not (isinstance(p["noise_seed"], int) and p["noise_seed"] in limits.SEED):
-            raise bad("noise_seed", f"must be an integer in {limits.SEED.text()}")
-        if p["mode"] not in ("lockstep", "realtime"):
-            raise bad("mode", "must be 'lockstep' or 'realtime'")
-        if not limits.is_whole_multiple(p["control_period"], p["integration_step"]):
-            raise bad("control_period", f"must be a whole multiple of integration_step = {p['integration_step']}")
         p["expected_subscribers"] = parse_counts("expected_subscribers", p["expected_subscribers"], SENSOR_TOPICS)
-        try:
-            p["noise"] = SensorNoise(**{k: float(v) for k, v in noise.items()})
-        except (TypeError, ValueError) as e:
-            raise ParameterError(f"parameter 'noise.*': {e}") from None
-        if not (isinstance(p["max_engine_torque"], float) and math.isfinite(p["max_engine_torque"])
-                and (p["max_engine_torque"] < 0.0 or p["max_engine_torque"] in limits.MAX_ENGINE_TORQUE)):
-            raise bad("max_engine_torque", f"must be a number in {limits.MAX_ENGINE_TORQUE.text()} "
-                      "(< 0: the car file's value)")
-        p["vehicle"] = load_vehicle_params(p["vehicle_params_file"])  # raises ParameterError naming file and field
+        p["noise"] = SensorNoise(**{f: p.pop(f"noise.{f}") for f in SensorNoise.__dataclass_fields__})
+        # raises ParameterError naming file and field
+        p["vehicle"] = load_vehicle_params(p["vehicle_params_file"] or default_car)
         if p["max_engine_torque"] >= 0.0:
             p["vehicle"] = dataclasses.replace(p["vehicle"], max_engine_torque=p["max_engine_torque"])
         return p
