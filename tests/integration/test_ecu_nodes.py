@@ -118,3 +118,19 @@ def test_abs_node_equals_its_core(graph, probe):
         assert (tuple(m.brake_torque), m.throttle) == (a.brake_torque, a.throttle), k
     assert got[70].brake_torque[1] > 0.0 and got[70].throttle == pytest.approx(0.2 * 0.7)
     assert got[100].brake_torque[0] > 0.0   # the driver's brake is applied, NaN yaw rate or not
+
+
+@pytest.mark.parametrize("node,param,expected", [
+    ("iesp_abs abs", "control_period:=0.5", "parameter 'control_period' = 0.5: must be in [0.0001, 0.1] s"),
+    ("iesp_autopilot autopilot", "pedals.schedule:=[0.0,0.5,.nan]", "parameter 'pedals.schedule[2]' = nan: must be finite"),
+    ("iesp_controller controller", "controller:=nosuch", "parameter 'controller' = 'nosuch': must be a registered controller"),
+    ("iesp_tools recorder", "chunk_size:=10", "parameter 'bag_path' = '': must be given (the bag directory to create)\n"
+                                                "parameter 'chunk_size' = 10: must be in [1024, 67108864] bytes"),
+])
+def test_a_bad_parameter_refuses_to_start_naming_it(graph, node, param, expected):
+    g = graph.start(f"{node} --ros-args -p {param}")
+    assert g.wait(timeout=60), f"{node} did not exit"
+    results = g.stop()
+    name = node.split()[1]
+    assert results[0].returncode == 2 and results[0].exited_by_itself, g.output(name)
+    assert expected in g.output(name), g.output(name)

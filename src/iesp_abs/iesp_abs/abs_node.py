@@ -7,10 +7,12 @@ simplification, off by default) the ground truth's slip is read as well.
 """
 from __future__ import annotations
 
+from pydantic import Field
 from sensor_msgs.msg import Imu
 
 from iesp_common.config import config_file, read_yaml
-from iesp_common.ros import CHAIN_QOS, LockstepEcu, describe, driver_from, esp_from, sensors_from, spin_node
+from iesp_common.ros import CHAIN_QOS, LockstepEcu, declare_parameters, driver_from, esp_from, sensors_from, spin_node
+from iesp_common.schema import StrictModel
 from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspCommand, Steering, VehicleState, WheelSpeeds
 
 from .abs import Abs
@@ -20,11 +22,16 @@ INPUTS = {"imu": (Imu, "/vehicle/imu"), "wheels": (WheelSpeeds, "/vehicle/wheel_
           "esp": (EspCommand, "/esp/command")}
 
 
+class AbsParameters(StrictModel):
+    """The ABS node's parameter (with LockstepEcu's)."""
+    config_file: str = Field("", strict=True, description="ABS calibration YAML (vehicle block, brakes, modulator; "
+                             "default: the installed config/abs.yaml)")
+
+
 class AbsNode(LockstepEcu):
     def __init__(self):
         super().__init__("abs", INPUTS, {"/abs/actuators": 1})
-        path = self.declare_parameter("config_file", str(config_file("iesp_abs", "abs.yaml")),
-                                      describe("ABS calibration YAML (vehicle block, brakes, modulator)")).value
+        path = declare_parameters(self, AbsParameters, {"config_file": str(config_file("iesp_abs", "abs.yaml"))}).config_file
         try:
             self.core = Abs(read_yaml(path))
         except (KeyError, TypeError, ValueError) as e:

@@ -9,10 +9,14 @@ speed holder.
 """
 from __future__ import annotations
 
-import math
+from typing import Annotated, Literal
 
+from pydantic import AfterValidator, Field
+
+from iesp_common import limits
 from iesp_common.config import config_file, read_yaml
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, LockstepEcu, describe, nanoseconds, spin_node
+from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, LockstepEcu, declare_parameters, nanoseconds, spin_node
+from iesp_common.schema import StrictModel, number, problem
 from iesp_msgs.msg import DriverCommand, Trajectory as TrajectoryMsg, VehicleState
 
 from .pilot import Autopilot, PedalPlan, SpeedHolder, View
@@ -33,47 +37,70 @@ def pedal_parameters(plan: PedalPlan) -> dict:
     return p
 
 
+def _schedule(values: list) -> list:
+    """Flattened (t, throttle, brake_pedal) triples with both pedals in [0, 1]."""
+    if len(values) % 3:
+        raise problem("needs (t, throttle, brake) triples", values)
+    for i in range(0, len(values), 3):
+        t, thr, brk = values[i:i + 3]
+        if not (0.0 <= thr <= 1.0 and 0.0 <= brk <= 1.0):
+            raise problem(f"point {(t, thr, brk)!r}: pedals must be in [0, 1]", values)
+    return values
+
+
+class AutopilotParameters(StrictModel):
+    """The autopilot's parameters (with LockstepEcu's); the speed holder's once it is enabled."""
+    config_file: str = Field("", strict=True, description="autopilot YAML: gains, reaction delay, steering "
+                             "limits, fuzzy pilot definition (default: the installed config/autopilot.yaml)")
+    schedule: Annotated[list[Annotated[float, Field(strict=True, allow_inf_nan=False)]],
+                        AfterValidator(_schedule)] = Field(
+        [0.0, 0.0, 0.0], alias="pedals.schedule", description="pedal schedule, flattened (t, throttle, brake_pedal) "
+        "triples, piecewise linear [s, 1, 1]")
+    speed_holder: bool = Field(False, strict=True, alias="pedals.speed_holder.enabled",
+                               description="a PI speed holder owns the throttle in its window")
+
+
+class SpeedHolderParameters(StrictModel):
+    """The speed holder's parameters (declared when ``pedals.speed_holder.enabled``)."""
+    until: Annotated[float, Field(strict=True, allow_inf_nan=False)] = Field(
+        -1.0, alias="pedals.speed_holder.until", description="end of the window (< 0: never) [s]")
+    after: Literal["schedule", "hold"] = Field("schedule", alias="pedals.speed_holder.after",
+                                               description="after the window: 'schedule' or 'hold'")
+    speed: number(limits.INITIAL_SPEED, "target speed") = Field(0.0, alias="pedals.speed_holder.speed")
+    kp: number(limits.SPEED_HOLDER_GAIN, "proportional gain", "1/(m/s)") = Field(0.0, alias="pedals.speed_holder.kp")
+    ki: number(limits.SPEED_HOLDER_GAIN, "integral gain", "1/m") = Field(0.0, alias="pedals.speed_holder.ki")
+    throttle_initial: number(limits.FRACTION, "initial throttle (integrator)", "1") = Field(
+        0.0, alias="pedals.speed_holder.throttle_initial")
+    from_time: number(limits.RUN_TIME, "start of the window") = Field(0.0, alias="pedals.speed_holder.from_time")
+
+
 class AutopilotNode(LockstepEcu):
     def __init__(self):
         super().__init__("autopilot", {"truth": (VehicleState, "/vehicle/ground_truth")}, {"/driver/command": 1})
-        d = self.declare_parameter
-        path = d("config_file", str(config_file("iesp_autopilot", "autopilot.yaml")),
-                 describe("autopilot YAML: gains, reaction delay, steering limits, fuzzy pilot definition")).value
+        p = declare_parameters(self, AutopilotParameters,
+                               {"config_file": str(config_file("iesp_autopilot", "autopilot.yaml"))})
+        path = p.config_file
         try:
             self.cfg = read_yaml(path)
         except ValueError as e:
             raise ValueError(f"parameter 'config_file': {e}") from None
-        self.pedals = self._pedals()
+        self.pedals = self._pedals(p)
         self.pilot = None
         self._waiting: list = []   # samples that came before the path
         self.pub = self.create_publisher(DriverCommand, "/driver/command", CHAIN_QOS)
         self.create_subscription(TrajectoryMsg, "/scenario/trajectory", self._on_trajectory, LATCHED_QOS)
         self.get_logger().info(f"autopilot, config {path}, waiting for /scenario/trajectory")
 
-    def _pedals(self) -> PedalPlan:
-        d = self.declare_parameter
-        sched = d("pedals.schedule", [0.0, 0.0, 0.0],
-                  describe("pedal schedule, flattened (t, throttle, brake_pedal) triples, piecewise linear", "s, 1, 1")).value
-        if len(sched) % 3 or not all(math.isfinite(v) for v in sched):
-            raise ValueError(f"parameter 'pedals.schedule' = {list(sched)!r}: needs finite (t, throttle, brake) triples")
-        points = [tuple(sched[i:i + 3]) for i in range(0, len(sched), 3)]
-        for t, thr, brk in points:
-            if not (0.0 <= thr <= 1.0 and 0.0 <= brk <= 1.0):
-                raise ValueError(f"parameter 'pedals.schedule' point {(t, thr, brk)!r}: pedals must be in [0, 1]")
+    def _pedals(self, p: AutopilotParameters) -> PedalPlan:
+        points = [tuple(p.schedule[i:i + 3]) for i in range(0, len(p.schedule), 3)]
         holder = None
-        dflt = self.cfg["speed_holder"]
-        if d("pedals.speed_holder.enabled", False, describe("a PI speed holder owns the throttle in its window")).value:
-            until = d("pedals.speed_holder.until", -1.0, describe("end of the window (< 0: never)", "s")).value
-            after = d("pedals.speed_holder.after", "schedule", describe("after the window: 'schedule' or 'hold'")).value
-            if after not in ("schedule", "hold"):
-                raise ValueError(f"parameter 'pedals.speed_holder.after' = {after!r}: must be 'schedule' or 'hold'")
-            holder = SpeedHolder(speed=d("pedals.speed_holder.speed", 0.0, describe("target speed", "m/s")).value,
-                                 kp=d("pedals.speed_holder.kp", float(dflt["kp"]), describe("proportional gain", "1/(m/s)")).value,
-                                 ki=d("pedals.speed_holder.ki", float(dflt["ki"]), describe("integral gain", "1/m")).value,
-                                 throttle_initial=d("pedals.speed_holder.throttle_initial", float(dflt["throttle_initial"]),
-                                                    describe("initial throttle (integrator)", "1")).value,
-                                 from_time=d("pedals.speed_holder.from_time", 0.0, describe("start of the window", "s")).value,
-                                 until=None if until < 0.0 else until, after=after)
+        if p.speed_holder:
+            dflt = self.cfg["speed_holder"]
+            h = declare_parameters(self, SpeedHolderParameters, {
+                "pedals.speed_holder.kp": float(dflt["kp"]), "pedals.speed_holder.ki": float(dflt["ki"]),
+                "pedals.speed_holder.throttle_initial": float(dflt["throttle_initial"])})
+            holder = SpeedHolder(speed=h.speed, kp=h.kp, ki=h.ki, throttle_initial=h.throttle_initial,
+                                 from_time=h.from_time, until=None if h.until < 0.0 else h.until, after=h.after)
         try:
             return PedalPlan(points, holder)
         except ValueError as e:

@@ -64,6 +64,13 @@ def names() -> tuple[str, ...]:
     return tuple(sorted(registered()))
 
 
+def name_problem(name) -> str | None:
+    """Why ``name`` is not a registered controller's name (None: it is one)."""
+    if isinstance(name, str) and name in names():
+        return None
+    return f"must be a registered controller ({', '.join(names()) or 'none installed'}; entry-point group {ENTRY_POINT_GROUP})"
+
+
 def factory(name: str):
     """The factory registered as ``name``; a ControllerError naming what is installed otherwise."""
     eps = registered()

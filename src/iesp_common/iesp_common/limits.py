@@ -90,6 +90,12 @@ BURST_MU = Range(0.01, 1.5)
 DEFLATION_DURATION = Range(0.0, 600.0, "s")
 #: seed of the sensor noise (an integer)
 SEED = Range(0, 2**32 - 1)
+#: a time within a run (a pedal schedule's point, the speed holder's window)
+RUN_TIME = Range(0.0, 1e6, "s")
+#: a pedal position or throttle
+FRACTION = Range(0.0, 1.0)
+#: a gain of the driver's speed holder (kp, ki)
+SPEED_HOLDER_GAIN = Range(0.0, 100.0)
 
 
 def is_whole_multiple(a: float, b: float, tol: float = 1e-9) -> bool:

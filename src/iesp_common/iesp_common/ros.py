@@ -238,6 +238,12 @@ def restore_qos_event_handlers(node: Node) -> None:
 
 
 # -- node parameters ----------------------------------------------------------------------------
+def describe(description: str, unit: str = "") -> ParameterDescriptor:
+    """A plain descriptor (description and unit) of a parameter declared by hand; a node's
+    parameters are declared from a model (:func:`declare_parameters`)."""
+    return ParameterDescriptor(description=schema.described(description, unit))
+
+
 def parameter_descriptor(name: str, field, default) -> ParameterDescriptor:
     """The ROS descriptor of the parameter ``name`` that the pydantic field ``field`` (its default
     ``default``) defines: its description (with the unit), read-only (every node reads its

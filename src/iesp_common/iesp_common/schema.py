@@ -12,11 +12,14 @@ models whose fields are built from :class:`iesp_common.limits.Range`, and the er
 
 Used by the scenario files (``iesp_scenario.scenario``), the campaign files
 (``iesp_tools.campaign``), the car parameter files (``iesp_vehicle_sim.params``) and the nodes'
-ROS parameters (``iesp_common.ros.NodeParameters``). ROS-free.
+ROS parameters (``iesp_common.ros.declare_parameters``). ROS-free.
 """
 from __future__ import annotations
 
+import argparse
+import json
 import re
+import sys
 from typing import Annotated, Iterable, Optional
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -64,6 +67,15 @@ def by_rule(check):
         if why:
             raise problem(why, name)
         return name
+    return validate
+
+
+def required(what: str):
+    """An AfterValidator function for a string that must not be empty (``what``: what it names)."""
+    def validate(text):
+        if not text:
+            raise problem(f"must be given ({what})", text)
+        return text
     return validate
 
 
@@ -197,3 +209,26 @@ def error_text(source, e: ValidationError, union_tags: Iterable[str] = ()) -> st
     if e.error_count() > MAX_LISTED_PROBLEMS:
         lines.append(f"{source}: ... and {e.error_count() - MAX_LISTED_PROBLEMS} more problems")
     return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------- command line
+
+def check_files_main(argv, prog: str, what: str, schema, load, error, schema_note: str = "") -> int:
+    """The ``main`` of a ``python -m <module> [--schema] FILE...``: prints ``schema()`` (the JSON
+    Schema of ``what``) and checks each file with ``load`` (``FILE: ok``, or the ``error``'s lines on
+    stderr and exit code 2)."""
+    ap = argparse.ArgumentParser(prog=prog, description=f"Check {what}s, or print the {what}'s JSON Schema.")
+    ap.add_argument("--schema", action="store_true", help=f"print the JSON Schema{schema_note}")
+    ap.add_argument("files", nargs="*", help=f"{what}s to check")
+    a = ap.parse_args(argv)
+    if a.schema:
+        print(json.dumps(schema(), indent=2))
+    code = 0
+    for f in a.files:
+        try:
+            load(f)
+            print(f"{f}: ok")
+        except error as e:
+            print(e, file=sys.stderr)
+            code = 2
+    return code

@@ -9,26 +9,36 @@ no node of its own. ``iesp``, ``linear`` and ``none`` are this node with that de
 """
 from __future__ import annotations
 
+from typing import Annotated
+
+from pydantic import AfterValidator, Field
 from sensor_msgs.msg import Imu
 
 from iesp_common import controllers
 from iesp_common.config import read_yaml
-from iesp_common.ros import CHAIN_QOS, LockstepEcu, describe, driver_from, sensors_from, spin_node
+from iesp_common.ros import CHAIN_QOS, LockstepEcu, declare_parameters, driver_from, sensors_from, spin_node
+from iesp_common.schema import StrictModel, by_rule
 from iesp_msgs.msg import DriverCommand, EspCommand, EspDiagnostics, Steering, WheelSpeeds
 
 INPUTS = {"imu": (Imu, "/vehicle/imu"), "wheels": (WheelSpeeds, "/vehicle/wheel_speeds"),
           "steering": (Steering, "/vehicle/steering"), "driver": (DriverCommand, "/driver/command")}
 
 
+class ControllerParameters(StrictModel):
+    """A controller node's parameters (with LockstepEcu's)."""
+    controller: Annotated[str, Field(strict=True), AfterValidator(by_rule(controllers.name_problem))] = Field(
+        "iesp", description="registered name of the controller core (entry-point group iesp.controllers; default: "
+                            "the node's own)")
+    config_file: str = Field("", strict=True, description=(
+        "calibration YAML whose top-level blocks replace the controller's default blocks "
+        "('': the defaults; for iesp, linear and none: config/iesp.yaml, linear also config/linear_esc.yaml)"))
+
+
 class ControllerNode(LockstepEcu):
     def __init__(self, node_name: str, default_controller: str):
         super().__init__(node_name, INPUTS, {"/esp/command": 1, "/esp/diagnostics": 0})
-        name = self.declare_parameter("controller", default_controller, describe(
-            "registered name of the controller core (entry-point group iesp.controllers): "
-            + ", ".join(controllers.names()))).value
-        cfg_path = self.declare_parameter("config_file", "", describe(
-            "calibration YAML whose top-level blocks replace the controller's default blocks "
-            "('': the defaults; for iesp, linear and none: config/iesp.yaml, linear also config/linear_esc.yaml)")).value
+        p = declare_parameters(self, ControllerParameters, {"controller": default_controller})
+        name, cfg_path = p.controller, p.config_file
         try:
             user = None if cfg_path == "" else read_yaml(cfg_path)
             if user is not None and not isinstance(user, dict):

@@ -56,11 +56,8 @@ Schema (``?`` = optional, with its default)::
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
 import re
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal, Optional, Union
@@ -71,7 +68,7 @@ from pydantic import field_validator, model_validator
 from iesp_common import controllers, limits
 from iesp_common.config import config_file, excerpt, read_yaml
 from iesp_common.limits import Range
-from iesp_common.schema import StrictModel, by_rule, error_text, number, optional_number, problem, within
+from iesp_common.schema import StrictModel, by_rule, check_files_main, error_text, number, optional_number, problem, within
 from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_autopilot_config
@@ -97,10 +94,10 @@ def external_node(name: str) -> tuple[str, str] | None:
 def controller_problem(name) -> str | None:
     """Why ``name`` is no valid controller field (None: it is a registered controller or an
     external node)."""
-    if isinstance(name, str) and (external_node(name) or name in controllers.names()):
+    if isinstance(name, str) and external_node(name):
         return None
-    return (f"must be a registered controller ({', '.join(controllers.names()) or 'none installed'}; entry-point "
-            f"group {controllers.ENTRY_POINT_GROUP}) or an external node '<package>/<executable>'")
+    why = controllers.name_problem(name)
+    return why and why + " or an external node '<package>/<executable>'"
 
 
 class ScenarioError(ValueError):
@@ -174,9 +171,9 @@ LENGTH = Range(0.0, 1e5, "m", lo_open=True)
 CURVATURE = Range(-0.5, 0.5, "1/m")
 MIN_ABS_RADIUS = 2.0   # m
 SPEED = limits.INITIAL_SPEED          # any speed of the car
-TIME = Range(0.0, 1e6, "s")
-FRACTION = Range(0.0, 1.0)
-GAIN = Range(0.0, 100.0)
+TIME = limits.RUN_TIME
+FRACTION = limits.FRACTION
+GAIN = limits.SPEED_HOLDER_GAIN
 DURATION = Range(0.0, 3600.0, "s", lo_open=True)
 
 
@@ -468,22 +465,8 @@ def load_scenario(path) -> Scenario:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m iesp_scenario.scenario",
-                                 description="Check scenario files, or print the scenario file's JSON Schema.")
-    ap.add_argument("--schema", action="store_true", help="print the JSON Schema (scenarios/scenario.schema.json)")
-    ap.add_argument("files", nargs="*", help="scenario files to check")
-    a = ap.parse_args(argv)
-    if a.schema:
-        print(json.dumps(schema(), indent=2))
-    code = 0
-    for f in a.files:
-        try:
-            load_scenario(f)
-            print(f"{f}: ok")
-        except ScenarioError as e:
-            print(e, file=sys.stderr)
-            code = 2
-    return code
+    return check_files_main(argv, "python -m iesp_scenario.scenario", "scenario file", schema, load_scenario,
+                            ScenarioError, " (scenarios/scenario.schema.json)")
 
 
 if __name__ == "__main__":

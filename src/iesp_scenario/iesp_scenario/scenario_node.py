@@ -11,8 +11,13 @@ from __future__ import annotations
 import json
 import math
 import os
+from typing import Annotated
 
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, nanoseconds, spin_node, stamp_of
+from pydantic import AfterValidator, Field
+
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, declare_parameters, drop_qos_event_handlers, nanoseconds,
+                             spin_node, stamp_of)
+from iesp_common.schema import StrictModel, by_rule, required
 from iesp_common.wheels import wheel_index
 from iesp_msgs.msg import BurstEvent, Trajectory, TrajectorySegment, VehicleState
 from rclpy.node import Node
@@ -33,23 +38,27 @@ def trajectory_msg(spec: dict) -> Trajectory:
     return msg
 
 
+def _controller_or_empty(name: str) -> str | None:
+    return None if name == "" else controller_problem(name)
+
+
+class ScenarioNodeParameters(StrictModel):
+    """The scenario node's parameters."""
+    scenario_file: Annotated[str, Field(strict=True), AfterValidator(required("the scenario YAML to run"))] = Field(
+        "", description="the scenario YAML (scenarios/*.yaml); required")
+    summary_file: str = Field("", strict=True, description="where to write the run's summary as JSON (empty: log only)")
+    controller: Annotated[str, Field(strict=True), AfterValidator(by_rule(_controller_or_empty))] = Field(
+        "", description="the run's controller, when it is not the file's (run_scenario.sh --controller); '': the file's")
+
+
 class ScenarioNode(Node):
     def __init__(self):
         super().__init__("scenario")
-        path = self.declare_parameter("scenario_file", "", describe("the scenario YAML (scenarios/*.yaml)")).value
-        self.summary_file = self.declare_parameter(
-            "summary_file", "", describe("where to write the run's summary as JSON (empty: log only)")).value
-        controller = self.declare_parameter(
-            "controller", "", describe("the run's controller, when it is not the file's (run_scenario.sh --controller); "
-                                       "'': the file's")).value
-        if not path:
-            raise ValueError("parameter 'scenario_file' is required (the scenario YAML to run)")
-        self.scenario = sc = load_scenario(path)   # ScenarioError (a ValueError) names file, field and value
-        if controller:
-            why = controller_problem(controller)
-            if why:
-                raise ValueError(f"parameter 'controller' = {controller!r}: {why}")
-            sc.controller = controller
+        p = declare_parameters(self, ScenarioNodeParameters)
+        self.summary_file = p.summary_file
+        self.scenario = sc = load_scenario(p.scenario_file)   # ScenarioError (a ValueError) names file, field and value
+        if p.controller:
+            sc.controller = p.controller
         self.metrics = RunMetrics(sc.trajectory())
         self.T = sc.control_period
         self.period_ns = round(self.T * 1e9)

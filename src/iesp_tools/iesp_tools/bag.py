@@ -43,11 +43,18 @@ from pathlib import Path
 
 from iesp_common.config import excerpt, read_yaml, read_yaml_text
 from iesp_common.graph import GRAPH_TOPICS, LATCHED_TOPICS   # every topic of the graph (iesp_common.graph)
+from iesp_common.limits import Range
 from iesp_common.wheels import WHEEL_NAMES
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 DEFAULT_CHUNK_SIZE = 128 * 1024
 DEFAULT_FLUSH_PERIOD = 1.0
+#: an MCAP chunk's size (uncompressed) the writer takes
+CHUNK_SIZE = Range(1024, 64 * 2**20, "bytes")
+#: the chunk compressions the writer takes
+COMPRESSIONS = ("zstd", "lz4", "none")
+#: a period or wait of the recorder
+NON_NEGATIVE_TIME = Range(0.0, math.inf, "s")
 SCENARIO_METADATA = "iesp_scenario"
 
 
@@ -152,10 +159,10 @@ class BagWriter:
         from rosbags.rosbag2.metadata import dump_qos_v9
 
         self.path = Path(path)
-        kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+        kinds = dict(zip(COMPRESSIONS, (CompressionType.ZSTD, CompressionType.LZ4, CompressionType.NONE)))
         if compression not in kinds:
             raise BagError(f"{self.path}: compression {compression!r}: must be one of {', '.join(kinds)}")
-        if not (isinstance(chunk_size, int) and 1024 <= chunk_size <= 64 * 2**20):
+        if not (isinstance(chunk_size, int) and chunk_size in CHUNK_SIZE):
             raise BagError(f"{self.path}: chunk_size {chunk_size!r}: must be a whole number of bytes in [1024, 64 MiB]")
         if self.path.exists():
             raise BagError(f"{self.path}: exists already; a bag is never overwritten (choose a new bag_path)")

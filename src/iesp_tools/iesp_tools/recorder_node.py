@@ -23,13 +23,19 @@ from __future__ import annotations
 import importlib
 import time
 from functools import partial
+from typing import Annotated, Literal
+
+from pydantic import AfterValidator, Field
 
 from rclpy.node import Node
 
 from iesp_common.graph import PLANT_GATED_TOPICS
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, describe, drop_qos_event_handlers, start_node, stop_signals, teardown
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, declare_parameters, drop_qos_event_handlers, start_node,
+                             stop_signals, teardown)
+from iesp_common.schema import StrictModel, integer, number, problem, required
 
-from .bag import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED_TOPICS, BagError, BagWriter
+from .bag import (CHUNK_SIZE, COMPRESSIONS, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD, GRAPH_TOPICS, LATCHED_TOPICS,
+                  NON_NEGATIVE_TIME, BagError, BagWriter)
 
 #: subscription order (see the module doc): the plant's gated topics last, ground truth the very last
 #: the node's standing wake-up: signals and the drain's end are seen within this [s]
@@ -47,26 +53,36 @@ def subscription_order(topics):
     return [t for t in topics if t not in GATED_LAST] + [t for t in GATED_LAST if t in topics]
 
 
+def _graph_topics(topics: list) -> list:
+    unknown = [t for t in topics if t not in GRAPH_TOPICS]
+    if unknown or not topics:
+        raise problem(f"{'unknown topic ' + unknown[0] if unknown else 'empty'} (the graph's topics: "
+                      f"{', '.join(GRAPH_TOPICS)})", topics)
+    return topics
+
+
+class RecorderParameters(StrictModel):
+    """The recorder's parameters."""
+    bag_path: Annotated[str, Field(strict=True), AfterValidator(required("the bag directory to create"))] = Field(
+        "", description="bag directory to create (refused if it exists); required")
+    topics: Annotated[list[str], AfterValidator(_graph_topics)] = Field(
+        list(GRAPH_TOPICS), description="topics to record (default: every topic of the graph)")
+    scenario_file: str = Field("", strict=True, description="scenario YAML to embed in the bag (empty: none)")
+    chunk_size: integer(CHUNK_SIZE, "MCAP chunk size, uncompressed (what a SIGKILL can lose)") = DEFAULT_CHUNK_SIZE
+    compression: Literal[COMPRESSIONS] = Field("zstd", description="chunk compression")
+    flush_period: number(NON_NEGATIVE_TIME, "close and fsync the chunk in progress at least this often "
+                         "(0: only when full)") = DEFAULT_FLUSH_PERIOD
+    drain_quiet: number(NON_NEGATIVE_TIME, "on SIGINT/SIGTERM: close once no message came for this long") = 0.2
+    drain_max: number(NON_NEGATIVE_TIME, "on SIGINT/SIGTERM: close after this long at most") = 3.0
+
+
 class Recorder(Node):
     def __init__(self):
         super().__init__("recorder")
-        p = lambda name, default, text, unit="": self.declare_parameter(name, default, describe(text, unit)).value  # noqa: E731
-        bag_path = p("bag_path", "", "bag directory to create (refused if it exists)")
-        topics = p("topics", list(GRAPH_TOPICS), "topics to record (default: every topic of the graph)")
-        scenario_file = p("scenario_file", "", "scenario YAML to embed in the bag (empty: none)")
-        chunk_size = p("chunk_size", DEFAULT_CHUNK_SIZE, "MCAP chunk size, uncompressed (what a SIGKILL can lose)", "bytes")
-        compression = p("compression", "zstd", "chunk compression: zstd, lz4 or none")
-        flush_period = p("flush_period", DEFAULT_FLUSH_PERIOD, "close and fsync the chunk in progress at least this often (0: only when full)", "s")
-        self.drain_quiet = p("drain_quiet", 0.2, "on SIGINT/SIGTERM: close once no message came for this long", "s")
-        self.drain_max = p("drain_max", 3.0, "on SIGINT/SIGTERM: close after this long at most", "s")
-        if not bag_path:
-            raise ValueError("parameter 'bag_path' is required (the bag directory to create)")
-        unknown = [t for t in topics if t not in GRAPH_TOPICS]
-        if unknown or not topics:
-            raise ValueError(f"parameter 'topics' = {list(topics)!r}: {'unknown topic ' + unknown[0] if unknown else 'empty'}"
-                             f" (the graph's topics: {', '.join(GRAPH_TOPICS)})")
-        if not isinstance(flush_period, float) or flush_period < 0:
-            raise ValueError(f"parameter 'flush_period' = {flush_period!r}: must be a number >= 0 s")
+        p = declare_parameters(self, RecorderParameters)
+        bag_path, topics, scenario_file = p.bag_path, p.topics, p.scenario_file
+        chunk_size, compression, flush_period = p.chunk_size, p.compression, p.flush_period
+        self.drain_quiet, self.drain_max = p.drain_quiet, p.drain_max
         try:
             self.writer = BagWriter(bag_path, {t: GRAPH_TOPICS[t] for t in topics}, chunk_size=chunk_size,
                                     compression=compression, flush_period=flush_period,

@@ -22,34 +22,49 @@ as every node of the graph stops (``iesp_common.ros.stop_signals``: no rclpy sig
 """
 from __future__ import annotations
 
+import math
 import time
+from typing import Annotated
 
+from pydantic import AfterValidator, Field
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STOP_POLL_S, describe, parse_counts, start_node, stop_signals,
+from iesp_common.limits import Range
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STOP_POLL_S, declare_parameters, parse_counts, start_node, stop_signals,
                              teardown)
+from iesp_common.schema import StrictModel, number, required
 
 from .bag import LATCHED_TOPICS, BagError, open_bag, stamp_ns
 from .recorder_node import message_class
+
+RATE = Range(0.0, 1e6)
+ANSWER_TIMEOUT = Range(0.0, math.inf, "s", lo_open=True)
+
+
+class ReplayParameters(StrictModel):
+    """The replay node's parameters."""
+    bag_path: Annotated[str, Field(strict=True), AfterValidator(required("the bag to play"))] = Field(
+        "", description="bag to play (directory with metadata.yaml, or a .mcap); required")
+    topics: list[str] = Field([""], description="topics to play (default: every topic of the bag)")
+    rate: number(RATE, "bag time per wall time; 0: as fast as possible") = 1.0
+    lockstep_answer_topic: str = Field("", strict=True, description="rate 0: wait for the answer stamped t_k on "
+                                       "this topic before the next sample")
+    answer_timeout: number(ANSWER_TIMEOUT, "longest wait for an answer") = 5.0
+    expected_subscribers: list[str] = Field([""], description="'TOPIC=COUNT': wait for these matched subscribers "
+                                            "before playing")
+    partial: bool = Field(False, strict=True, description="play an incomplete bag (recorder killed) up to its last "
+                          "complete chunk")
+    exit_when_done: bool = Field(True, strict=True, description="exit (code 0) when the bag is played")
 
 
 class Replay(Node):
     def __init__(self):
         super().__init__("replay")
-        p = lambda name, default, text, unit="": self.declare_parameter(name, default, describe(text, unit)).value  # noqa: E731
-        bag_path = p("bag_path", "", "bag to play (directory with metadata.yaml, or a .mcap)")
-        topics = p("topics", [""], "topics to play (default: every topic of the bag)")
-        self.rate = p("rate", 1.0, "bag time per wall time; 0: as fast as possible")
-        self.answer_topic = p("lockstep_answer_topic", "", "rate 0: wait for the answer stamped t_k on this topic before the next sample")
-        self.answer_timeout = p("answer_timeout", 5.0, "longest wait for an answer", "s")
-        expected = p("expected_subscribers", [""], "'TOPIC=COUNT': wait for these matched subscribers before playing")
-        partial_ok = p("partial", False, "play an incomplete bag (recorder killed) up to its last complete chunk")
-        self.exit_when_done = p("exit_when_done", True, "exit (code 0) when the bag is played")
-        if not bag_path:
-            raise ValueError("parameter 'bag_path' is required (the bag to play)")
-        if not (isinstance(self.rate, float) and 0.0 <= self.rate <= 1e6):
-            raise ValueError(f"parameter 'rate' = {self.rate!r}: must be a number in [0, 1e6] (0: as fast as possible)")
+        p = declare_parameters(self, ReplayParameters)
+        bag_path, topics, expected, partial_ok = p.bag_path, p.topics, p.expected_subscribers, p.partial
+        self.rate, self.answer_topic, self.answer_timeout = p.rate, p.lockstep_answer_topic, p.answer_timeout
+        self.exit_when_done = p.exit_when_done
         try:
             self.bag = open_bag(bag_path, partial=partial_ok)
         except BagError as e:

@@ -11,10 +11,7 @@ throughout; angles in the YAML are in degrees (``*_deg``) and are stored in radi
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import sys
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Literal, Optional
@@ -23,7 +20,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from iesp_common.config import read_yaml
 from iesp_common.limits import Range
-from iesp_common.schema import StrictModel, error_text, number, problem
+from iesp_common.schema import StrictModel, check_files_main, error_text, number, problem
 
 from .tyre import MagicCurve
 
@@ -361,22 +358,8 @@ def load_vehicle_params(path) -> VehicleParams:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m iesp_vehicle_sim.params",
-                                 description="Check car parameter files, or print the car file's JSON Schema.")
-    ap.add_argument("--schema", action="store_true", help="print the JSON Schema of a car parameter file")
-    ap.add_argument("files", nargs="*", help="car parameter files to check")
-    a = ap.parse_args(argv)
-    if a.schema:
-        print(json.dumps(schema(), indent=2))
-    code = 0
-    for f in a.files:
-        try:
-            load_vehicle_params(f)
-            print(f"{f}: ok")
-        except ParameterError as e:
-            print(e, file=sys.stderr)
-            code = 2
-    return code
+    return check_files_main(argv, "python -m iesp_vehicle_sim.params", "car parameter file", schema,
+                            load_vehicle_params, ParameterError)
 
 
 if __name__ == "__main__":
