@@ -41,13 +41,21 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from iesp_common.config import excerpt, read_yaml, read_yaml_text
 from iesp_common.events import events_from
 from iesp_common.graph import GRAPH_TOPICS, LATCHED_TOPICS   # every topic of the graph (iesp_common.graph)
+from iesp_common.limits import Range
 from iesp_common.wheels import WHEEL_NAMES
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 DEFAULT_CHUNK_SIZE = 128 * 1024
 DEFAULT_FLUSH_PERIOD = 1.0
+#: an MCAP chunk's size (uncompressed) the writer takes
+CHUNK_SIZE = Range(1024, 64 * 2**20, "bytes")
+#: the chunk compressions the writer takes
+COMPRESSIONS = ("zstd", "lz4", "none")
+#: a period or wait of the recorder
+NON_NEGATIVE_TIME = Range(0.0, math.inf, "s")
 SCENARIO_METADATA = "iesp_scenario"
 
 
@@ -152,10 +160,10 @@ class BagWriter:
         from rosbags.rosbag2.metadata import dump_qos_v9
 
         self.path = Path(path)
-        kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+        kinds = dict(zip(COMPRESSIONS, (CompressionType.ZSTD, CompressionType.LZ4, CompressionType.NONE)))
         if compression not in kinds:
             raise BagError(f"{self.path}: compression {compression!r}: must be one of {', '.join(kinds)}")
-        if not (isinstance(chunk_size, int) and 1024 <= chunk_size <= 64 * 2**20):
+        if not (isinstance(chunk_size, int) and chunk_size in CHUNK_SIZE):
             raise BagError(f"{self.path}: chunk_size {chunk_size!r}: must be a whole number of bytes in [1024, 64 MiB]")
         if self.path.exists():
             raise BagError(f"{self.path}: exists already; a bag is never overwritten (choose a new bag_path)")
@@ -347,18 +355,16 @@ def _find_mcap(path: Path) -> tuple[Path, Path, bool]:
         files = sorted(path.glob("*.mcap"))
         has_meta = (path / "metadata.yaml").is_file()
         if has_meta:
-            import yaml
+            meta_path = path / "metadata.yaml"
+            meta = read_yaml(meta_path, BagError)   # size, UTF-8 and alias limits
             try:
-                meta = yaml.safe_load((path / "metadata.yaml").read_text())
                 info = meta["rosbag2_bagfile_information"]
                 files = [path / p for p in info["relative_file_paths"]]
-                if info.get("storage_identifier") != "mcap":
-                    raise BagError(f"{path / 'metadata.yaml'}: storage '{info.get('storage_identifier')}' is not mcap; "
-                                   "this tool reads MCAP bags only")
-            except BagError:
-                raise
+                storage = info.get("storage_identifier")
             except Exception as e:   # noqa: BLE001
-                raise BagError(f"{path / 'metadata.yaml'}: not a rosbag2 metadata file ({type(e).__name__}: {e})") from None
+                raise BagError(f"{meta_path}: not a rosbag2 metadata file ({type(e).__name__}: {excerpt(str(e))})") from None
+            if storage != "mcap":
+                raise BagError(f"{meta_path}: storage {excerpt(storage)} is not mcap; this tool reads MCAP bags only")
         if not files:
             raise BagError(f"{path}: not a bag: no .mcap file in the directory")
         if len(files) > 1:
@@ -529,17 +535,15 @@ def format_info(d: dict) -> str:
 
 def bag_scenario(bag: Bag):
     """The Scenario embedded in the bag (None if it has none)."""
-    import yaml
     from iesp_scenario.scenario import ScenarioError, parse_scenario
     rec = bag.scenario_yaml
     if not rec:
         return None
-    src = f"{bag.path} (scenario {rec.get('path', '?')})"
-    try:
-        data = yaml.safe_load(rec["yaml"])
-    except yaml.YAMLError as e:
-        raise BagError(f"{src}: embedded scenario is not valid YAML: {e}") from None
-    base = Path(rec.get("path", ".")).parent
+    path = str(rec.get("path") or "?")
+    src = f"{bag.path} (scenario {path if len(path) <= 200 else excerpt(path)})"
+    # the same size, alias and nesting limits as a scenario file read from disk
+    data = read_yaml_text(rec.get("yaml"), f"{src}: metadata '{SCENARIO_METADATA}' field 'yaml'", BagError)
+    base = Path(path).parent
     try:
         return parse_scenario(data, source=src, base_dir=base)
     except ScenarioError as e:
