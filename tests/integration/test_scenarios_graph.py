@@ -78,7 +78,7 @@ def test_every_event_type_reaches_the_plant_node_as_in_process(tmp_path_factory)
     a burst by position (the shorthand), a friction patch (the mu-split) and a side-wind gust in
     one run, graph == in-process to the last bit (graph_run); and they act (not the calm run)."""
     data = yaml.safe_load((SCEN / "straight_mu_split_braking.yaml").read_text())
-    data.update(name="all_event_types", end={"duration": 4.0},
+    data.update(name="all_event_types", end={"duration": 3.0},
                 burst={"wheel": "RR", "position": 60.0, "mu_long_burst": 0.3, "mu_trasv_burst": 0.3})
     data["events"].append({"type": "side_wind", "time": 0.5, "force": -1500.0, "yaw_moment": -500.0,
                            "duration": 1.0, "rise": 0.2})
@@ -89,6 +89,18 @@ def test_every_event_type_reaches_the_plant_node_as_in_process(tmp_path_factory)
     calm = load_scenario(path)
     calm.events = ()
     assert s["max_trajectory_error"] > 10 * run_scenario(calm, record=False).summary.max_trajectory_error, s
+
+
+def test_the_shipped_mu_split_braking_scenario_holds_the_lane_with_the_iesp(tmp_path_factory):
+    """Left wheels on ice while braking hard from 100 km/h: graph == in-process (graph_run); the
+    IESP keeps the car in its lane (no spin, error about 1 m) until it stops."""
+    s = graph_run(tmp_path_factory, "straight_mu_split_braking.yaml")
+    assert not s["spin"] and s["max_trajectory_error"] < 1.5 and s["final_speed"] < 1.0, s
+
+
+def test_the_shipped_side_wind_scenario_runs_through_the_graph_as_in_process(tmp_path_factory):
+    s = graph_run(tmp_path_factory, "straight_side_wind_gust.yaml")
+    assert not s["spin"] and 0.01 < s["max_trajectory_error"] < 0.5, s
 
 
 def test_front_burst_iesp_avoids_the_spin_and_halves_the_error(tmp_path_factory):
