@@ -96,4 +96,12 @@ if ! colcon --log-base "$ROOT/log" build --base-paths src --build-base build --i
     die "colcon build failed (whole log: $log)"
 fi
 grep -E '^(Finished|Summary)' "$log" | sed 's/^/[setup] /'
+# the numerical cores are numba-compiled on first use, into a cache inside install/: compile them
+# here, once, so that no demo, test or node start-up pays it (src/iesp_tools/iesp_tools/warmup.py)
+say "compiling the numerical cores (numba; cached in install/, a minute or two the first time)"
+if ! ( source scripts/env.sh && python -m iesp_tools.warmup ) > "$ROOT/log/setup-warmup.log" 2>&1; then
+    tail -30 "$ROOT/log/setup-warmup.log" >&2
+    die "compiling the cores failed (whole log: $ROOT/log/setup-warmup.log)"
+fi
+tail -1 "$ROOT/log/setup-warmup.log" | sed 's/^\[warmup\]/[setup]/'
 touch "$stamp"
