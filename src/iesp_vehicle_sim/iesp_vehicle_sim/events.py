@@ -3,11 +3,15 @@
 An event is described by an ``iesp_common.events.EventSpec`` (type, trigger, wheels, numeric
 parameters), the same for every type from the scenario file to the plant. ``EVENT_TYPES`` maps each
 type name to its handler class here; ``Vehicle.add_event(spec)`` builds the handler (which checks
-the parameters: ``EventError`` naming the event, field and value), and every evaluation of the
-forces the vehicle calls ``apply`` of each event that has started, which writes its share of the
-vehicle's environment (``Environment``). The scenario schema of each type (``iesp_scenario``) is
-generated from the handler's ``PARAMS`` and ``WHEELS``: adding an event type is one handler class
-registered with ``@event_type`` and its test.
+the parameters in Python: ``EventError`` naming the event, field and value) and appends its row
+(``Event.row``: type code, trigger, start state, the kernel's parameters) to the vehicle's event
+table. At every evaluation of the forces (every substep) the compiled plant calls ``apply_events``:
+it resets the environment (an array, ``ENV_*`` layout; ``Environment`` is its Python view), starts
+the events whose trigger is reached and runs the ``KERNEL`` of each started one (an njit function
+``KERNEL(p, t0, s0, t, s, env)`` of its parameters ``p``, its start time and distance, the current
+time and distance), which writes its share of the environment. The scenario schema of each type
+(``iesp_scenario``) is generated from the handler's ``PARAMS`` and ``WHEELS``: adding an event type
+is one handler class with its kernel, registered with ``@event_type``, and its test.
 
 Triggers (``EventSpec.trigger``): ``time`` starts the event at the simulated time ``at`` exactly;
 ``position`` at the first evaluation at which the distance travelled by the centre of gravity
@@ -16,6 +20,9 @@ Triggers (``EventSpec.trigger``): ``time`` starts the event at the simulated tim
 from __future__ import annotations
 
 import math
+
+import numpy as np
+from numba import literal_unroll, njit
 
 from iesp_common import limits
 from iesp_common.events import POSITION, TIME, EventSpec
@@ -49,46 +56,144 @@ class Param:
         self.range, self.description, self.default = range_, description, default
 
 
-class Environment:
-    """What the events impose on the car at one instant, read by ``Vehicle._forces``; reset to the
-    undisturbed values before the events write their shares."""
-    __slots__ = ("inflation", "burst_mu", "mu_scale", "wind_y", "wind_mz", "wind")
+# --- the environment: what the events impose on the car at one instant, a float64 array read by the
+# compiled forces (``model``); reset to the undisturbed values before the events write their shares
+ENV_INFLATION = 0        # [4] 1 inflated ... 0 fully deflated
+ENV_MU_SCALE = 4         # [4] road friction under each wheel / the road's
+ENV_BURST_MU_LONG = 8    # [4] mu_long of a deflating tyre (0: never burst)
+ENV_BURST_MU_TRASV = 12  # [4] mu_trasv of a deflating tyre
+ENV_WIND_Y = 16          # N, lateral force at the centre of gravity, yaw frame (+ left)
+ENV_WIND_MZ = 17         # N m, yaw moment (+ counter-clockwise)
+ENV_WIND = 18            # 1.0: a wind force acts (else the forces are left untouched: no + 0.0)
+ENV_SIZE = 19
 
-    def __init__(self):
-        self.inflation = [1.0] * N_WHEELS       # 1 inflated ... 0 fully deflated
-        self.burst_mu = [None] * N_WHEELS       # (mu_long, mu_trasv) of a deflating tyre
-        self.mu_scale = [1.0] * N_WHEELS        # road friction under each wheel / the road's
-        self.wind_y = 0.0                       # N, lateral force at the centre of gravity, yaw frame (+ left)
-        self.wind_mz = 0.0                      # N m, yaw moment (+ counter-clockwise)
-        self.wind = False                       # a wind force acts (else the forces are left untouched)
+
+@njit(cache=True)
+def clear_env(env):
+    """The undisturbed environment (the burst friction is kept: it is read only below inflation 1)."""
+    for i in range(N_WHEELS):
+        env[ENV_INFLATION + i] = 1.0
+        env[ENV_MU_SCALE + i] = 1.0
+    env[ENV_WIND_Y] = 0.0
+    env[ENV_WIND_MZ] = 0.0
+    env[ENV_WIND] = 0.0
+
+
+class Environment:
+    """Python view of an environment array (``ENV_*`` layout): lists and floats, as the plant's
+    ``env`` attribute reports them."""
+    __slots__ = ("a",)
+
+    def __init__(self, a=None):
+        if a is None:
+            a = np.zeros(ENV_SIZE)
+            clear_env(a)
+        self.a = a
+
+    @property
+    def inflation(self):
+        return self.a[ENV_INFLATION:ENV_INFLATION + N_WHEELS].tolist()
+
+    @property
+    def mu_scale(self):
+        return self.a[ENV_MU_SCALE:ENV_MU_SCALE + N_WHEELS].tolist()
+
+    @property
+    def burst_mu(self):
+        """(mu_long, mu_trasv) of each burst tyre, None for a tyre that has not burst."""
+        a = self.a.tolist()
+        return [(a[ENV_BURST_MU_LONG + i], a[ENV_BURST_MU_TRASV + i]) if a[ENV_BURST_MU_LONG + i] > 0.0 else None
+                for i in range(N_WHEELS)]
+
+    @property
+    def wind_y(self):
+        return float(self.a[ENV_WIND_Y])
+
+    @property
+    def wind_mz(self):
+        return float(self.a[ENV_WIND_MZ])
+
+    @property
+    def wind(self):
+        return bool(self.a[ENV_WIND])
 
     def clear(self):
-        for i in range(N_WHEELS):
-            self.inflation[i] = 1.0
-            self.mu_scale[i] = 1.0
-        self.wind_y = self.wind_mz = 0.0
-        self.wind = False
+        clear_env(self.a)
+
+
+# --- the event table: one float64 row per event, in the order added
+EV_CODE, EV_TRIGGER, EV_AT, EV_STARTED, EV_T0, EV_S0 = range(6)   # type code, 0 time / 1 position, ...
+EV_P = 6                 # the kernel's parameters start here
+EV_MAX_PARAMS = 10
+EV_WIDTH = EV_P + EV_MAX_PARAMS
+TRIGGER_CODES = {TIME: 0.0, POSITION: 1.0}
+
+#: the kernels of the registered types, indexed by ``Event.CODE`` (read by ``apply_events`` when
+#: it is compiled: register every type at import)
+EVENT_KERNELS = ()
+
+
+@njit
+def apply_events(ev, env, t, s):
+    """The environment the events of the table ``ev`` impose at time ``t`` and travelled distance
+    ``s``; starts the events whose trigger is reached (time ``at`` exactly: t0 = at; the distance
+    at the first evaluation past ``at``: s0 = at). Nothing is touched without events."""
+    if ev.shape[0] == 0:
+        return
+    clear_env(env)
+    for e in range(ev.shape[0]):
+        row = ev[e]
+        if row[EV_STARTED] == 0.0:
+            if row[EV_TRIGGER] == 0.0:
+                if t < row[EV_AT]:
+                    continue
+                row[EV_T0] = row[EV_AT]
+                row[EV_S0] = s
+            else:
+                if s < row[EV_AT]:
+                    continue
+                row[EV_T0] = t
+                row[EV_S0] = row[EV_AT]
+            row[EV_STARTED] = 1.0
+        code = int(row[EV_CODE])
+        p = row[EV_P:]
+        j = 0
+        for kernel in literal_unroll(EVENT_KERNELS):
+            if j == code:
+                kernel(p, row[EV_T0], row[EV_S0], t, s, env)
+            j += 1
 
 
 EVENT_TYPES: dict = {}
 
 
 def event_type(name: str):
-    """Class decorator: register an event handler under ``name`` (the scenario's ``type``)."""
+    """Class decorator: register an event handler under ``name`` (the scenario's ``type``) and its
+    ``KERNEL`` under the next type code."""
     def register(cls):
+        global EVENT_KERNELS
         cls.NAME = name
+        if name not in EVENT_TYPES:
+            cls.CODE = len(EVENT_KERNELS)
+            EVENT_KERNELS = EVENT_KERNELS + (cls.KERNEL,)
+        else:
+            cls.CODE = EVENT_TYPES[name].CODE
+            EVENT_KERNELS = EVENT_KERNELS[:cls.CODE] + (cls.KERNEL,) + EVENT_KERNELS[cls.CODE + 1:]
         EVENT_TYPES[name] = cls
         return cls
     return register
 
 
 class Event:
-    """Base of the handlers. Subclasses set ``PARAMS`` (name -> Param), ``WHEELS`` and implement
-    ``apply``; ``bind`` adds rules between parameters or against the vehicle and keeps what
-    ``apply`` needs of it."""
+    """Base of the handlers. Subclasses set ``PARAMS`` (name -> Param), ``WHEELS`` and ``KERNEL``
+    (an njit function ``apply(p, t0, s0, t, s, env)``); ``bind`` adds rules between
+    parameters or against the vehicle and keeps what the kernel needs of it, ``kernel_params`` hands
+    it over (default: the ``PARAMS`` values in their order)."""
     NAME = ""
+    CODE = -1
     PARAMS: dict = {}
     WHEELS = NO_WHEEL
+    KERNEL = None
 
     def __init__(self, spec: EventSpec, vehicle):
         self.spec = spec
@@ -119,7 +224,6 @@ class Event:
         why = self.bind(vehicle)
         if why:
             self.fail(*why)
-        self.t0 = self.s0 = None   # time and travelled distance at the start (None: not yet)
 
     def fail(self, field, value, why):
         raise EventError(f"event {self.NAME}: field '{field}' = {value!r}: {why}", field, value, why)
@@ -129,22 +233,33 @@ class Event:
         ``vehicle``), or None."""
         return None
 
-    def started(self, t: float, s: float) -> bool:
-        """Start the event when its trigger is reached (time ``at`` exactly; the distance at the
-        first evaluation past ``at``); True once it has."""
-        if self.t0 is None:
-            if self.trigger == TIME:
-                if t < self.at:
-                    return False
-                self.t0, self.s0 = self.at, s
-            else:
-                if s < self.at:
-                    return False
-                self.t0, self.s0 = t, self.at
-        return True
+    def kernel_params(self) -> tuple:
+        """The floats ``KERNEL`` reads as ``p`` (at most ``EV_MAX_PARAMS``)."""
+        return tuple(self.p.values())
 
-    def apply(self, env: Environment, t: float, s: float):
-        raise NotImplementedError
+    def row(self) -> np.ndarray:
+        """This event's row of the event table (not started)."""
+        kp = self.kernel_params()
+        r = np.zeros(EV_WIDTH)
+        r[EV_CODE], r[EV_TRIGGER], r[EV_AT] = self.CODE, TRIGGER_CODES[self.trigger], self.at
+        r[EV_P:EV_P + len(kp)] = kp
+        return r
+
+
+@njit(cache=True)
+def burst_apply(p, t0, s0, t, s, env):
+    """Burst kernel, p = (wheel, deflation_duration, mu_long_burst, mu_trasv_burst)."""
+    i = int(p[0])
+    dur = p[1]
+    if t <= t0:
+        iota = 1.0
+    elif dur <= 0.0 or t >= t0 + dur:
+        iota = 0.0
+    else:
+        iota = 1.0 - (t - t0) / dur
+    env[ENV_INFLATION + i] = iota
+    env[ENV_BURST_MU_LONG + i] = p[2]
+    env[ENV_BURST_MU_TRASV + i] = p[3]
 
 
 @event_type("burst")
@@ -153,6 +268,7 @@ class Burst(Event):
     to 0 after ``deflation_duration``; the deflated share of the load is carried by the deflated
     tyre's sliding friction (eq. 2) with the burst's friction coefficients."""
     WHEELS = ONE_WHEEL
+    KERNEL = burst_apply
     PARAMS = {
         "deflation_duration": Param(limits.DEFLATION_DURATION, "time from the start to the fully deflated tyre "
                                     "(the paper: 3 s)", 3.0),
@@ -166,16 +282,17 @@ class Burst(Event):
                 return "wheels", WHEEL_NAMES[self.wheels[0]], "that tyre has burst already (one burst per wheel)"
         return None
 
-    def apply(self, env, t, s):
-        i = self.wheels[0]
-        t0, dur = self.t0, self.p["deflation_duration"]
-        if t <= t0:
-            env.inflation[i] = 1.0
-        elif dur <= 0.0 or t >= t0 + dur:
-            env.inflation[i] = 0.0
-        else:
-            env.inflation[i] = 1.0 - (t - t0) / dur
-        env.burst_mu[i] = (self.p["mu_long_burst"], self.p["mu_trasv_burst"])
+    def kernel_params(self):
+        return (float(self.wheels[0]), self.p["deflation_duration"], self.p["mu_long_burst"], self.p["mu_trasv_burst"])
+
+
+@njit(cache=True)
+def friction_patch_apply(p, t0, s0, t, s, env):
+    """Friction-patch kernel, p = (scale, length, on_FL..on_RR, offset_FL..offset_RR)."""
+    d, length = s - s0, p[1]
+    for i in range(N_WHEELS):
+        if p[2 + i] != 0.0 and 0.0 <= d - p[2 + N_WHEELS + i] < length:
+            env[ENV_MU_SCALE + i] *= p[0]
 
 
 @event_type("friction_patch")
@@ -187,6 +304,7 @@ class FrictionPatch(Event):
     height changes. A patch lowers the friction (``mu`` at most the road's): a higher friction
     could break the explicit step's stability bound the plant checks for the road."""
     WHEELS = SOME_WHEELS
+    KERNEL = friction_patch_apply
     PARAMS = {
         "mu": Param(limits.ROAD_MU, "peak friction coefficient on the patch, at most the road's"),
         "length": Param(Range(0.0, 1e7, "m", lo_open=True), "length of the patch along the travel"),
@@ -201,11 +319,29 @@ class FrictionPatch(Event):
         self.offset = {i: (0.0 if i < 2 else P.lf + P.lr) for i in self.wheels}
         return None
 
-    def apply(self, env, t, s):
-        d, length = s - self.s0, self.p["length"]
-        for i, off in self.offset.items():
-            if 0.0 <= d - off < length:
-                env.mu_scale[i] *= self.scale
+    def kernel_params(self):
+        on = tuple(1.0 if i in self.offset else 0.0 for i in range(N_WHEELS))
+        off = tuple(self.offset.get(i, 0.0) for i in range(N_WHEELS))
+        return (self.scale, self.p["length"]) + on + off
+
+
+@njit(cache=True)
+def gust_strength(duration, rise, tau):
+    """The gust's profile in [0, 1] at ``tau`` s after its start (``SideWind.strength``)."""
+    if tau < 0.0 or tau >= duration:
+        return 0.0
+    edge = duration - tau if duration - tau < tau else tau    # min(tau, duration - tau)
+    return 1.0 if edge >= rise else 0.5 * (1.0 - math.cos(math.pi * edge / rise))
+
+
+@njit(cache=True)
+def side_wind_apply(p, t0, s0, t, s, env):
+    """Side-wind kernel, p = (force, yaw_moment, duration, rise)."""
+    a = gust_strength(p[2], p[3], t - t0)
+    if a > 0.0:
+        env[ENV_WIND_Y] += a * p[0]
+        env[ENV_WIND_MZ] += a * p[1]
+        env[ENV_WIND] = 1.0
 
 
 @event_type("side_wind")
@@ -216,6 +352,7 @@ class SideWind(Event):
     ISO 12021). The force acts at the centre of gravity (no roll moment); put the centre of
     pressure's lever arm into ``yaw_moment``."""
     WHEELS = NO_WHEEL
+    KERNEL = side_wind_apply
     PARAMS = {
         "force": Param(Range(-1e5, 1e5, "N"), "lateral force at full strength, + = pushes to the left"),
         "yaw_moment": Param(Range(-1e6, 1e6, "N m"), "yaw moment at full strength, + = counter-clockwise", 0.0),
@@ -230,18 +367,7 @@ class SideWind(Event):
 
     def strength(self, tau: float) -> float:
         """The gust's profile in [0, 1] at ``tau`` s after its start."""
-        dur, rise = self.p["duration"], self.p["rise"]
-        if tau < 0.0 or tau >= dur:
-            return 0.0
-        edge = min(tau, dur - tau)
-        return 1.0 if edge >= rise else 0.5 * (1.0 - math.cos(math.pi * edge / rise))
-
-    def apply(self, env, t, s):
-        a = self.strength(t - self.t0)
-        if a > 0.0:
-            env.wind_y += a * self.p["force"]
-            env.wind_mz += a * self.p["yaw_moment"]
-            env.wind = True
+        return gust_strength(self.p["duration"], self.p["rise"], float(tau))
 
 
 def make_event(spec: EventSpec, vehicle) -> Event:

@@ -1,7 +1,11 @@
 """Tyre-road contact: the paper's inflated (section 2.1) and deflated (2.1.1) models.
 
-Pure Python scalar ``math`` code: the plant calls these functions four times per 1 ms step, and
-small numpy arrays would cost more than the arithmetic.
+The functions the plant calls per wheel and substep (``slips``, ``deflated_mu``,
+``lateral_load_factor`` and each inflated model's ``KERNEL``) are numba ``njit`` kernels (scalar
+``math``, no fastmath: the same IEEE operations, in the same order, as the pure-Python code they
+replaced, so the results are bit-identical); called from Python they behave as the functions they
+were. The model classes stay Python: they validate, precompute their constants and hand them to the
+compiled plant as a float array (``coeffs``).
 
 Inflated tyre
     Pure-slip curves mu_long(sigma) and mu_trasv(alpha) with the shape of Pacejka's Magic Formula
@@ -48,6 +52,9 @@ Low speed
     returned here, which keeps the stiff spin/slip mode stable at any speed.
 """
 import math
+
+import numpy as np
+from numba import literal_unroll, njit
 
 _HALF_PI = 0.5 * math.pi
 
@@ -110,18 +117,31 @@ class MagicCurve:
         return MagicCurve(self.mu_peak * factor, self.x_peak, self.mu_slide * factor, self.x_slide)
 
 
+@njit(cache=True)
 def lateral_load_factor(fz, fz_nom, p_ky2):
     """(K_y/Fz)(Fz) / (K_y/Fz)(Fz_nom): cornering stiffness per unit load relative to nominal.
 
     Pacejka 2012 eq. 4.E25 with p_Ky4 = 2. Finite at Fz -> 0 (limit 2 fz_nom/(p_ky2 sin(2 atan(1/p_ky2)))).
     """
-    ref = math.sin(2.0 * math.atan(1.0 / p_ky2))
+    return _load_factor(fz, fz_nom, p_ky2, _load_factor_ref(p_ky2))
+
+
+@njit(cache=True)
+def _load_factor_ref(p_ky2):
+    """sin(2 atan(1/p_ky2)): the nominal-load term of ``lateral_load_factor`` (a constant per tyre)."""
+    return math.sin(2.0 * math.atan(1.0 / p_ky2))
+
+
+@njit(cache=True)
+def _load_factor(fz, fz_nom, p_ky2, ref):
+    """``lateral_load_factor`` with its nominal-load term ``ref`` = ``_load_factor_ref(p_ky2)`` given."""
     q = fz / fz_nom
     if q < 1e-9:
         return 2.0 / (p_ky2 * ref)
     return math.sin(2.0 * math.atan(q / p_ky2)) / (q * ref)
 
 
+@njit(cache=True)
 def slips(vx, vy, omega, radius, v_min):
     """Regularised longitudinal slip sigma in [-1, 1] and slip angle alpha (ISO 8855 signs).
 
@@ -143,8 +163,10 @@ class InflatedTyre:
     """Interface of an inflated-tyre model (the burst's deflated tyre, eq. 2, is not pluggable).
 
     A model is built once per plant by ``from_params(params, road, road_mu)`` (car parameters,
-    road condition, peak mu or None: the road's own peaks) and precomputes its constants; the plant
-    then calls ``mu`` once per wheel and substep, so it is plain scalar ``math``.
+    road condition, peak mu or None: the road's own peaks) and precomputes its constants into
+    ``coeffs`` (a float64 array); the compiled plant then calls the class's ``KERNEL``, an njit
+    function ``KERNEL(coeffs, sigma, alpha, fz) -> (mu_long, mu_trasv, g)``, once per wheel and
+    substep (``mu`` is the same kernel called from Python).
 
     ``mu(sigma, alpha, fz) -> (mu_long, mu_trasv, g)``
         sigma: regularised longitudinal slip in [-1, 1] (``slips``), alpha: slip angle (rad,
@@ -156,21 +178,45 @@ class InflatedTyre:
         is, to the last bit, that of the paper model before the interface existed (scale sigma_p
         there, 1 for a model that returns the secant itself).
 
-    Attributes every model sets: ``name`` (its registry key), ``secant_scale``, ``road_mu`` (the
-    longitudinal peak used, reported by ``Vehicle.road_mu``) and ``max_slope``: the largest initial
-    slope d mu/d slip (per unit slip or per rad) at any load, for the plant's low-speed
-    regularisation stability check.
+    Attributes every model sets: ``name`` (its registry key), ``KERNEL`` (class attribute),
+    ``coeffs``, ``secant_scale``, ``road_mu`` (the longitudinal peak used, reported by
+    ``Vehicle.road_mu``) and ``max_slope``: the largest initial slope d mu/d slip (per unit slip or
+    per rad) at any load, for the plant's low-speed regularisation stability check.
     """
 
     __slots__ = ()
     name = ""
+    KERNEL = None
 
     @classmethod
     def from_params(cls, params, road, road_mu):
         raise NotImplementedError
 
     def mu(self, sigma, alpha, fz):
-        raise NotImplementedError
+        return type(self).KERNEL(self.coeffs, sigma, alpha, fz)
+
+
+# indices into PaperTyre.coeffs
+_PX_MU, _PX_T, _PX_C, _PX_XP, _PY_MU, _PY_T, _PY_C, _PY_XP, _P_KY2, _P_FZ0, _P_REF = range(11)
+
+
+@njit(cache=True)
+def paper_mu(c, sigma, alpha, fz):
+    """``PaperTyre.mu`` (its docstring) over the coefficient array ``c`` (``PaperTyre.coeffs``)."""
+    sigma_p = c[_PX_XP]
+    cx_mu, cx_t, cx_C = c[_PX_MU], c[_PX_T], c[_PX_C]
+    cy_mu, cy_t, cy_C = c[_PY_MU], c[_PY_T], c[_PY_C]
+    alpha_p = c[_PY_XP] / _load_factor(fz, c[_P_FZ0], c[_P_KY2], c[_P_REF])
+    sx = sigma / sigma_p
+    sy = alpha / alpha_p
+    s = math.sqrt(sx * sx + sy * sy)
+    if s < 1e-9:
+        gx = cx_mu * cx_C * cx_t
+        gy = cy_mu * cy_C * cy_t
+    else:
+        gx = cx_mu * math.sin(cx_C * math.atan(cx_t * s)) / s
+        gy = cy_mu * math.sin(cy_C * math.atan(cy_t * s)) / s
+    return gx * sx, -gy * sy, gx
 
 
 class PaperTyre(InflatedTyre):
@@ -181,8 +227,9 @@ class PaperTyre(InflatedTyre):
     """
 
     __slots__ = ("curve_long", "curve_trasv", "load_sensitivity", "nominal_load", "road_mu", "max_slope",
-                 "secant_scale", "_c")
+                 "secant_scale", "coeffs")
     name = "paper"
+    KERNEL = paper_mu
 
     def __init__(self, curve_long, curve_trasv, load_sensitivity, nominal_load):
         self.curve_long, self.curve_trasv = curve_long, curve_trasv
@@ -192,8 +239,9 @@ class PaperTyre(InflatedTyre):
         self.max_slope = max(curve_long.stiffness,
                              curve_trasv.stiffness * lateral_load_factor(0.0, 1.0, self.load_sensitivity))
         cx, cy = curve_long, curve_trasv
-        self._c = (cx.mu_peak, cx.t, cx.C, cx.x_peak, cy.mu_peak, cy.t, cy.C, cy.x_peak,
-                   self.load_sensitivity, self.nominal_load)
+        self.coeffs = np.array((cx.mu_peak, cx.t, cx.C, cx.x_peak, cy.mu_peak, cy.t, cy.C, cy.x_peak,
+                                self.load_sensitivity, self.nominal_load, _load_factor_ref(self.load_sensitivity)),
+                               dtype=np.float64)
 
     @classmethod
     def from_params(cls, params, road, road_mu):
@@ -210,18 +258,50 @@ class PaperTyre(InflatedTyre):
         """Combined-slip coefficients (module doc): with s_x = sigma/sigma_p, s_y = alpha/alpha_p(fz),
         s = hypot(s_x, s_y): mu_long = f_x(s) s_x/s, mu_trasv = -f_y(s) s_y/s; returns
         (mu_long, mu_trasv, g = f_x(s)/s)."""
-        cx_mu, cx_t, cx_C, sigma_p, cy_mu, cy_t, cy_C, alpha_p0, p_ky2, fz_nom = self._c
-        alpha_p = alpha_p0 / lateral_load_factor(fz, fz_nom, p_ky2)
-        sx = sigma / sigma_p
-        sy = alpha / alpha_p
-        s = math.sqrt(sx * sx + sy * sy)
-        if s < 1e-9:
-            gx = cx_mu * cx_C * cx_t
-            gy = cy_mu * cy_C * cy_t
-        else:
-            gx = cx_mu * math.sin(cx_C * math.atan(cx_t * s)) / s
-            gy = cy_mu * math.sin(cy_C * math.atan(cy_t * s)) / s
-        return gx * sx, -gy * sy, gx
+        return paper_mu(self.coeffs, sigma, alpha, fz)
+
+
+# indices into PacejkaTyre.coeffs
+(_BX, _CX, _DX, _EX, _BY, _CY, _DY, _EY, _RBX1, _RBX2, _RCX1, _REX1, _RBY1, _RBY2, _RCY1, _REY1,
+ _SLOPE0) = range(17)
+
+
+@njit(cache=True)
+def _magic(b, c, d, e, x):
+    """Magic Formula d sin(c atan(b x - e (b x - atan(b x))))."""
+    u = b * x
+    return d * math.sin(c * math.atan(u - e * (u - math.atan(u))))
+
+
+@njit(cache=True)
+def _weight(b1, b2, c, e, x, other):
+    """Combined-slip weight cos(c atan(B x - e (B x - atan(B x)))), B = b1 cos(atan(b2 other)),
+    clamped at 0 (cos(atan(y)) = 1/sqrt(1 + y^2))."""
+    q = b2 * other
+    a = b1 / math.sqrt(1.0 + q * q) * x
+    g = math.cos(c * math.atan(a - e * (a - math.atan(a))))
+    return 0.0 if g < 0.0 else g
+
+
+@njit(cache=True)
+def pacejka_pure(c, sigma, alpha):
+    """``PacejkaTyre.pure`` over the coefficient array ``c`` (``PacejkaTyre.coeffs``)."""
+    return (_magic(c[_BX], c[_CX], c[_DX], c[_EX], sigma),
+            _magic(c[_BY], c[_CY], c[_DY], c[_EY], alpha))
+
+
+@njit(cache=True)
+def pacejka_mu(c, sigma, alpha, fz):
+    """``PacejkaTyre.mu`` (its docstring) over the coefficient array ``c``; fz unused."""
+    fx0, fy0 = pacejka_pure(c, sigma, alpha)
+    gxa = _weight(c[_RBX1], c[_RBX2], c[_RCX1], c[_REX1], alpha, sigma)
+    gyk = _weight(c[_RBY1], c[_RBY2], c[_RCY1], c[_REY1], sigma, alpha)
+    mux = gxa * fx0
+    if -1e-9 < sigma < 1e-9:
+        secant = gxa * c[_SLOPE0]
+    else:
+        secant = mux / sigma
+    return mux, gyk * fy0, secant
 
 
 class PacejkaTyre(InflatedTyre):
@@ -255,8 +335,9 @@ class PacejkaTyre(InflatedTyre):
     its limit Gxa(alpha) Bx Cx Dx.
     """
 
-    __slots__ = ("coefficients", "road_mu", "max_slope", "secant_scale", "_c", "_slope0")
+    __slots__ = ("coefficients", "road_mu", "max_slope", "secant_scale", "coeffs")
     name = "pacejka"
+    KERNEL = pacejka_mu
 
     def __init__(self, coefficients, mu_peak_long, mu_peak_trasv):
         c = self.coefficients = coefficients
@@ -265,10 +346,11 @@ class PacejkaTyre(InflatedTyre):
         by = c.p_ky1 / (c.p_cy1 * c.p_dy1)
         self.road_mu = dx
         self.secant_scale = 1.0
-        self._slope0 = bx * c.p_cx1 * dx
-        self.max_slope = max(self._slope0, abs(by * c.p_cy1 * dy))
-        self._c = (bx, c.p_cx1, dx, c.p_ex1, by, c.p_cy1, dy, c.p_ey1,
-                   c.r_bx1, c.r_bx2, c.r_cx1, c.r_ex1, c.r_by1, c.r_by2, c.r_cy1, c.r_ey1)
+        slope0 = bx * c.p_cx1 * dx
+        self.max_slope = max(slope0, abs(by * c.p_cy1 * dy))
+        self.coeffs = np.array((bx, c.p_cx1, dx, c.p_ex1, by, c.p_cy1, dy, c.p_ey1,
+                                c.r_bx1, c.r_bx2, c.r_cx1, c.r_ex1, c.r_by1, c.r_by2, c.r_cy1, c.r_ey1,
+                                slope0), dtype=np.float64)
 
     @classmethod
     def from_params(cls, params, road, road_mu):
@@ -282,41 +364,36 @@ class PacejkaTyre(InflatedTyre):
 
     def pure(self, sigma, alpha):
         """Pure-slip (Fx0/Fz at sigma, Fy0/Fz at alpha), the Magic Formula without combined-slip weights."""
-        bx, cx, dx, ex, by, cy, dy, ey = self._c[:8]
-        u = bx * sigma
-        w = by * alpha
-        return (dx * math.sin(cx * math.atan(u - ex * (u - math.atan(u)))),
-                dy * math.sin(cy * math.atan(w - ey * (w - math.atan(w)))))
+        return pacejka_pure(self.coeffs, sigma, alpha)
 
     def mu(self, sigma, alpha, fz):
         """(mu_long, mu_trasv, mu_long/sigma); fz unused (no load dependence in this set)."""
-        bx, cx, dx, ex, by, cy, dy, ey, rbx1, rbx2, rcx1, rex1, rby1, rby2, rcy1, rey1 = self._c
-        u = bx * sigma
-        fx0 = dx * math.sin(cx * math.atan(u - ex * (u - math.atan(u))))
-        w = by * alpha
-        fy0 = dy * math.sin(cy * math.atan(w - ey * (w - math.atan(w))))
-        # cos(atan(x)) = 1/sqrt(1 + x^2)
-        q = rbx2 * sigma
-        a = rbx1 / math.sqrt(1.0 + q * q) * alpha
-        gxa = math.cos(rcx1 * math.atan(a - rex1 * (a - math.atan(a))))
-        q = rby2 * alpha
-        k = rby1 / math.sqrt(1.0 + q * q) * sigma
-        gyk = math.cos(rcy1 * math.atan(k - rey1 * (k - math.atan(k))))
-        if gxa < 0.0:
-            gxa = 0.0
-        if gyk < 0.0:
-            gyk = 0.0
-        mux = gxa * fx0
-        if -1e-9 < sigma < 1e-9:
-            secant = gxa * self._slope0
-        else:
-            secant = mux / sigma
-        return mux, gyk * fy0, secant
+        return pacejka_mu(self.coeffs, sigma, alpha, fz)
 
 
 #: The inflated-tyre models by name: adding one = one InflatedTyre subclass + one entry here.
 TYRE_MODELS = {"paper": PaperTyre, "pacejka": PacejkaTyre}
 DEFAULT_TYRE_MODEL = "paper"
+#: their kernels, indexed by ``model_index`` (read by ``inflated_mu`` when it is compiled)
+TYRE_KERNELS = tuple(cls.KERNEL for cls in TYRE_MODELS.values())
+
+
+def model_index(name):
+    """The index of tyre model ``name`` in ``TYRE_MODELS`` (the compiled plant's model code)."""
+    return list(TYRE_MODELS).index(name)
+
+
+@njit
+def inflated_mu(model, c, sigma, alpha, fz):
+    """``KERNEL(c, sigma, alpha, fz)`` of the model at index ``model`` of ``TYRE_KERNELS``: the
+    compiled plant's call of the inflated tyre (direct calls, one branch per registered model)."""
+    res = (0.0, 0.0, 0.0)
+    j = 0
+    for kernel in literal_unroll(TYRE_KERNELS):
+        if j == model:
+            res = kernel(c, sigma, alpha, fz)
+        j += 1
+    return res
 
 
 def tyre_model_problem(name):
@@ -335,6 +412,7 @@ def make_tyre(name, params, road, road_mu):
     return TYRE_MODELS[name].from_params(params, road, road_mu)
 
 
+@njit(cache=True)
 def deflated_mu(vsx, vsy, mu_long, mu_trasv, v_min):
     """Friction coefficient vector of the deflated tyre (eq. 2, Figure 6).
 
