@@ -573,9 +573,10 @@ class Vehicle:
         self._call(n, inputs)
 
     # ------------------------------------------------------------------ outputs
-    def _specific_force(self):
-        out, m = self._out, self.params.mass
-        return float(out[_O_FX]) / m, float(out[_O_FY]) / m, float(out[_O_FZ]) / m
+    # (one tolist() of the workspace up to the parameters per call: Python floats, the same arithmetic as before)
+    def _specific_force(self, ws):
+        m = self.params.mass
+        return ws[_WS_OUT + _O_FX] / m, ws[_WS_OUT + _O_FY] / m, ws[_WS_OUT + _O_FZ] / m
 
     def sensors(self):
         """Ideal IMU + wheel speeds + steering at the current time.
@@ -584,20 +585,21 @@ class Vehicle:
         rolled and pitched body frame: f_b = Rx(phi)^T Ry(theta)^T f_yawframe, so a rolled body at rest
         reads ay = g sin(phi) (sign per ISO roll), az = g cos. Gyro: body rates from the Euler rates.
         """
-        fx, fy, fz = self._specific_force()
-        st = self._s.tolist()
-        phi, theta, p, q, r = st[_PHI], st[_THETA], st[_P], st[_Q], st[_R]
+        ws = self._ws[:_WS_PP].tolist()
+        fx, fy, fz = self._specific_force(ws)
+        phi, theta, p, q, r = ws[_WS_X + _PHI], ws[_WS_X + _THETA], ws[_WS_X + _P], ws[_WS_X + _Q], ws[_WS_X + _R]
         cph, sph = math.cos(phi), math.sin(phi)
         cth, sth = math.cos(theta), math.sin(theta)
         f1 = cth * fx - sth * fz
         f3 = sth * fx + cth * fz
         return Sensors(
-            t=self.t,
+            t=ws[_WS_CLK + _C_T],
             yaw_rate=-q * sph + r * cth * cph,
             roll_rate=p - r * sth,
             pitch_rate=q * cph + r * cth * sph,
             ax=f1, ay=cph * fy + sph * f3, az=-sph * fy + cph * f3,
-            wheel_speeds=tuple(st[_OMEGA:_OMEGA + N_WHEELS]), road_wheel_angle=float(self._out[_O_DELTA]))
+            wheel_speeds=tuple(ws[_WS_X + _OMEGA:_WS_X + _OMEGA + N_WHEELS]),
+            road_wheel_angle=ws[_WS_OUT + _O_DELTA])
 
     def motion(self):
         """The planar motion at the current time (``ground_truth()`` restricted to ``Motion``'s fields)."""
@@ -605,28 +607,30 @@ class Vehicle:
         return Motion(self.t, x, y, psi, r, math.hypot(u, v), math.atan2(v, u))
 
     def ground_truth(self):
-        o = self._out.tolist()
-        st = self._s.tolist()
-        fx, fy, _ = self._specific_force()
-        x, y, psi, u, v, r, z, w, phi, p, theta, q = st[:_OMEGA]
+        ws = self._ws[:_WS_PP].tolist()
+        fx, fy, _ = self._specific_force(ws)
+        x, y, psi, u, v, r, z, w, phi, p, theta, q = ws[_WS_X:_WS_X + _OMEGA]
 
         def wheels(at):
-            return tuple(o[at:at + N_WHEELS])
+            return tuple(ws[at:at + N_WHEELS])
+        o = _WS_OUT
         return GroundTruth(
-            t=self.t, x=x, y=y, z=z, roll=phi, pitch=theta, yaw=psi,
+            t=ws[_WS_CLK + _C_T], x=x, y=y, z=z, roll=phi, pitch=theta, yaw=psi,
             vx=u, vy=v, vz=w, yaw_rate=r, roll_rate=p, pitch_rate=q,
             beta=math.atan2(v, u), speed=math.hypot(u, v),
-            ax=fx, ay=fy, road_wheel_angle=o[_O_DELTA],
-            slip_ratio=wheels(_O_SIG), slip_angle=wheels(_O_ALP), normal_force=wheels(_O_FZW),
-            long_force=wheels(_O_FXW), lat_force=wheels(_O_FYW), inflation=tuple(self.inflation),
-            wheel_speed=tuple(st[_OMEGA:_OMEGA + N_WHEELS]), brake_torque=tuple(st[_TB:_TB + N_WHEELS]),
-            drive_torque=wheels(_O_TD), engine_torque=o[_O_TE], suspension_travel=self.suspension_travel())
+            ax=fx, ay=fy, road_wheel_angle=ws[o + _O_DELTA],
+            slip_ratio=wheels(o + _O_SIG), slip_angle=wheels(o + _O_ALP), normal_force=wheels(o + _O_FZW),
+            long_force=wheels(o + _O_FXW), lat_force=wheels(o + _O_FYW), inflation=wheels(_WS_ENV + ENV_INFLATION),
+            wheel_speed=wheels(_WS_X + _OMEGA), brake_torque=wheels(_WS_X + _TB),
+            drive_torque=wheels(o + _O_TD), engine_torque=ws[o + _O_TE], suspension_travel=self._travel(ws))
+
+    def _travel(self, ws):
+        z, phi, theta = ws[_WS_X + _Z], ws[_WS_X + _PHI], ws[_WS_X + _THETA]
+        return tuple(ws[_WS_X + _ZW + i] - (z + self._y[i] * phi - self._x[i] * theta) for i in range(N_WHEELS))
 
     def suspension_travel(self):
         """Per-wheel travel from static equilibrium (m, + = compression): wheel minus body corner."""
-        st = self._s.tolist()
-        z, phi, theta = st[_Z], st[_PHI], st[_THETA]
-        return tuple(st[_ZW + i] - (z + self._y[i] * phi - self._x[i] * theta) for i in range(N_WHEELS))
+        return self._travel(self._ws[:_WS_PP].tolist())
 
     def energy(self):
         """Mechanical energy (J): kinetic (body, wheel spin) + gravity + springs (suspension, anti-roll, tyre)."""
