@@ -2,9 +2,11 @@
 
 * :func:`build_skfuzzy` builds the scikit-fuzzy ``ControlSystem`` of a definition: the
   reference, used by tests and ``bench/`` only (scikit-fuzzy is never imported at run time).
-* :func:`compile_fis` builds a :class:`CompiledFis`: a numpy/pure-Python evaluator that
-  reproduces ``ControlSystemSimulation.compute()`` of scikit-fuzzy 0.5.0 to rounding error,
-  at a small fraction of its cost, and never raises on bad inputs.
+* :func:`compile_fis` builds a :class:`CompiledFis`: the definition compiled into two flat
+  arrays that the numba-compiled evaluator :func:`evaluate_tables` runs on; it reproduces
+  ``ControlSystemSimulation.compute()`` of scikit-fuzzy 0.5.0 to rounding error, at a small
+  fraction of its cost, and never raises on bad inputs. The ECU ticks (``iesp_controller``,
+  ``iesp_abs``) call :func:`evaluate_tables` from their own compiled code.
 
 Definition (one output per system)::
 
@@ -45,22 +47,23 @@ Semantics (those of scikit-fuzzy 0.5.0, ``control/controlsystem.py``):
 Guards (scikit-fuzzy pitfalls, see issue 4): an input outside its universe is clipped to it
 and reported with ``FLAG_SATURATED``; a NaN/inf input returns ``safe_value`` with
 ``FLAG_NAN``; no rule firing (zero area) returns ``safe_value`` with ``FLAG_NO_RULE``. The
-evaluator's only state is a bounded memo of Mamdani centroids keyed by the exact cut levels
-(the centroid is a pure function of them, and a few cut vectors, such as a single rule firing
-fully, recur all the time), so a result never depends on the call history: the evaluator is
-shared freely and has no flush cycle.
+evaluator has no state, so a result never depends on the call history: the evaluator is shared
+freely and has no flush cycle.
+
+Compiled with numba (``njit``, ``cache=True``: the machine code is cached in ``__pycache__``
+beside this module, so only the first process after an install compiles). The same operations
+in the same order as the pure-Python evaluator it replaced, so the results are the same bits;
+the two dot products of the centroid are BLAS ``ddot`` calls, as numpy's ``@`` is.
 """
-from bisect import bisect_left, bisect_right
 import math
 
+from numba import njit
 import numpy as np
 
 FLAG_SATURATED = 1   # an input was outside its universe and was clipped to it
 FLAG_NAN = 2         # an input was NaN/inf: safe_value returned
 FLAG_NO_RULE = 4     # no rule fired (or zero output area): safe_value returned
 FLAG_NAMES = {FLAG_SATURATED: "saturated", FLAG_NAN: "nan_input", FLAG_NO_RULE: "no_rule"}
-
-CENTROID_MEMO_SIZE = 256  # centroids remembered per evaluator (the memo is emptied when full)
 
 
 def flag_names(flags):
@@ -212,6 +215,252 @@ def skfuzzy_output(system, sim, inputs):
 
 
 # ---------------------------------------------------------------- compiled evaluator
+#
+# A definition is compiled into two flat arrays, ``fb`` (float64) and ``ib`` (int64): a few
+# scalars at the head of ``ib``, then the [start, end) of every section below (in ``fb`` for the
+# F_ sections, in ``ib`` for the I_ ones). Two arrays whatever the definition, so that a compiled
+# ECU tick takes its fuzzy systems as plain arguments (each array argument of a numba function
+# costs about 0.1 us at a call from Python). ``evaluate_tables(fb, ib, x)`` is the njit evaluator;
+# ECU kernels call it directly, ``CompiledFis.evaluate`` from Python.
+
+_KIND, _N_IN, _N_MU, _N_RULES, _N_OUT, _HEAD = 0, 1, 2, 3, 4, 5   # scalars, then section bounds
+_MAMDANI, _SUGENO = 0, 1
+# float sections
+F_LO, F_HI, F_U, F_SLOPE, F_BASE, F_SAFE, F_Z, F_UOUT, F_M, F_W, F_V, F_RM, F_RX, F_FNM, F_FX = range(15)
+# int sections
+I_UOFF, I_N, I_TOFF, I_NTERMS, I_ANT, I_OUT, I_SUPP_LO, I_SUPP_HI, I_ROFF, I_FOFF = range(15, 25)
+_N_SECTIONS = 25
+
+
+@njit(cache=True)
+def _fsec(fb, ib, s):
+    """Float section ``s`` of the tables (a view)."""
+    return fb[ib[_HEAD + 2 * s]:ib[_HEAD + 2 * s + 1]]
+
+
+@njit(cache=True)
+def _isec(ib, s):
+    """Int section ``s`` of the tables (a view)."""
+    return ib[ib[_HEAD + 2 * s]:ib[_HEAD + 2 * s + 1]]
+
+
+@njit(cache=True)
+def bisect_left(a, x):
+    """``bisect.bisect_left`` on a sorted float array."""
+    lo, hi = 0, a.size
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if a[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def bisect_right(a, x):
+    """``bisect.bisect_right`` on a sorted float array."""
+    lo, hi = 0, a.size
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x < a[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@njit(cache=True)
+def _fuzzify(fb, ib, x, mu):
+    """Memberships of every input term into ``mu`` (np.interp on the sampled MFs, as scikit-fuzzy);
+    returns the flags (FLAG_NAN: stop, the rest of ``mu`` is not set)."""
+    lo_, hi_, uu = _fsec(fb, ib, F_LO), _fsec(fb, ib, F_HI), _fsec(fb, ib, F_U)
+    slope, base = _fsec(fb, ib, F_SLOPE), _fsec(fb, ib, F_BASE)
+    uoff, npts, toff, nterms = _isec(ib, I_UOFF), _isec(ib, I_N), _isec(ib, I_TOFF), _isec(ib, I_NTERMS)
+    flags = 0
+    k = 0
+    for j in range(ib[_N_IN]):
+        xi = x[j]
+        if not math.isfinite(xi):
+            return FLAG_NAN
+        lo, hi = lo_[j], hi_[j]
+        if xi < lo or xi > hi:
+            flags |= FLAG_SATURATED
+            xi = lo if xi < lo else hi
+        n = npts[j]
+        u = uu[uoff[j]:uoff[j] + n]
+        i = bisect_right(u, xi) - 1
+        if i > n - 2:
+            i = n - 2
+        d = xi - u[i]
+        for t in range(nterms[j]):      # the input's terms are mu[k], mu[k + 1], ...
+            o = toff[j] + t * (n - 1) + i
+            mu[k] = slope[o] * d + base[o]
+            k += 1
+    return flags
+
+
+@njit(cache=True)
+def _firing(mu, ant, r, n_in):
+    """Firing strength of rule ``r``: AND = min over its antecedents (first one first)."""
+    w = mu[ant[r * n_in]]
+    for c in range(1, n_in):
+        i = ant[r * n_in + c]
+        if i < 0:
+            break
+        if mu[i] < w:
+            w = mu[i]
+    return w
+
+
+@njit(cache=True)
+def evaluate_tables(fb, ib, x):
+    """``(value, flags)`` of the compiled definition ``(fb, ib)`` for inputs ``x`` (float array,
+    definition order); never raises (see the module docstring for the guards)."""
+    safe = _fsec(fb, ib, F_SAFE)[0]
+    mu = np.empty(ib[_N_MU])
+    flags = _fuzzify(fb, ib, x, mu)
+    if flags & FLAG_NAN:
+        return safe, FLAG_NAN
+    ant, out = _isec(ib, I_ANT), _isec(ib, I_OUT)
+    n_in = ib[_N_IN]
+    if ib[_KIND] == _SUGENO:       # weighted mean of the constants, in rule order
+        z = _fsec(fb, ib, F_Z)
+        num = 0.0
+        den = 0.0
+        for r in range(ib[_N_RULES]):
+            w = _firing(mu, ant, r, n_in)
+            if w > 0.0:
+                num += w * z[out[r]]
+                den += w
+        if den <= 0.0:
+            return safe, flags | FLAG_NO_RULE
+        return num / den, flags
+    cuts = np.zeros(ib[_N_OUT])    # accumulation = max over the rules of each output term
+    for r in range(ib[_N_RULES]):
+        w = _firing(mu, ant, r, n_in)
+        if w > cuts[out[r]]:
+            cuts[out[r]] = w
+    area, mom = _centroid(fb, ib, cuts)
+    if area <= 0.0:
+        return safe, flags | FLAG_NO_RULE
+    return mom / area, flags
+
+
+@njit(cache=True)
+def _segment(x0, x1, y0, y1):
+    """Exact area and first moment of the linear segment (x0, y0)-(x1, y1)."""
+    d = x1 - x0
+    return 0.5 * d * (y0 + y1), d * d / 3.0 * (y1 + 0.5 * y0) + 0.5 * x0 * d * (y0 + y1)
+
+
+@njit(cache=True)
+def _cut_crossings(fb, ib, cuts):
+    """Sorted distinct points where each active output term crosses its cut level (the points
+    scikit-fuzzy's ``_interp_universe_fast`` adds to the output universe)."""
+    rm_, rx_, fnm_, fx_ = _fsec(fb, ib, F_RM), _fsec(fb, ib, F_RX), _fsec(fb, ib, F_FNM), _fsec(fb, ib, F_FX)
+    roff, foff = _isec(ib, I_ROFF), _isec(ib, I_FOFF)
+    pts = np.empty(2 * cuts.size)
+    n = 0
+    for k in range(cuts.size):
+        c = cuts[k]
+        if not c > 0.0:
+            continue
+        rm, rx = rm_[roff[k]:roff[k + 1]], rx_[roff[k]:roff[k + 1]]
+        i = bisect_left(rm, c) - 1
+        if 0 <= i < rm.size - 1:
+            pts[n] = rx[i] + (c - rm[i]) * (rx[i + 1] - rx[i]) / (rm[i + 1] - rm[i])
+            n += 1
+        fnm, fx = fnm_[foff[k]:foff[k + 1]], fx_[foff[k]:foff[k + 1]]
+        i = bisect_right(fnm, -c) - 1
+        if 0 <= i < fnm.size - 1:
+            pts[n] = fx[i] + (-c - fnm[i]) * (fx[i + 1] - fx[i]) / (fnm[i + 1] - fnm[i])
+            n += 1
+    return pts[:_sorted_distinct(pts, n)]
+
+
+@njit(cache=True)
+def _sorted_distinct(a, n):
+    """Sort ``a[:n]`` in place (insertion sort: a few points) and drop repeats (a set's
+    semantics); returns the new length."""
+    m = 0
+    for i in range(n):
+        p = a[i]
+        j = m
+        while j > 0 and a[j - 1] > p:
+            j -= 1
+        if j > 0 and a[j - 1] == p:
+            continue
+        for q in range(m, j, -1):
+            a[q] = a[q - 1]
+        a[j] = p
+        m += 1
+    return m
+
+
+@njit(cache=True)
+def _centroid(fb, ib, cuts):
+    """Area and first moment of scikit-fuzzy's upsampled aggregate max_k min(cut_k, mf_k)
+    (area 0 when no term is active)."""
+    u, mf, wt, vt = _fsec(fb, ib, F_UOUT), _fsec(fb, ib, F_M), _fsec(fb, ib, F_W), _fsec(fb, ib, F_V)
+    s_lo, s_hi = _isec(ib, I_SUPP_LO), _isec(ib, I_SUPP_HI)
+    n = u.size
+    y = np.zeros(n)
+    first = True
+    for k in range(cuts.size):
+        c = cuts[k]
+        if not c > 0.0:
+            continue
+        row = mf[k * n:(k + 1) * n]
+        for i in range(s_lo[k], s_hi[k]):       # branch-free: the loop vectorises
+            m = row[i] if row[i] < c else c      # = max(0, that): the MFs are >= +0.0
+            y[i] = m if m > y[i] else y[i]
+        first = False
+    if first:
+        return 0.0, 0.0
+    area = np.dot(wt, y)       # BLAS ddot, as numpy's ``@`` (same summation order, same bits)
+    mom = np.dot(vt, y)
+    pts = _cut_crossings(fb, ib, cuts)
+    # each universe interval holding crossing points is re-integrated through them: its chord
+    # taken off, the segments through the points (in order) added
+    j_last = n - 2
+    j_open = -1
+    xa = x1 = ya = y1 = 0.0
+    for p in pts:
+        j = bisect_right(u, p) - 1
+        if j < 0 or j > j_last or p == u[j]:
+            continue          # on a grid point (or outside): union1d adds nothing
+        t = (p - u[j]) / (u[j + 1] - u[j])
+        a = 0.0
+        for k in range(cuts.size):
+            c = cuts[k]
+            if c > 0.0 and s_lo[k] - 1 <= j < s_hi[k]:   # elsewhere the term is exactly 0 on the interval
+                mk = mf[k * n + j] + (mf[k * n + j + 1] - mf[k * n + j]) * t
+                mk = c if c < mk else mk
+                if mk > a:
+                    a = mk
+        if j != j_open:
+            if j_open >= 0:
+                da, dm = _segment(xa, x1, ya, y1)
+                area += da
+                mom += dm
+            j_open = j
+            x0, x1 = u[j], u[j + 1]
+            y0, y1 = y[j], y[j + 1]
+            da, dm = _segment(x0, x1, y0, y1)
+            area -= da
+            mom -= dm
+            xa, ya = x0, y0
+        da, dm = _segment(xa, p, ya, a)
+        area += da
+        mom += dm
+        xa, ya = p, a
+    if j_open >= 0:
+        da, dm = _segment(xa, x1, ya, y1)
+        area += da
+        mom += dm
+    return area, mom
+
 
 def _unimodal_edges(x, m):
     """Rising and falling runs of a sampled unimodal MF, for cut-crossing search.
@@ -224,13 +473,35 @@ def _unimodal_edges(x, m):
     if np.any(np.diff(m[:peak_lo + 1]) < 0) or np.any(np.diff(m[peak_hi:]) > 0) \
             or np.any(m[peak_lo:peak_hi + 1] != m[peak_lo]):
         raise ValueError("compiled evaluator needs unimodal output membership functions")
-    return (m[:peak_lo + 1].tolist(), x[:peak_lo + 1].tolist(),
-            (-m[peak_hi:]).tolist(), x[peak_hi:].tolist())
+    return m[:peak_lo + 1], x[:peak_lo + 1], -m[peak_hi:], x[peak_hi:]
+
+
+def _pack(sections):
+    """The two table arrays of ``sections`` ({section index: array}); see F_/I_ above."""
+    head = [0] * (_HEAD + 2 * _N_SECTIONS)
+    fparts, iparts = [], []
+    fn, inn = 0, len(head)
+    for s in range(_N_SECTIONS):
+        a = sections.get(s, ())
+        if s < I_UOFF:
+            a = np.asarray(a, dtype=np.float64).ravel()
+            head[_HEAD + 2 * s], fn = fn, fn + a.size
+            head[_HEAD + 2 * s + 1] = fn
+            fparts.append(a)
+        else:
+            a = np.asarray(a, dtype=np.int64).ravel()
+            head[_HEAD + 2 * s], inn = inn, inn + a.size
+            head[_HEAD + 2 * s + 1] = inn
+            iparts.append(a)
+    fb = np.concatenate(fparts)
+    ib = np.concatenate([np.asarray(head, dtype=np.int64)] + iparts)
+    return fb, ib
 
 
 class CompiledFis:
-    """Exact, fast evaluator of one fuzzy definition (see module docstring): results depend on
-    the inputs only (its one piece of state is a memo of centroids).
+    """Exact, fast evaluator of one fuzzy definition (see module docstring): the definition
+    compiled into the tables ``(fb, ib)`` that the njit :func:`evaluate_tables` runs on. It has
+    no state: results depend on the inputs only.
 
     ``evaluate(*inputs) -> (value, flags)``; never raises for float inputs.
     """
@@ -244,51 +515,55 @@ class CompiledFis:
         out = defn["output"]
         self.output_name = out["name"]
         self.safe_value = float(out.get("safe_value", 0.0))
-        # inputs: universes and sampled MFs as Python lists (scalar access is faster)
-        self._in = []
+        sec = {F_SAFE: [self.safe_value]}
         flat = {}
+        lo, hi, uu, slope, base, uoff, npts, toff, nterms = [], [], [], [], [], [], [], [], []
         for j, (_name, spec) in enumerate(defn["inputs"].items()):
             u = universe(spec["universe"])
-            mfs = [membership(u, mf) for mf in spec["terms"].values()]
-            # per grid interval: value and slope of every term (np.interp's formula)
-            base = [m[:-1].tolist() for m in mfs]
-            slope = [(np.diff(m) / np.diff(u)).tolist() for m in mfs]
-            first = len(flat)
-            for t in spec["terms"]:
+            lo.append(u[0])
+            hi.append(u[-1])
+            uoff.append(sum(len(v) for v in uu))
+            npts.append(len(u))
+            toff.append(sum(len(v) for v in slope))
+            nterms.append(len(spec["terms"]))
+            uu.append(u)
+            for t, mf in spec["terms"].items():
+                m = membership(u, mf)
+                slope.append(np.diff(m) / np.diff(u))   # per grid interval, np.interp's formula
+                base.append(m[:-1])
                 flat[(j, t)] = len(flat)
-            self._in.append((u.tolist(), float(u[0]), float(u[-1]), len(u) - 2, tuple(zip(slope, base)), first))
-        self._n_mu = len(flat)
+        sec.update({F_LO: lo, F_HI: hi, F_U: np.concatenate(uu), F_SLOPE: np.concatenate(slope),
+                    F_BASE: np.concatenate(base), I_UOFF: uoff, I_N: npts, I_TOFF: toff, I_NTERMS: nterms})
         if self.kind == "mamdani":
             out_terms = list(out["terms"])
         else:
             out_terms = list(out["constants"])
-            self._z = [float(out["constants"][t]) for t in out_terms]
+            sec[F_Z] = [float(out["constants"][t]) for t in out_terms]
         self.output_terms = tuple(out_terms)
-        self._n_out = len(out_terms)
-        # rules as (first antecedent's mu index, the other antecedents' indices, output term index)
-        self._rules = []
-        for ants, t in _rules(defn):
-            idx = tuple(flat[a] for a in ants)
-            self._rules.append((idx[0], idx[1:], out_terms.index(t)))
-        # the same grouped by first antecedent, for the Mamdani max (which the rule order cannot change):
-        # ((first antecedent, ((other antecedents, output term), ...)), ...)
-        groups = {}
-        for i0, rest, k in self._rules:
-            groups.setdefault(i0, []).append((rest, k))
-        self._rules_by_first = tuple((i0, tuple(g)) for i0, g in groups.items())
+        # rules: the antecedents' mu indices (first antecedent first, -1 padded), the output term
+        n_in = len(self.input_names)
+        rules = _rules(defn)
+        ant = np.full((len(rules), n_in), -1, dtype=np.int64)
+        for r, (ants, _t) in enumerate(rules):
+            ant[r, :len(ants)] = [flat[a] for a in ants]
+        sec[I_ANT] = ant
+        sec[I_OUT] = [out_terms.index(t) for _a, t in rules]
         if self.kind == "mamdani":
-            self._compile_centroid(out)
-            self.output_range = (float(self._u[0]), float(self._u[-1]))
+            sec.update(self._centroid_tables(out))
+            self.output_range = (float(sec[F_UOUT][0]), float(sec[F_UOUT][-1]))
         else:
-            self.output_range = (min(self._z), max(self._z))
+            self.output_range = (min(sec[F_Z]), max(sec[F_Z]))
+        self.fb, self.ib = _pack(sec)
+        self.ib[[_KIND, _N_IN, _N_MU, _N_RULES, _N_OUT]] = (
+            _MAMDANI if self.kind == "mamdani" else _SUGENO, n_in, len(flat), len(rules), len(out_terms))
+        self.tables = (self.fb, self.ib)
 
-    def _compile_centroid(self, out):
+    @staticmethod
+    def _centroid_tables(out):
         if out.get("defuzzify", "centroid") != "centroid":
             raise ValueError("compiled evaluator supports centroid defuzzification only")
         u = universe(out["universe"])
         m = np.array([membership(u, mf) for mf in out["terms"].values()])
-        self._u, self._M = u, m
-        self._ul, self._Ml = u.tolist(), m.tolist()
         dx = np.diff(u)
         # area = w.y, moment = v.y for the linear interpolant of y on u (exact integrals)
         w = np.zeros_like(u)
@@ -297,150 +572,19 @@ class CompiledFis:
         w[1:] += 0.5 * dx
         v[:-1] += dx * dx / 6.0 + 0.5 * u[:-1] * dx
         v[1:] += dx * dx / 3.0 + 0.5 * u[:-1] * dx
-        self._w, self._v = w, v
         nz = [np.flatnonzero(row) for row in m]
-        self._supp = [(int(i[0]), int(i[-1]) + 1) if len(i) else (0, 0) for i in nz]
-        self._edges = [_unimodal_edges(u, row) for row in m]
-        self._y = np.zeros_like(u)
-        # per term: its support's views of the aggregate and of the sampled MF, a scratch row
-        self._clip = [(self._y[s:e], m[k, s:e], np.empty(e - s)) for k, (s, e) in enumerate(self._supp)]
-        self._centroid_memo = {}   # tuple of cut levels -> _centroid(cuts)
+        supp = [(int(i[0]), int(i[-1]) + 1) if len(i) else (0, 0) for i in nz]
+        edges = [_unimodal_edges(u, row) for row in m]
+        return {F_UOUT: u, F_M: m, F_W: w, F_V: v,
+                I_SUPP_LO: [s for s, _ in supp], I_SUPP_HI: [e for _, e in supp],
+                F_RM: np.concatenate([e[0] for e in edges]), F_RX: np.concatenate([e[1] for e in edges]),
+                F_FNM: np.concatenate([e[2] for e in edges]), F_FX: np.concatenate([e[3] for e in edges]),
+                I_ROFF: np.cumsum([0] + [len(e[0]) for e in edges]),
+                I_FOFF: np.cumsum([0] + [len(e[2]) for e in edges])}
 
-    # -- per call ------------------------------------------------------------------------
     def evaluate(self, *x):
         """Crisp output and flags for crisp inputs ``x`` (definition order)."""
-        flags = 0
-        mu = [0.0] * self._n_mu
-        for xi, (u, lo, hi, i_max, terms, k) in zip(x, self._in):
-            xi = float(xi)
-            if not math.isfinite(xi):
-                return self.safe_value, FLAG_NAN
-            if xi < lo or xi > hi:
-                flags |= FLAG_SATURATED
-                xi = lo if xi < lo else hi
-            i = bisect_right(u, xi) - 1
-            if i > i_max:
-                i = i_max
-            d = xi - u[i]
-            for slope, base in terms:      # the input's terms are mu[k], mu[k + 1], ...
-                mu[k] = slope[i] * d + base[i]
-                k += 1
-        # rules: AND = min, accumulation = max (Mamdani) / per-rule weights (Sugeno)
-        if self.kind == "sugeno":
-            num = den = 0.0
-            z = self._z
-            for i0, rest, k in self._rules:
-                w = mu[i0]
-                for i in rest:
-                    if mu[i] < w:
-                        w = mu[i]
-                if w > 0.0:
-                    num += w * z[k]
-                    den += w
-            if den <= 0.0:
-                return self.safe_value, flags | FLAG_NO_RULE
-            return num / den, flags
-        cuts = [0.0] * self._n_out
-        for i0, group in self._rules_by_first:
-            w0 = mu[i0]
-            if w0 <= 0.0:
-                continue
-            for rest, k in group:
-                w = w0
-                for i in rest:
-                    if mu[i] < w:
-                        w = mu[i]
-                if w > cuts[k]:
-                    cuts[k] = w
-        cuts = tuple(cuts)
-        memo = self._centroid_memo
-        if cuts in memo:
-            value = memo[cuts]
-        else:
-            value = self._centroid(cuts)
-            if len(memo) >= CENTROID_MEMO_SIZE:
-                memo.clear()
-            memo[cuts] = value
-        if value is None:
-            return self.safe_value, flags | FLAG_NO_RULE
-        return value, flags
-
-    def _centroid(self, cuts):
-        """scikit-fuzzy's upsampled centroid of max_k min(cut_k, mf_k); None if empty."""
-        active = [k for k, c in enumerate(cuts) if c > 0.0]
-        if not active:
-            return None
-        y = self._y
-        y.fill(0.0)
-        clip = self._clip
-        seg, mf, _ = clip[active[0]]
-        np.minimum(mf, cuts[active[0]], out=seg)     # = max(0, that): the MFs are >= +0.0
-        for k in active[1:]:
-            seg, mf, scratch = clip[k]
-            np.maximum(seg, np.minimum(mf, cuts[k], out=scratch), out=seg)
-        area = float(self._w @ y)
-        mom = float(self._v @ y)
-        # crossing points of each active term with its cut level (skfuzzy's upsampling)
-        u = self._ul
-        pts = set()
-        for k in active:
-            c = cuts[k]
-            rm, rx, fnm, fx = self._edges[k]
-            i = bisect_left(rm, c) - 1
-            if 0 <= i < len(rm) - 1:
-                pts.add(rx[i] + (c - rm[i]) * (rx[i + 1] - rx[i]) / (rm[i + 1] - rm[i]))
-            i = bisect_right(fnm, -c) - 1
-            if 0 <= i < len(fnm) - 1:
-                pts.add(fx[i] + (-c - fnm[i]) * (fx[i + 1] - fx[i]) / (fnm[i + 1] - fnm[i]))
-        if pts:
-            # each universe interval holding crossing points is re-integrated through them:
-            # its chord taken off, the segments through the points (in order) added
-            Ml, supp = self._Ml, self._supp
-            # (sampled MF, cut, first and end interval where the MF is not 0 at both ends)
-            clipped = [(Ml[k], cuts[k], supp[k][0] - 1, supp[k][1]) for k in active]
-            j_last = len(u) - 2
-            j_open = -1
-            for p in sorted(pts):
-                j = bisect_right(u, p) - 1
-                if j < 0 or j > j_last or p == u[j]:
-                    continue          # on a grid point (or outside): union1d adds nothing
-                t = (p - u[j]) / (u[j + 1] - u[j])
-                a = 0.0
-                for row, c, j0, j1 in clipped:
-                    if j0 <= j < j1:      # elsewhere the term is exactly 0 on the interval
-                        mk = row[j] + (row[j + 1] - row[j]) * t
-                        mk = c if c < mk else mk
-                        if mk > a:
-                            a = mk
-                if j != j_open:
-                    if j_open >= 0:   # xa, x1, ya, y1 were set when j_open was
-                        da, dm = _segment(xa, x1, ya, y1)  # noqa: F821
-                        area += da
-                        mom += dm
-                    j_open = j
-                    x0, x1 = u[j], u[j + 1]
-                    y0, y1 = y.item(j), y.item(j + 1)
-                    da, dm = _segment(x0, x1, y0, y1)
-                    area -= da
-                    mom -= dm
-                    xa, ya = x0, y0
-                da, dm = _segment(xa, p, ya, a)
-                area += da
-                mom += dm
-                xa, ya = p, a
-            if j_open >= 0:
-                da, dm = _segment(xa, x1, ya, y1)
-                area += da
-                mom += dm
-        if area <= 0.0:
-            return None
-        return mom / area
-
-
-def _segment(x0, x1, y0, y1):
-    """Exact area and first moment of the linear segment (x0, y0)-(x1, y1)."""
-    d = x1 - x0
-    return 0.5 * d * (y0 + y1), d * d / 3.0 * (y1 + 0.5 * y0) + 0.5 * x0 * d * (y0 + y1)
+        return evaluate_tables(self.fb, self.ib, np.array(x, dtype=np.float64))
 
 
 def compile_fis(defn):
