@@ -587,6 +587,29 @@ class CompiledFis:
         return evaluate_tables(self.fb, self.ib, np.array(x, dtype=np.float64))
 
 
+def pack_tables(systems):
+    """The tables of several compiled systems in two arrays ``(FF, FI)``, for a compiled ECU tick
+    that evaluates them (one argument pair whatever their number): :func:`system_tables` gives
+    back system ``k``'s."""
+    n = len(systems)
+    head = np.zeros(1 + 4 * n, dtype=np.int64)
+    head[0] = n
+    f_at, i_at = 0, head.size
+    for k, fis in enumerate(systems):
+        head[1 + 4 * k:5 + 4 * k] = f_at, f_at + fis.fb.size, i_at, i_at + fis.ib.size
+        f_at, i_at = f_at + fis.fb.size, i_at + fis.ib.size
+    ff = np.concatenate([np.zeros(0)] + [fis.fb for fis in systems])
+    fi = np.concatenate([head] + [fis.ib for fis in systems])
+    return ff, fi
+
+
+@njit(cache=True)
+def system_tables(FF, FI, k):
+    """System ``k``'s ``(fb, ib)`` in tables packed by :func:`pack_tables` (views)."""
+    o = 1 + 4 * k
+    return FF[FI[o]:FI[o + 1]], FI[FI[o + 2]:FI[o + 3]]
+
+
 def compile_fis(defn):
     """Compiled evaluator of a definition (see :class:`CompiledFis`)."""
     return CompiledFis(defn)

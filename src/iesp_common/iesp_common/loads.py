@@ -12,11 +12,21 @@ per-axle/per-wheel split implicit):
   dFroll_F = dFroll - dFroll_R; in a left bend (ay > 0) the right wheels gain dFroll_axle
   and the left wheels lose it (eq. 4);
 * a negative load (wheel lift) is clipped to 0 (then the sum is no longer m*g).
+
+Compiled with numba (:func:`loads_into`, called by the ECU ticks); :func:`wheel_loads` is its
+Python entry.
 """
 from dataclasses import dataclass
 
+from numba import njit
+import numpy as np
+
 from .constants import G
 from .wheels import FL, FR, RL, RR, N_WHEELS
+
+# LoadParams.array(): the parameter vector of loads_into
+MASS, H_G, LF, LR, TRACK, K_ROLL_RATIO = range(6)
+N_PARAMS = 6
 
 
 @dataclass(frozen=True)
@@ -35,19 +45,34 @@ class LoadParams:
                    lr=float(v["lr"]), track=0.5 * (float(v["track_front"]) + float(v["track_rear"])),
                    k_roll_ratio=float(v["k_roll_ratio"]))
 
+    def array(self):
+        """The parameter vector of :func:`loads_into` (indices MASS ... K_ROLL_RATIO)."""
+        return np.array([self.mass, self.h_g, self.lf, self.lr, self.track, self.k_roll_ratio])
 
-def wheel_loads(ax, ay, p):
-    """Vertical loads [FL, FR, RL, RR] in N (eq. 4-8) for accelerations ax, ay in m/s^2."""
-    l = p.lf + p.lr
-    fz_f = p.mass * G * p.lr / l          # static axle loads F_vF(s), F_vR(s)
-    fz_r = p.mass * G * p.lf / l
-    d_long = p.mass * ax * p.h_g / l        # eq. 5 (axle)
-    d_roll = p.mass / p.track * p.h_g * ay  # eq. 6
-    d_roll_r = d_roll / (1.0 + p.k_roll_ratio)   # eq. 7
+
+@njit(cache=True)
+def loads_into(ax, ay, p, fz):
+    """Vertical loads [FL, FR, RL, RR] in N (eq. 4-8) into ``fz`` for accelerations ax, ay in
+    m/s^2; ``p`` = ``LoadParams.array()``."""
+    mass, h_g, lf, lr = p[MASS], p[H_G], p[LF], p[LR]
+    l = lf + lr
+    fz_f = mass * G * lr / l          # static axle loads F_vF(s), F_vR(s)
+    fz_r = mass * G * lf / l
+    d_long = mass * ax * h_g / l        # eq. 5 (axle)
+    d_roll = mass / p[TRACK] * h_g * ay  # eq. 6
+    d_roll_r = d_roll / (1.0 + p[K_ROLL_RATIO])   # eq. 7
     d_roll_f = d_roll - d_roll_r                 # eq. 8
-    fz = [0.0] * N_WHEELS
     fz[FL] = 0.5 * (fz_f - d_long) - d_roll_f
     fz[FR] = 0.5 * (fz_f - d_long) + d_roll_f
     fz[RL] = 0.5 * (fz_r + d_long) - d_roll_r
     fz[RR] = 0.5 * (fz_r + d_long) + d_roll_r
-    return [f if f > 0.0 else 0.0 for f in fz]
+    for i in range(N_WHEELS):
+        if not fz[i] > 0.0:
+            fz[i] = 0.0
+
+
+def wheel_loads(ax, ay, p):
+    """Vertical loads [FL, FR, RL, RR] in N (eq. 4-8) for accelerations ax, ay in m/s^2 (a list)."""
+    fz = np.empty(N_WHEELS)
+    loads_into(float(ax), float(ay), p.array(), fz)
+    return fz.tolist()

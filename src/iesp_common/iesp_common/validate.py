@@ -1,38 +1,89 @@
-"""Per-tick input checks shared by the ECU cores: never raise, name what was wrong."""
+"""Per-tick input checks shared by the ECU cores: never raise, name what was wrong.
+
+The cores are compiled with numba, so a flag is a code in a flag buffer ``F`` (int64: ``F[0]``
+the count, then (code, argument) pairs, in the order the checks ran); each ECU names its codes
+in a :class:`FlagTable`, which turns a buffer into the flag strings of its diagnostics.
+"""
 import math
 
+from numba import njit
+import numpy as np
 
-def finite_or(value, fallback, name, flags):
-    """``value`` as float if finite, else ``fallback``; appends ``'<name>_nan'`` to ``flags``."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        v = math.nan
-    if math.isfinite(v):
-        return v
-    flags.append(f"{name}_nan")
+N_FLAGS_MAX = 64
+
+
+def flag_buffer():
+    """An empty flag buffer."""
+    return np.zeros(1 + 2 * N_FLAGS_MAX, dtype=np.int64)
+
+
+@njit(cache=True)
+def push_flag(F, code, arg):
+    """Append flag ``code`` with ``arg`` to the buffer (a full buffer drops it)."""
+    n = F[0]
+    if n < N_FLAGS_MAX:
+        F[1 + 2 * n] = code
+        F[2 + 2 * n] = arg
+        F[0] = n + 1
+
+
+@njit(cache=True)
+def finite_or(value, fallback, F, code):
+    """``value`` if finite, else ``fallback`` and flag ``code`` (``'<name>_nan'``)."""
+    if math.isfinite(value):
+        return value
+    push_flag(F, code, 0)
     return fallback
 
 
-def clamp(value, lo, hi, name, flags):
-    """``value`` clipped to [lo, hi]; appends ``'<name>_saturated'`` to ``flags`` if clipped."""
+@njit(cache=True)
+def clamp(value, lo, hi, F, code):
+    """``value`` clipped to [lo, hi]; flag ``code`` (``'<name>_saturated'``) if clipped."""
     if value < lo:
-        flags.append(f"{name}_saturated")
+        push_flag(F, code, 0)
         return lo
     if value > hi:
-        flags.append(f"{name}_saturated")
+        push_flag(F, code, 0)
         return hi
     return value
 
 
-def wheel_speeds_or_nan(values, flags):
-    """Four wheel speeds as floats; if ``values`` is not four numbers, four NaN and
-    ``'wheel_speeds_invalid'`` in ``flags`` (single NaN wheels are left to the speed estimator)."""
+def as_float(value):
+    """``float(value)``, NaN where that fails (the checks then flag it as a NaN)."""
     try:
-        wheels = [float(w) for w in values]
-        if len(wheels) == 4:
-            return wheels
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def wheel_speeds(values):
+    """``(four floats, True)``, or ``(four NaN, False)`` if ``values`` is not four numbers
+    (single NaN wheels are left to the speed estimator)."""
+    try:
+        w = tuple(map(float, values))
+        if len(w) == 4:
+            return w, True
     except (TypeError, ValueError):
         pass
-    flags.append("wheel_speeds_invalid")
-    return [math.nan] * 4
+    return (math.nan,) * 4, False
+
+
+class FlagTable:
+    """The names of an ECU's flag codes: ``texts[code]``, its ``{}`` replaced by ``arg(code, a)``
+    (default: the argument ``a`` itself)."""
+
+    def __init__(self, texts, arg=None):
+        self.texts = tuple(texts)
+        self.arg = arg or (lambda code, a: a)
+        self._cache = {}
+
+    def strings(self, F, start=0):
+        """The flag strings of buffer ``F`` from its entry ``start`` on (a list)."""
+        out = []
+        for k in range(start, int(F[0])):
+            key = (int(F[1 + 2 * k]), int(F[2 + 2 * k]))
+            text = self._cache.get(key)
+            if text is None:
+                text = self._cache[key] = self.texts[key[0]].format(self.arg(*key))
+            out.append(text)
+        return out

@@ -16,16 +16,22 @@ Output torques are *signed deltas* added to the driver's brake by the ABS; a bra
 cannot be negative, so the ABS moves any reduction that the driver's brake on that wheel
 cannot absorb to the other wheel of the same axle as extra brake (same yaw-moment sign):
 ``iesp_abs.distributor.add_corrective``.
+
+Compiled with numba (:func:`dispense_into`, called by the controller tick).
 """
+from numba import njit
+import numpy as np
+
 from iesp_common.wheels import FL, FR, RL, RR
 
 
-def dispense(delta_m_yaw, loads, track_front, track_rear, wheel_radius):
-    """Signed corrective brake torques [FL, FR, RL, RR] (N m) for ``delta_m_yaw`` (N m)."""
-    out = [0.0, 0.0, 0.0, 0.0]
+@njit(cache=True)
+def dispense_into(delta_m_yaw, loads, track_front, track_rear, wheel_radius, out):
+    """Signed corrective brake torques [FL, FR, RL, RR] (N m) for ``delta_m_yaw`` (N m) into ``out``."""
+    out[:] = 0.0
     total = loads[FL] + loads[FR] + loads[RL] + loads[RR]          # eq. 20
-    if not delta_m_yaw or total <= 0.0:
-        return out
+    if delta_m_yaw == 0.0 or total <= 0.0:
+        return
     m_f = (loads[FL] + loads[FR]) / total * delta_m_yaw            # eq. 18
     m_r = (loads[RL] + loads[RR]) / total * delta_m_yaw            # eq. 19
     t_f = 2.0 * wheel_radius / track_front * m_f                   # eq. 21
@@ -33,7 +39,14 @@ def dispense(delta_m_yaw, loads, track_front, track_rear, wheel_radius):
     out[FL if t_f > 0.0 else FR] = abs(t_f)
     out[RL] = 0.5 * t_r
     out[RR] = -0.5 * t_r
-    return out
+
+
+def dispense(delta_m_yaw, loads, track_front, track_rear, wheel_radius):
+    """Signed corrective brake torques [FL, FR, RL, RR] (N m) for ``delta_m_yaw`` (N m), a list."""
+    out = np.empty(4)
+    dispense_into(float(delta_m_yaw), np.asarray(loads, dtype=np.float64), float(track_front),
+                  float(track_rear), float(wheel_radius), out)
+    return out.tolist()
 
 
 def yaw_moment(brake_torques, track_front, track_rear, wheel_radius):

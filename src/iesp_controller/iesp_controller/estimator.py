@@ -21,9 +21,25 @@ steady cornering: 4.9 deg/g roll gradient). Without it the kinematic integral dr
 roll_gain a_y / V (about 1.5 deg/s at 0.7 g) and the estimate sits about 1.4 deg low.
 Below v_min beta is undefined: the estimate is set to beta_lin clamped (0 at standstill) and
 flagged.
+
+Compiled with numba (:func:`beta_update`, called by the controller tick, on the parameter vector
+``EstimatorParams.array()`` and a one-element state vector).
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 import math
+
+from numba import njit
+import numpy as np
+
+from iesp_common.speed import pymax, pymin
+
+# EstimatorParams.array(): the fields in order
+MASS, LF, LR, C_R, TAU_LINEAR, TAU_NONLINEAR, AY_LINEAR, DISAGREEMENT, BETA_MAX, V_MIN, ROLL_GAIN, \
+    FAULT_C_SCALE = range(12)
+N_PARAMS = 12
+N_STATE = 1          # beta
+#: beta_update's flags
+LOW_SPEED, BETA_SATURATED = 1, 2
 
 
 @dataclass(frozen=True)
@@ -52,38 +68,65 @@ class EstimatorParams:
                    roll_gain=float(e.get("roll_gain", 0.0)),
                    fault_c_scale=float(e.get("fault_c_scale", 0.6)))
 
+    def array(self):
+        """The parameter vector of :func:`beta_update` (the fields in order)."""
+        return np.array([float(getattr(self, f.name)) for f in fields(self)])
+
+
+@njit(cache=True)
+def beta_linear(p, v, yaw_rate, ay, c_scale):
+    """The linear single-track (rear axle) slip angle."""
+    return p[LR] * yaw_rate / v - p[MASS] * p[LF] * ay / ((p[LF] + p[LR]) * p[C_R] * c_scale)
+
+
+@njit(cache=True)
+def beta_update(p, st, v, yaw_rate, ax, ay, dt, rear_fault):
+    """One filter step: ``(beta, flags)`` (LOW_SPEED, BETA_SATURATED); ``st[0]`` is beta.
+    ``rear_fault``: a rear tyre fault is latched."""
+    if p[ROLL_GAIN] != 0.0:
+        ay = ay / (1.0 + p[ROLL_GAIN])   # body roll: the sensor sees g sin(phi) ~ roll_gain a_y on top
+    if v < p[V_MIN]:
+        st[0] = 0.0 if v <= 0.1 else pymax(-p[BETA_MAX], pymin(p[BETA_MAX], beta_linear(p, v, yaw_rate, ay, 1.0)))
+        return st[0], LOW_SPEED
+    b = st[0]
+    # a rear tyre fault (burst / flat): the rear-axle observer with the damaged axle's
+    # stiffness (fault_c_scale C_r); a front fault leaves the rear-axle observer valid
+    scale = p[FAULT_C_SCALE] if rear_fault else 1.0
+    lin = beta_linear(p, v, yaw_rate, ay, scale)
+    tau = p[TAU_LINEAR] if (abs(ay) < p[AY_LINEAR] and abs(lin - b) < p[DISAGREEMENT]) else p[TAU_NONLINEAR]
+    rate = (ay * math.cos(b) - ax * math.sin(b)) / v - yaw_rate + (lin - b) / tau
+    b += rate * dt
+    flags = 0
+    if abs(b) > p[BETA_MAX]:
+        flags = BETA_SATURATED
+        b = math.copysign(p[BETA_MAX], b)
+    st[0] = b
+    return b, flags
+
 
 class SlipAngleEstimator:
-    def __init__(self, p):
+    """Parameters and state of :func:`beta_update`. ``state``: a view of an ECU's state vector to
+    keep beta in (default: its own)."""
+
+    def __init__(self, p, state=None):
         self.p = p
-        self.beta = 0.0
+        self.params = p.array()
+        self.state = np.zeros(N_STATE) if state is None else state
+
+    @property
+    def beta(self):
+        return float(self.state[0])
 
     def reset(self):
-        self.beta = 0.0
-
-    def beta_linear(self, v, yaw_rate, ay, c_scale=1.0):
-        p = self.p
-        return p.lr * yaw_rate / v - p.mass * p.lf * ay / ((p.lf + p.lr) * p.c_r * c_scale)
+        self.state[0] = 0.0
 
     def update(self, v, yaw_rate, ax, ay, dt, flags, fault_axle=None, steer=0.0):
-        p = self.p
-        if p.roll_gain:
-            ay = ay / (1.0 + p.roll_gain)   # body roll: the sensor sees g sin(phi) ~ roll_gain a_y on top
-        if v < p.v_min:
-            flags.append("low_speed")
-            self.beta = 0.0 if v <= 0.1 else max(-p.beta_max, min(p.beta_max,
-                                                                    self.beta_linear(v, yaw_rate, ay)))
-            return self.beta
-        b = self.beta
-        # a rear tyre fault (burst / flat): the rear-axle observer with the damaged axle's
-        # stiffness (fault_c_scale C_r); a front fault leaves the rear-axle observer valid
-        scale = p.fault_c_scale if fault_axle == "rear" else 1.0
-        lin = self.beta_linear(v, yaw_rate, ay, scale)
-        tau = p.tau_linear if (abs(ay) < p.ay_linear and abs(lin - b) < p.disagreement) else p.tau_nonlinear
-        rate = (ay * math.cos(b) - ax * math.sin(b)) / v - yaw_rate + (lin - b) / tau
-        b += rate * dt
-        if abs(b) > p.beta_max:
-            flags.append("beta_saturated")
-            b = math.copysign(p.beta_max, b)
-        self.beta = b
+        b, f = beta_update(self.params, self.state, float(v), float(yaw_rate), float(ax), float(ay), float(dt),
+                           fault_axle == "rear")
+        flags.extend(beta_flag_names(f))
         return b
+
+
+def beta_flag_names(f):
+    """The flag strings of :func:`beta_update`'s flags ``f``."""
+    return (["low_speed"] if f & LOW_SPEED else []) + (["beta_saturated"] if f & BETA_SATURATED else [])

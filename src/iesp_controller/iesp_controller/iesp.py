@@ -1,12 +1,24 @@
 """The paper's Improved ESP: fuzzy DeltaMyaw (BetaErr, PsidotErr) and Sugeno engine torque cut
 on the shared pipeline (``pipeline.StabilityController``), behind production-ESC activation dead
 bands. Registered as controller ``iesp`` (entry point group ``iesp.controllers``).
+
+The law (:func:`iesp_law`) is compiled with numba and fused with the pipeline's stages into one
+kernel per tick (:func:`iesp_tick`).
 """
 from dataclasses import dataclass
 
-from iesp_common import fuzzy
+from numba import njit
+import numpy as np
 
-from .pipeline import StabilityController, dead_band
+from iesp_common import fuzzy
+from iesp_common.speed import pymin
+
+from .pipeline import (CONTROL, F_CUT_FIS, F_DM_FIS, O_E_BETA, O_E_PSI, O_FAULT, O_LIMIT, P_LAW, ZEROED,
+                       StabilityController, dead_band, post, pre, push_fis_flags)
+
+# the law's parameters in P: the activation bands; its fuzzy systems: DeltaMyaw, torque cut
+BETA_ERR, PSI_DOT_ERR, LIMIT, FAULT_SCALE = range(P_LAW, P_LAW + 4)
+FIS_DM, FIS_CUT = 0, 1
 
 
 @dataclass(frozen=True)
@@ -27,31 +39,55 @@ class ActivationParams:
                    limit=float(a.get("limit", 0.0)), fault_scale=float(a.get("fault_scale", 0.0)))
 
 
+@njit(cache=True)
+def iesp_law(P, S, F, FF, FI, e_beta, e_psi_dot, limit, fault_latched):
+    """Corrective yaw moment (N m) and torque cut (%) of the two fuzzy systems, fed with the
+    errors beyond the activation bands; their flags into ``F``."""
+    k = P[FAULT_SCALE] if fault_latched else 1.0
+    eb = dead_band(e_beta, k * P[BETA_ERR])
+    ep = dead_band(e_psi_dot, k * P[PSI_DOT_ERR])
+    x = np.empty(2)
+    if eb == 0.0 and ep == 0.0:
+        dm, f1 = 0.0, 0                # inside both bands: passive (the FIS would give ~1e-15)
+    else:
+        x[0], x[1] = eb, ep
+        fb, ib = fuzzy.system_tables(FF, FI, FIS_DM)
+        dm, f1 = fuzzy.evaluate_tables(fb, ib, x)
+    lim_db = k * P[LIMIT]
+    x[0] = limit - lim_db if limit > lim_db else pymin(limit, 0.0)
+    fb, ib = fuzzy.system_tables(FF, FI, FIS_CUT)
+    cut, f2 = fuzzy.evaluate_tables(fb, ib, x[:1])
+    push_fis_flags(F, F_DM_FIS, f1)
+    push_fis_flags(F, F_CUT_FIS, f2)
+    return dm, cut
+
+
+@njit(cache=True)
+def iesp_tick(P, S, IO, F, FF, FI):
+    """One IESP period: the pipeline's stages around :func:`iesp_law`; returns the flag count."""
+    status = pre(P, S, IO, F)
+    if status == ZEROED:
+        return F[0]
+    dm, cut = 0.0, 0.0
+    if status == CONTROL:
+        dm, cut = iesp_law(P, S, F, FF, FI, IO[O_E_BETA], IO[O_E_PSI], IO[O_LIMIT], IO[O_FAULT] != 0.0)
+    return post(P, S, IO, F, dm, cut)
+
+
 class Iesp(StabilityController):
     """The paper's IESP: fuzzy DeltaMyaw (BetaErr, PsidotErr) and Sugeno engine torque cut,
     fed with the errors beyond the activation dead bands (``ActivationParams``)."""
     name = "iesp"
+    _tick = staticmethod(iesp_tick)
 
     def __init__(self, cfg=None):
         super().__init__(cfg)
         defs = self.cfg["fuzzy"]
         self.fis_dm = fuzzy.compile_fis(defs["delta_m_yaw"])
         self.fis_cut = fuzzy.compile_fis(defs["engine_torque_cut"])
-        self.activation = ActivationParams.from_config(self.cfg)
+        self.activation = a = ActivationParams.from_config(self.cfg)
+        self._set_law([a.beta_err, a.psi_dot_err, a.limit, a.fault_scale], (self.fis_dm, self.fis_cut))
 
     def _control(self, e_beta, e_psi_dot, limit, dt, flags):
-        a = self.activation
-        k = a.fault_scale if self.fault_latched else 1.0
-        eb = dead_band(e_beta, k * a.beta_err)
-        ep = dead_band(e_psi_dot, k * a.psi_dot_err)
-        if eb == 0.0 and ep == 0.0:
-            dm, f1 = 0.0, None             # inside both bands: passive (the FIS would give ~1e-15)
-        else:
-            dm, f1 = self.fis_dm.evaluate(eb, ep)
-        lim_db = k * a.limit
-        cut, f2 = self.fis_cut.evaluate(limit - lim_db if limit > lim_db else min(limit, 0.0))
-        if f1:
-            flags.extend("delta_m_yaw_fis_" + n for n in fuzzy.flag_names(f1))
-        if f2:
-            flags.extend("torque_cut_fis_" + n for n in fuzzy.flag_names(f2))
-        return dm, cut
+        return self._compiled_control(iesp_law, float(e_beta), float(e_psi_dot), float(limit),
+                                      self.fault_latched, flags)

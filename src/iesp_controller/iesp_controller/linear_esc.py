@@ -6,12 +6,54 @@ with the integrators clamped to +-integrator_limit (N m) and frozen while dM sat
 (anti-windup); torque cut = clip(cut_gain * Limit, 0, cut_max). Signs as the fuzzy IESP:
 the moment opposes e_psi_dot and follows e_beta. Gains: the calibration's ``linear_esc`` block,
 by default ``config/linear_esc.yaml``. Registered as controller ``linear``.
-"""
-from iesp_common.config import config_file, read_yaml
 
-from .pipeline import DEFAULT_CONFIG, StabilityController, dead_band
+The law (:func:`linear_law`) is compiled with numba and fused with the pipeline's stages into one
+kernel per tick (:func:`linear_tick`).
+"""
+from numba import njit
+
+from iesp_common.config import config_file, read_yaml
+from iesp_common.speed import pymax, pymin
+
+from .pipeline import (CONTROL, DEFAULT_CONFIG, DM_MAX, O_DT, O_E_BETA, O_E_PSI, O_LIMIT, P_LAW, S_LAW, ZEROED,
+                       StabilityController, dead_band, post, pre)
 
 DEFAULT_LINEAR_CONFIG = config_file("iesp_controller", "linear_esc.yaml")
+#: the gains, in their order in P
+GAINS = ("kp_psi_dot", "ki_psi_dot", "kd_psi_dot", "kp_beta", "ki_beta", "integrator_limit",
+         "deadband_psi_dot", "deadband_beta", "cut_gain", "cut_max")
+KP_PSI, KI_PSI, KD_PSI, KP_BETA, KI_BETA, I_LIMIT, DB_PSI, DB_BETA, CUT_GAIN, CUT_MAX = range(P_LAW, P_LAW + 10)
+# the law's state in S: the integrators, the last error (and whether there is one)
+I_PSI, I_BETA, E_PREV, HAS_E_PREV = range(S_LAW, S_LAW + 4)
+
+
+@njit(cache=True)
+def linear_law(P, S, F, FF, FI, e_beta, e_psi_dot, limit, dt):
+    """Corrective yaw moment (N m) and torque cut (%); updates the integrators."""
+    e = dead_band(e_psi_dot, P[DB_PSI])
+    eb = dead_band(e_beta, P[DB_BETA])
+    de = 0.0 if S[HAS_E_PREV] == 0.0 else (e - S[E_PREV]) / dt
+    S[E_PREV], S[HAS_E_PREV] = e, 1.0
+    p = -(P[KP_PSI] * e + P[KD_PSI] * de) + P[KP_BETA] * eb
+    dm = p - S[I_PSI] + S[I_BETA]
+    if abs(dm) < P[DM_MAX]:     # anti-windup: integrate only while not saturated
+        lim = P[I_LIMIT]
+        S[I_PSI] = pymin(pymax(S[I_PSI] + P[KI_PSI] * e * dt, -lim), lim)
+        S[I_BETA] = pymin(pymax(S[I_BETA] + P[KI_BETA] * eb * dt, -lim), lim)
+    cut = pymin(pymax(P[CUT_GAIN] * limit, 0.0), P[CUT_MAX])
+    return dm, cut
+
+
+@njit(cache=True)
+def linear_tick(P, S, IO, F, FF, FI):
+    """One linear-ESC period: the pipeline's stages around :func:`linear_law`; returns the flag count."""
+    status = pre(P, S, IO, F)
+    if status == ZEROED:
+        return F[0]
+    dm, cut = 0.0, 0.0
+    if status == CONTROL:
+        dm, cut = linear_law(P, S, F, FF, FI, IO[O_E_BETA], IO[O_E_PSI], IO[O_LIMIT], IO[O_DT])
+    return post(P, S, IO, F, dm, cut)
 
 
 class LinearEsc(StabilityController):
@@ -19,30 +61,26 @@ class LinearEsc(StabilityController):
     block of gains; a ``cfg`` without that block takes the gains of ``config/linear_esc.yaml``."""
     name = "linear"
     default_config_files = (DEFAULT_CONFIG, DEFAULT_LINEAR_CONFIG)
+    _tick = staticmethod(linear_tick)
 
     def __init__(self, cfg=None):
         super().__init__(cfg)
         g = self.cfg["linear_esc"] if "linear_esc" in self.cfg else read_yaml(DEFAULT_LINEAR_CONFIG)["linear_esc"]
         self.g = {k: float(v) for k, v in g.items()}
+        self._set_law([self.g[k] for k in GAINS])
         self.reset()
 
-    def reset(self):
-        super().reset()
-        self.i_psi = 0.0
-        self.i_beta = 0.0
-        self.e_prev = None
+    @property
+    def i_psi(self):
+        return float(self._S[I_PSI])
+
+    @property
+    def i_beta(self):
+        return float(self._S[I_BETA])
+
+    @property
+    def e_prev(self):
+        return float(self._S[E_PREV]) if self._S[HAS_E_PREV] else None
 
     def _control(self, e_beta, e_psi_dot, limit, dt, flags):
-        g = self.g
-        e = dead_band(e_psi_dot, g["deadband_psi_dot"])
-        eb = dead_band(e_beta, g["deadband_beta"])
-        de = 0.0 if self.e_prev is None else (e - self.e_prev) / dt
-        self.e_prev = e
-        p = -(g["kp_psi_dot"] * e + g["kd_psi_dot"] * de) + g["kp_beta"] * eb
-        dm = p - self.i_psi + self.i_beta
-        if abs(dm) < self.dm_max:     # anti-windup: integrate only while not saturated
-            lim = g["integrator_limit"]
-            self.i_psi = min(max(self.i_psi + g["ki_psi_dot"] * e * dt, -lim), lim)
-            self.i_beta = min(max(self.i_beta + g["ki_beta"] * eb * dt, -lim), lim)
-        cut = min(max(g["cut_gain"] * limit, 0.0), g["cut_max"])
-        return dm, cut
+        return self._compiled_control(linear_law, float(e_beta), float(e_psi_dot), float(limit), float(dt), flags)

@@ -10,11 +10,21 @@
   beta_ref and the yaw-rate target describe the same (friction-limited) circle;
 * eq. 15: e_beta = beta - beta_ref; eq. 16: e_psi_dot = psi_dot - target;
 * eq. 17: Limit = |psi_dot_ref| - psi_dot_limit (> 0: the driver asks beyond adherence).
+
+Compiled with numba (:func:`reference_values`, called by the controller tick).
 """
 from dataclasses import dataclass
 import math
 
+from numba import njit
+import numpy as np
+
 from iesp_common.constants import G
+from iesp_common.speed import pymax, pymin
+
+# ReferenceParams.array(): the parameter vector of reference_values (MU_FAULT NaN: none)
+WHEELBASE, B, K_US, K_PS, MU_Y_MAX, V_MIN, MU_FAULT = range(7)
+N_PARAMS = 7
 
 
 @dataclass(frozen=True)
@@ -35,6 +45,11 @@ class ReferenceParams:
                    v_min=float(r.get("v_min", 3.0)),
                    mu_y_max_fault=None if r.get("mu_y_max_fault") is None else float(r["mu_y_max_fault"]))
 
+    def array(self):
+        """The parameter vector of :func:`reference_values` (indices WHEELBASE ... MU_FAULT)."""
+        return np.array([self.wheelbase, self.b, self.k_us, self.k_ps, self.mu_y_max, self.v_min,
+                         math.nan if self.mu_y_max_fault is None else self.mu_y_max_fault])
+
 
 @dataclass(frozen=True)
 class Reference:
@@ -46,17 +61,24 @@ class Reference:
     limit: float           # eq. 17
 
 
+@njit(cache=True)
+def reference_values(delta, v, p, fault):
+    """The fields of :class:`Reference` (in its order) for road-wheel angle ``delta`` (rad) at
+    speed ``v``, ``p`` = ``ReferenceParams.array()``; see :func:`reference`."""
+    mu = p[MU_Y_MAX] if not fault or math.isnan(p[MU_FAULT]) else p[MU_FAULT]
+    v_eff = pymax(v, p[V_MIN])
+    t = math.tan(delta)
+    kin = t / p[WHEELBASE] * v                                  # eq. 9
+    ref = t / (p[WHEELBASE] * (1.0 + p[K_US] * v * v)) * v      # eq. 10
+    lim = mu * G / v_eff                          # eq. 14
+    mag = pymin(pymin(abs(kin), abs(ref)), lim)
+    target = math.copysign(mag, ref) if ref != 0.0 else 0.0
+    beta_ref = target / v_eff * (p[B] - p[K_PS] * v * v)      # eq. 11, selected curvature
+    return kin, ref, lim, target, beta_ref, abs(ref) - lim
+
+
 def reference(delta, v, p, fault=False):
     """Reference yaw rate and slip angle for road-wheel angle ``delta`` (rad) at speed ``v``;
     ``fault``: a tyre fault is latched, eq. 13-14 use ``mu_y_max_fault`` (a car on three sound
     tyres and a flat one cannot reach the sound car's lateral limit)."""
-    mu = p.mu_y_max if not fault or p.mu_y_max_fault is None else p.mu_y_max_fault
-    v_eff = max(v, p.v_min)
-    t = math.tan(delta)
-    kin = t / p.wheelbase * v                               # eq. 9
-    ref = t / (p.wheelbase * (1.0 + p.k_us * v * v)) * v    # eq. 10
-    lim = mu * G / v_eff                          # eq. 14
-    mag = min(abs(kin), abs(ref), lim)
-    target = math.copysign(mag, ref) if ref != 0.0 else 0.0
-    beta_ref = target / v_eff * (p.b - p.k_ps * v * v)      # eq. 11, selected curvature
-    return Reference(kin, ref, lim, target, beta_ref, abs(ref) - lim)
+    return Reference(*reference_values(float(delta), float(v), p.array(), bool(fault)))
