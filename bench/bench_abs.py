@@ -1,8 +1,13 @@
-"""Per-call cost of Abs.step (ABS ECU tick) on a braking cycle; prints, asserts nothing.
+"""Per-call cost of Abs.step (ABS ECU tick) on a braking cycle, beside the pure-Python figure
+before the numba compilation (bench/results.md 2026-12-12), and the first-call compile time of
+the ABS kernel with an empty numba cache against a warm one; prints, asserts nothing.
 
 python bench/bench_abs.py
 """
+import os
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -12,6 +17,17 @@ for pkg in ("iesp_common", "iesp_abs"):
 
 from iesp_common.signals import DriverInput, EspCommand, Sensors  # noqa: E402
 from iesp_abs.abs import Abs  # noqa: E402
+
+BEFORE_US = "36-91"   # pure-Python Abs.step, bench/results.md 2026-12-12
+
+FIRST_CALL = """
+import time; t0 = time.perf_counter()
+from iesp_common.signals import DriverInput, EspCommand, Sensors
+from iesp_abs.abs import Abs
+t1 = time.perf_counter()
+Abs().step(Sensors(ax=-8.0, wheel_speeds=(70.0, 70.0, 80.0, 80.0)), DriverInput(brake_pedal=1.0), EspCommand(), 0.005)
+print(t1 - t0, time.perf_counter() - t1)
+"""
 
 
 def inputs(n, r=0.31):
@@ -25,6 +41,13 @@ def inputs(n, r=0.31):
     return out
 
 
+def first_call(cache_dir):
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir,
+               PYTHONPATH=os.pathsep.join(sys.path[:2] + [os.environ.get("PYTHONPATH", "")]))
+    out = subprocess.run([sys.executable, "-c", FIRST_CALL], env=env, capture_output=True, text=True, check=True)
+    return tuple(float(v) for v in out.stdout.split())
+
+
 def main(n=2000, repeats=5):
     sensors = inputs(n)
     driver, esp = DriverInput(brake_pedal=1.0), EspCommand(brake_delta=(300.0, 0.0, 0.0, 0.0))
@@ -35,8 +58,13 @@ def main(n=2000, repeats=5):
         for s in sensors:
             a.step(s, driver, esp, 0.005)
         best = min(best, (time.perf_counter() - t0) / n)
-    print(f"Abs.step: {best * 1e6:.1f} us per call (best of {repeats} x {n}); "
-          f"{best / 0.005 * 100:.1f} % of a 5 ms control period")
+    print(f"Abs.step: {best * 1e6:.1f} us per call (best of {repeats} x {n}; before: {BEFORE_US} us); "
+          f"{best / 0.005 * 100:.2f} % of a 5 ms control period")
+    with tempfile.TemporaryDirectory() as cold:
+        imp_c, first_c = first_call(cold)
+        imp_w, first_w = first_call(cold)
+    print(f"first Abs tick in a fresh process: empty numba cache {first_c:.2f} s (import {imp_c:.2f} s), "
+          f"warm cache {first_w:.2f} s (import {imp_w:.2f} s)")
 
 
 if __name__ == "__main__":
