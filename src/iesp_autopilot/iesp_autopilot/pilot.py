@@ -31,15 +31,17 @@ ROS node and the in-process runner give bit-identical commands.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
-from collections import deque
 from dataclasses import dataclass
 from typing import NamedTuple, Optional, Sequence, Tuple
 
+import numpy as np
+from numba import njit
 
 from iesp_common import fuzzy
 from iesp_common.config import config_file, read_yaml
 from iesp_common.signals import DriverInput
+
+from .trajectory import _curvature, project_point
 
 DEFAULT_CONFIG = config_file("iesp_autopilot", "autopilot.yaml")
 
@@ -72,9 +74,38 @@ class PilotDiagnostics:
     flags: Tuple[str, ...] = ()
 
 
+@njit(cache=True)
 def wrap(a):
     """Angle wrapped to [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _scheduled(sch, t):
+    """(throttle, brake) of a piecewise-linear schedule (rows t, throttle, brake; times sorted) at t."""
+    n = sch.shape[0]
+    if n == 0:
+        return 0.0, 0.0
+    if t <= sch[0, 0]:
+        return sch[0, 1], sch[0, 2]
+    if t >= sch[n - 1, 0]:
+        return sch[n - 1, 1], sch[n - 1, 2]
+    lo, hi = 0, n                  # bisect_right over the times
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if t < sch[mid, 0]:
+            hi = mid
+        else:
+            lo = mid + 1
+    i = lo - 1
+    if i + 1 >= n:
+        raise IndexError("pedal schedule: t is NaN")
+    t0, a0, b0 = sch[i, 0], sch[i, 1], sch[i, 2]
+    t1, a1, b1 = sch[i + 1, 0], sch[i + 1, 1], sch[i + 1, 2]
+    if t1 <= t0:
+        return a1, b1
+    w = (t - t0) / (t1 - t0)
+    return a0 + w * (a1 - a0), b0 + w * (b1 - b0)
 
 
 @dataclass
@@ -105,26 +136,92 @@ class PedalPlan:
         ts = [p[0] for p in self.schedule]
         if any(b < a for a, b in zip(ts, ts[1:])):
             raise ValueError("pedal schedule times must be non-decreasing")
-        self._ts = ts
+        self._table = np.array(self.schedule, dtype=float).reshape(-1, 3)
 
     def scheduled(self, t):
-        sch = self.schedule
-        if not sch:
-            return 0.0, 0.0
-        if t <= sch[0][0]:
-            return sch[0][1], sch[0][2]
-        if t >= sch[-1][0]:
-            return sch[-1][1], sch[-1][2]
-        i = bisect_right(self._ts, t) - 1
-        (t0, a0, b0), (t1, a1, b1) = sch[i], sch[i + 1]
-        if t1 <= t0:
-            return a1, b1
-        w = (t - t0) / (t1 - t0)
-        return a0 + w * (a1 - a0), b0 + w * (b1 - b0)
+        return _scheduled(self._table, float(t))
+
+
+# The pilot's state and settings: one float64 array (one cheap argument for the compiled calls).
+(_DELTA, _TRIM, _INTEGRAL, _LAST_THR,                                      # state
+ _S, _EY, _EPSI, _EP, _ER, _DKIN,                                          # last diagnostics
+ _WHEELBASE, _T_KIN, _K_US, _T_FUZZY, _MAX_ANGLE, _MAX_RATE, _CLUTCH_SPEED, _KI_LAT, _I_LIM,
+ _HOLDER, _SH_SPEED, _SH_KP, _SH_KI, _SH_FROM, _SH_HAS_UNTIL, _SH_UNTIL, _SH_HOLD,  # speed holder
+ _N_DELAY, _VIEWS, _HEAD) = range(30)
+_STATE = 30                    # then the views of the reaction delay: a ring of n_delay + 1 rows
+_VIEW = 6                      # t, x, y, yaw, yaw_rate, speed
+
+
+@njit(cache=True)
+def _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed):
+    """Period part 1: remember the view, take the one of reaction_delay ago (the first at start),
+    project it on the path (twin ``slot`` of g) and return the fuzzy pilot's inputs (PreviewErr,
+    YawRateErr); the kinematic pilot's angle (eq. 3 + learnt understeer) is kept in P."""
+    cap = int(P[_N_DELAY]) + 1
+    head, count = int(P[_HEAD]), int(P[_VIEWS])
+    r = _STATE + _VIEW * head
+    P[r], P[r + 1], P[r + 2], P[r + 3], P[r + 4], P[r + 5] = t, x, y, yaw, yaw_rate, speed
+    head = (head + 1) % cap
+    if count < cap:
+        count += 1
+    P[_HEAD], P[_VIEWS] = head, count
+    i = head - count
+    if i < 0:
+        i += cap
+    r = _STATE + _VIEW * i                          # the oldest view kept
+    v = max(P[r + 5], 0.0)
+    s, e_y, heading, kappa = project_point(g, slot, P[r + 1], P[r + 2], False, 0.0)
+    e_psi = wrap(P[r + 3] - heading)
+    kappa_p = _curvature(g, s + v * P[_T_KIN])
+    P[_DKIN] = math.atan(P[_WHEELBASE] * kappa_p) + P[_K_US] * v * v * kappa_p  # eq. 3 (+ learnt understeer)
+    e_p = e_y + v * P[_T_FUZZY] * math.sin(e_psi)
+    e_r = P[r + 4] - v * kappa
+    P[_S], P[_EY], P[_EPSI], P[_EP], P[_ER] = s, e_y, e_psi, e_p, e_r
+    return e_p, e_r
+
+
+@njit(cache=True)
+def _pedal_positions(P, sch, t, speed, dt):
+    """(throttle, brake_pedal) at time t: the pedal schedule, the speed holder's PI if active."""
+    thr, brk = _scheduled(sch, t)
+    if P[_HOLDER] == 0.0 or t < P[_SH_FROM]:
+        return thr, brk
+    if P[_SH_HAS_UNTIL] != 0.0 and t >= P[_SH_UNTIL]:
+        return (P[_LAST_THR] if P[_SH_HOLD] != 0.0 else thr), brk
+    err = P[_SH_SPEED] - speed
+    kp = P[_SH_KP]
+    u = P[_INTEGRAL] + kp * err
+    if 0.0 < u < 1.0 or (u >= 1.0 and err < 0.0) or (u <= 0.0 and err > 0.0):
+        P[_INTEGRAL] += P[_SH_KI] * err * dt       # anti-windup: integrate only when not pushing a limit
+    u = min(1.0, max(0.0, P[_INTEGRAL] + kp * err))
+    P[_LAST_THR] = u
+    return u, brk
+
+
+@njit(cache=True)
+def _act(P, sch, d_fz, t, speed, dt):
+    """Period part 2, after the fuzzy pilot's d_fz: lateral trim, steering rate and angle limits,
+    pedals, clutch. Returns (road_wheel_angle, throttle, brake_pedal, clutch)."""
+    ki = P[_KI_LAT]
+    if dt > 0.0 and ki != 0.0:
+        tr = P[_TRIM] - ki * P[_EY] * dt
+        P[_TRIM] = min(P[_I_LIM], max(-P[_I_LIM], tr))
+    target = P[_DKIN] + d_fz + P[_TRIM]
+    delta = P[_DELTA]
+    step_max = P[_MAX_RATE] * dt
+    d = delta + min(step_max, max(-step_max, target - delta))
+    d = min(P[_MAX_ANGLE], max(-P[_MAX_ANGLE], d))
+    P[_DELTA] = d
+    thr, brk = _pedal_positions(P, sch, t, speed, dt)
+    clutch = 1.0 if speed < P[_CLUTCH_SPEED] else 0.0
+    return d, thr, brk, clutch
 
 
 class Autopilot:
-    """Kinematic + fuzzy pilot following ``trajectory`` (an ``iesp_autopilot.trajectory.Trajectory``)."""
+    """Kinematic + fuzzy pilot following ``trajectory`` (an ``iesp_autopilot.trajectory.Trajectory``).
+
+    The per-period work is compiled (numba): ``step`` is two compiled calls around the steering
+    fuzzy system's ``evaluate``; the state lives in one float64 array."""
 
     def __init__(self, trajectory, cfg=None, pedals: Optional[PedalPlan] = None, wheelbase=None):
         cfg = load_config() if cfg is None else cfg
@@ -146,71 +243,55 @@ class Autopilot:
 
     def reset(self):
         self.trajectory.reset_projection()
-        self._buffer = deque()
-        self._n_delay = None
-        self.delta = 0.0
-        self.trim = 0.0
+        self._n_delay = None           # set by the first step's dt
+        self._fz = (0.0, 0)             # the fuzzy pilot's last (output, flags)
         sh = self.pedals.speed_holder
-        self._integral = sh.throttle_initial if sh is not None else 0.0
-        self._last_throttle = self._integral
-        self.diagnostics = PilotDiagnostics()
+        P = np.zeros(_STATE)
+        P[_WHEELBASE], P[_T_KIN], P[_K_US], P[_T_FUZZY] = self.wheelbase, self.t_kin, self.k_us, self.t_fuzzy
+        P[_MAX_ANGLE], P[_MAX_RATE], P[_CLUTCH_SPEED] = self.max_angle, self.max_rate, self.clutch_speed
+        P[_KI_LAT], P[_I_LIM] = self.ki_lat, self.i_lim
+        if sh is not None:
+            P[_HOLDER], P[_SH_SPEED], P[_SH_KP], P[_SH_KI], P[_SH_FROM] = 1.0, sh.speed, sh.kp, sh.ki, sh.from_time
+            P[_SH_HAS_UNTIL] = sh.until is not None
+            P[_SH_UNTIL] = sh.until if sh.until is not None else 0.0
+            P[_SH_HOLD] = sh.after == "hold"
+            P[_INTEGRAL] = P[_LAST_THR] = sh.throttle_initial
+        self._state = P
 
-    # ------------------------------------------------------------------ pieces
-    def steering_target(self, view, dt=0.0):
-        """Unlimited steering request (rad) for a view, and the diagnostics of it (dt > 0 also
-        advances the lateral trim)."""
-        traj = self.trajectory
-        v = max(view.speed, 0.0)
-        s, e_y, heading, kappa = traj.project(view.x, view.y)
-        e_psi = wrap(view.yaw - heading)
-        kappa_p = traj.curvature(s + v * self.t_kin)
-        d_kin = math.atan(self.wheelbase * kappa_p) + self.k_us * v * v * kappa_p  # eq. 3 (+ learnt understeer)
-        e_p = e_y + v * self.t_fuzzy * math.sin(e_psi)
-        e_r = view.yaw_rate - v * kappa
-        d_fz, f = self.fis.evaluate(e_p, e_r)
-        flags = tuple("steering_fis_" + n for n in fuzzy.flag_names(f)) if f else ()
-        if dt > 0.0 and self.ki_lat:
-            tr = self.trim - self.ki_lat * e_y * dt
-            self.trim = min(self.i_lim, max(-self.i_lim, tr))
-        diag = PilotDiagnostics(s=s, lateral_error=e_y, heading_error=e_psi, preview_error=e_p,
-                                yaw_rate_error=e_r, delta_kinematic=d_kin, delta_fuzzy=d_fz,
-                                delta_trim=self.trim, flags=flags)
-        return d_kin + d_fz + self.trim, diag
+    @property
+    def delta(self):
+        """rad, the last commanded road-wheel angle."""
+        return float(self._state[_DELTA])
 
-    def pedal_positions(self, t, speed, dt):
-        """(throttle, brake_pedal) at time t (the pedal plan; the speed holder if active)."""
-        thr, brk = self.pedals.scheduled(t)
-        sh = self.pedals.speed_holder
-        if sh is None or t < sh.from_time:
-            return thr, brk
-        if sh.until is not None and t >= sh.until:
-            return (self._last_throttle if sh.after == "hold" else thr), brk
-        err = sh.speed - speed
-        u = self._integral + sh.kp * err
-        if 0.0 < u < 1.0 or (u >= 1.0 and err < 0.0) or (u <= 0.0 and err > 0.0):
-            self._integral += sh.ki * err * dt       # anti-windup: integrate only when not pushing a limit
-        u = min(1.0, max(0.0, self._integral + sh.kp * err))
-        self._last_throttle = u
-        return u, brk
+    @property
+    def trim(self):
+        """rad, the lateral trim (integral of the lateral error)."""
+        return float(self._state[_TRIM])
+
+    @property
+    def diagnostics(self) -> PilotDiagnostics:
+        """The last period's :class:`PilotDiagnostics` (of the delayed view)."""
+        P, (d_fz, f) = self._state, self._fz
+        return PilotDiagnostics(s=float(P[_S]), lateral_error=float(P[_EY]), heading_error=float(P[_EPSI]),
+                                preview_error=float(P[_EP]), yaw_rate_error=float(P[_ER]),
+                                delta_kinematic=float(P[_DKIN]), delta_fuzzy=float(d_fz),
+                                delta_trim=float(P[_TRIM]), delta=float(P[_DELTA]),
+                                flags=tuple("steering_fis_" + n for n in fuzzy.flag_names(f)) if f else ())
+
+    def _start(self, dt):
+        """First period: the reaction delay in whole periods of dt, and room for its views."""
+        self._n_delay = max(0, int(round(self.delay / dt)))
+        P = np.zeros(_STATE + _VIEW * (self._n_delay + 1))
+        P[:_STATE] = self._state[:_STATE]
+        P[_N_DELAY] = self._n_delay
+        self._state = P
 
     # ------------------------------------------------------------------ one period
     def step(self, view, dt):
         """DriverInput for the sample ``view`` (a :class:`View` or any object with its fields)."""
-        view = View(float(view.t), float(view.x), float(view.y), float(view.yaw),
-                    float(view.yaw_rate), float(view.speed))
         if self._n_delay is None:
-            self._n_delay = max(0, int(round(self.delay / dt)))
-        self._buffer.append(view)
-        while len(self._buffer) > self._n_delay + 1:
-            self._buffer.popleft()
-        seen = self._buffer[0]                       # the view of reaction_delay ago (first view at start)
-        target, diag = self.steering_target(seen, dt)
-        step_max = self.max_rate * dt
-        d = self.delta + min(step_max, max(-step_max, target - self.delta))
-        d = min(self.max_angle, max(-self.max_angle, d))
-        self.delta = d
-        diag.delta = d
-        self.diagnostics = diag
-        thr, brk = self.pedal_positions(view.t, view.speed, dt)
-        clutch = 1.0 if view.speed < self.clutch_speed else 0.0
-        return DriverInput(road_wheel_angle=d, throttle=thr, brake_pedal=brk, clutch=clutch)
+            self._start(dt)
+        P, traj, t, speed = self._state, self.trajectory, view.t, view.speed
+        e_p, e_r = _perceive(traj._geo, traj._slot, P, t, view.x, view.y, view.yaw, view.yaw_rate, speed)
+        fz = self._fz = self.fis.evaluate(e_p, e_r)        # (delta_fuzzy, flags)
+        return DriverInput(*_act(P, self.pedals._table, fz[0], t, speed, dt))

@@ -18,21 +18,31 @@ The path is G1 (position and heading continuous) by construction. Outside [0, le
 extended by straight lines along the end headings (curvature 0), so a projection never fails.
 
 ``project(x, y)`` returns (s, lateral_error, heading, curvature) of the closest point: Newton on
-the orthogonality condition, started from the previous call's s (local search, a few
-microseconds); a coarse global search over knots every ``GLOBAL_STEP`` m is used on the first call,
-after ``reset_projection()``, or when Newton does not converge / jumps more than
-``MAX_LOCAL_JUMP`` m. lateral_error > 0: the point is LEFT of the path. A projection is a pure
-function of (x, y, starting s), so the last ``PROJECTION_MEMO_SIZE`` results are remembered, in a
-memo that ``twin()`` copies share: a driver projecting, with its reaction delay, the very points
-that the run's metrics projected before gets the same results without computing them again.
+the orthogonality condition, started from the previous call's s (local search); a coarse global
+search over knots every ``GLOBAL_STEP`` m is used on the first call, after ``reset_projection()``,
+or when Newton does not converge / jumps more than ``MAX_LOCAL_JUMP`` m. lateral_error > 0: the
+point is LEFT of the path. A projection is a pure function of (x, y, starting s), so the last
+``PROJECTION_MEMO_SIZE`` results are remembered (a set-associative memo: a hash of (x, y) picks a
+set of ``MEMO_WAYS`` rows, its oldest row replaced), in a memo that ``twin()`` copies share: a
+driver projecting, with its reaction delay, the very points that the run's metrics projected
+before gets the same results without computing them again. Being a pure function, a result never
+depends on whether it came from the memo.
+
+Compiled with numba (``njit``, ``cache=True``): the path is one flat float64 array (header,
+pieces, clothoid knots, coarse table, memo, the twins' projection states; layout below), built
+by ``_build`` and read by ``_pose`` / ``_curvature`` / ``project_point``, which the pilot and the
+run metrics call from their own compiled code. The Python methods are thin wrappers. A NaN
+point projects to NaNs (the pure-Python code raised on a clothoid or a zero-curvature arc).
 """
 from __future__ import annotations
 
 import copy
 import math
-from bisect import bisect_right
 from dataclasses import dataclass, field
 from typing import List
+
+import numpy as np
+from numba import njit
 
 STRAIGHT, ARC, CLOTHOID = 0, 1, 2          # = iesp_msgs/TrajectorySegment constants
 KIND_NAMES = {STRAIGHT: "straight", ARC: "arc", CLOTHOID: "clothoid"}
@@ -46,7 +56,7 @@ _GL_W = (0.1012285362903763, 0.2223810344533745, 0.3137066458778873, 0.362683783
 KNOT_STEP = 2.0        # m, clothoid knot spacing
 GLOBAL_STEP = 1.0      # m, coarse search spacing
 MAX_LOCAL_JUMP = 25.0  # m, a local projection moving further than this is re-checked globally
-PROJECTION_MEMO_SIZE = 256  # projections remembered (oldest forgotten first)
+PROJECTION_MEMO_SIZE = 256  # projections remembered (per hash set of MEMO_WAYS rows, the oldest forgotten first)
 
 
 @dataclass(frozen=True)
@@ -84,72 +94,305 @@ class Segment:
         return Segment(CLOTHOID, float(length), float(curvature_start), float(curvature_end))
 
 
+# ---------------------------------------------------------------------- compiled geometry
+# The whole path lives in ONE flat float64 array ``g`` (one array = one cheap argument for the
+# compiled calls), laid out as: a header, then the pieces, the clothoid knots, the coarse table,
+# the memo of projections and the projection states of the twins sharing the memo.
+_H_N, _H_LEN, _H_X0, _H_Y0, _H_PSI0, _H_XE, _H_YE, _H_PSIE = 0, 1, 2, 3, 4, 5, 6, 7
+_H_PIECES, _H_NCOARSE, _H_COARSE, _H_MEMO, _H_WAYS, _H_SCRATCH, _H_SLOTS, _H_NSLOTS = 8, 9, 10, 11, 12, 13, 14, 15
+_HEADER = 16
+# a piece: kind, s0, L, x, y, psi, cos psi, sin psi, k0, c (sharpness), first knot (offset in g), knots - 1
+_P_KIND, _P_S0, _P_L, _P_X, _P_Y, _P_PSI, _P_COS, _P_SIN, _P_K0, _P_C, _P_KNOT, _P_NK = range(12)
+_PIECE = 12
+_KNOT = 3              # u, x, y
+_COARSE = 3            # s, x, y
+_MEMO = 8              # key x, y, has_s0, s0; value s, lateral_error, heading, curvature
+MEMO_WAYS = 4          # the memo is set-associative: a hash of (x, y) picks a set of MEMO_WAYS rows
+_MEMO_SETS = PROJECTION_MEMO_SIZE // MEMO_WAYS
+_SLOT = 2              # has_s_prev, s_prev
+TWIN_SLOTS = 16        # twins sharing one memo (a further twin gets a memo of its own)
+
+
+@njit(cache=True)
 def _clothoid_delta(psi, k0, c, d):
     """Displacement (dx, dy) after arc length d from heading psi, curvature k0, sharpness c."""
     h = 0.5 * d
     sx = sy = 0.0
-    for xi, wi in zip(_GL_X, _GL_W):
-        u = h * (xi + 1.0)
+    for j in range(8):
+        u = h * (_GL_X[j] + 1.0)
         a = psi + u * (k0 + 0.5 * c * u)
-        sx += wi * math.cos(a)
-        sy += wi * math.sin(a)
+        sx += _GL_W[j] * math.cos(a)
+        sy += _GL_W[j] * math.sin(a)
     return h * sx, h * sy
 
 
-class _Piece:
-    """A segment placed at its start pose (x, y, psi) and arc length s0."""
-    __slots__ = ("kind", "s0", "s1", "L", "x", "y", "psi", "cos_psi", "sin_psi", "k0", "c", "knots")
+@njit(cache=True)
+def _heading_at(g, p, u):
+    """Heading of piece p (its offset in g) at local arc length u."""
+    return g[p + _P_PSI] + u * (g[p + _P_K0] + 0.5 * g[p + _P_C] * u)
 
-    def __init__(self, seg, s0, x, y, psi):
-        self.kind, self.s0, self.L = seg.kind, s0, seg.length
-        self.s1 = s0 + seg.length
-        self.x, self.y, self.psi = x, y, psi
-        self.cos_psi, self.sin_psi = math.cos(psi), math.sin(psi)
-        self.k0 = seg.curvature_start
-        self.c = (seg.curvature_end - seg.curvature_start) / seg.length
-        self.knots = None
-        if self.kind == CLOTHOID:
-            n = max(1, int(math.ceil(self.L / KNOT_STEP)))
-            knots = [(0.0, x, y)]
+
+@njit(cache=True)
+def _curv_at(g, p, u):
+    return g[p + _P_K0] + g[p + _P_C] * u
+
+
+@njit(cache=True)
+def _point(g, p, u):
+    """(x, y) of piece p at local arc length u in [0, L] (also fine slightly outside)."""
+    kind = g[p + _P_KIND]
+    if kind == STRAIGHT:
+        return g[p + _P_X] + u * g[p + _P_COS], g[p + _P_Y] + u * g[p + _P_SIN]
+    if kind == ARC:
+        k = g[p + _P_K0]
+        if not abs(k * u) >= 1e-6:   # series: avoids cancellation for tiny angles (and k = 0 for a NaN u)
+            a = g[p + _P_PSI] + 0.5 * k * u
+            return g[p + _P_X] + u * math.cos(a), g[p + _P_Y] + u * math.sin(a)
+        p1 = g[p + _P_PSI] + k * u
+        return (g[p + _P_X] + (math.sin(p1) - g[p + _P_SIN]) / k,
+                g[p + _P_Y] - (math.cos(p1) - g[p + _P_COS]) / k)
+    n = int(g[p + _P_NK])
+    r = u / (g[p + _P_L] / n)
+    if not r > 0.0:           # also NaN: knot 0 (the result is NaN anyway)
+        i = 0
+    elif r >= n:
+        i = n
+    else:
+        i = int(round(r))     # the nearest knot (round half to even, as Python's round)
+    q = int(g[p + _P_KNOT]) + _KNOT * i
+    u0 = g[q]
+    dx, dy = _clothoid_delta(_heading_at(g, p, u0), _curv_at(g, p, u0), g[p + _P_C], u - u0)
+    return g[q + 1] + dx, g[q + 2] + dy
+
+
+@njit(cache=True)
+def _piece(g, s):
+    """Offset in g of the piece holding s (bisect_right over the starts, first piece below 0)."""
+    p0 = int(g[_H_PIECES])
+    lo, hi = 0, int(g[_H_N])
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if s < g[p0 + _PIECE * mid + _P_S0]:
+            hi = mid
+        else:
+            lo = mid + 1
+    i = lo - 1
+    return p0 + _PIECE * (i if i > 0 else 0)
+
+
+@njit(cache=True)
+def _pose(g, s):
+    """(x, y, heading, curvature) at arc length s; straight extensions outside [0, length]."""
+    if s < 0.0:
+        psi = g[_H_PSI0]
+        return g[_H_X0] + s * math.cos(psi), g[_H_Y0] + s * math.sin(psi), psi, 0.0
+    if s > g[_H_LEN]:
+        psi = g[_H_PSIE]
+        d = s - g[_H_LEN]
+        return g[_H_XE] + d * math.cos(psi), g[_H_YE] + d * math.sin(psi), psi, 0.0
+    p = _piece(g, s)
+    u = s - g[p + _P_S0]
+    x, y = _point(g, p, u)
+    return x, y, _heading_at(g, p, u), _curv_at(g, p, u)
+
+
+@njit(cache=True)
+def _curvature(g, s):
+    if s < 0.0 or s > g[_H_LEN]:
+        return 0.0
+    p = _piece(g, s)
+    return _curv_at(g, p, s - g[p + _P_S0])
+
+
+@njit(cache=True)
+def _build(kinds, lengths, k_start, k_end, x0, y0, psi0):
+    """The flat array g of a path (see the layout above): pieces placed end to end from the start
+    pose, clothoid knots every KNOT_STEP m, coarse table every GLOBAL_STEP m, empty memo, no twin."""
+    n_seg = len(kinds)
+    n_knots = 0
+    for j in range(n_seg):
+        if kinds[j] == CLOTHOID:
+            n_knots += max(1, int(math.ceil(lengths[j] / KNOT_STEP))) + 1
+    total = 0.0
+    for j in range(n_seg):
+        total += lengths[j]
+    n_coarse = max(2, int(math.ceil(total / GLOBAL_STEP)) + 1)
+    p0 = _HEADER
+    k_off = p0 + _PIECE * n_seg
+    c_off = k_off + _KNOT * n_knots
+    g = np.zeros(c_off + _COARSE * n_coarse + _MEMO * PROJECTION_MEMO_SIZE + _MEMO_SETS + _SLOT * TWIN_SLOTS)
+    g[_H_N] = n_seg
+    g[_H_PIECES] = p0
+    g[_H_X0], g[_H_Y0], g[_H_PSI0] = x0, y0, psi0
+    s, x, y, psi = 0.0, x0, y0, psi0
+    q = k_off
+    for j in range(n_seg):
+        p = p0 + _PIECE * j
+        L = lengths[j]
+        g[p + _P_KIND], g[p + _P_S0], g[p + _P_L] = kinds[j], s, L
+        g[p + _P_X], g[p + _P_Y], g[p + _P_PSI] = x, y, psi
+        g[p + _P_COS], g[p + _P_SIN] = math.cos(psi), math.sin(psi)
+        g[p + _P_K0] = k_start[j]
+        g[p + _P_C] = (k_end[j] - k_start[j]) / L
+        if kinds[j] == CLOTHOID:
+            n = max(1, int(math.ceil(L / KNOT_STEP)))
+            g[p + _P_KNOT], g[p + _P_NK] = q, n
+            g[q], g[q + 1], g[q + 2] = 0.0, x, y
             xk, yk = x, y
             for i in range(n):
-                u0, u1 = self.L * i / n, self.L * (i + 1) / n
-                dx, dy = _clothoid_delta(self.heading(u0), self.curv(u0), self.c, u1 - u0)
+                u0, u1 = L * i / n, L * (i + 1) / n
+                dx, dy = _clothoid_delta(_heading_at(g, p, u0), _curv_at(g, p, u0), g[p + _P_C], u1 - u0)
                 xk, yk = xk + dx, yk + dy
-                knots.append((u1, xk, yk))
-            self.knots = knots
+                q += _KNOT
+                g[q], g[q + 1], g[q + 2] = u1, xk, yk
+            q += _KNOT
+            x, y = xk, yk
+        else:
+            x, y = _point(g, p, L)
+        psi = _heading_at(g, p, L)
+        s = s + L
+    g[_H_LEN] = s
+    g[_H_XE], g[_H_YE], g[_H_PSIE] = x, y, psi
+    n = n_coarse           # total == s: the same sum in the same order
+    g[_H_NCOARSE], g[_H_COARSE] = n, c_off
+    for i in range(n):
+        si = s * i / (n - 1)
+        xi, yi, _, _ = _pose(g, si)
+        r = c_off + _COARSE * i
+        g[r], g[r + 1], g[r + 2] = si, xi, yi
+    g[_H_MEMO] = c_off + _COARSE * n_coarse
+    g[_H_WAYS] = g[_H_MEMO] + _MEMO * PROJECTION_MEMO_SIZE
+    g[_H_SLOTS] = g[_H_WAYS] + _MEMO_SETS
+    _memo_clear(g)
+    return g
 
-    def curv(self, u):
-        return self.k0 + self.c * u
 
-    def heading(self, u):
-        return self.psi + u * (self.k0 + 0.5 * self.c * u)
+# ---------------------------------------------------------------------- compiled projection
 
-    def point(self, u):
-        """(x, y) at local arc length u in [0, L] (also fine slightly outside)."""
-        if self.kind == STRAIGHT:
-            return self.x + u * self.cos_psi, self.y + u * self.sin_psi
-        if self.kind == ARC:
-            k = self.k0
-            if abs(k * u) < 1e-6:   # series: avoids cancellation for tiny angles
-                a = self.psi + 0.5 * k * u
-                return self.x + u * math.cos(a), self.y + u * math.sin(a)
-            p1 = self.psi + k * u
-            return (self.x + (math.sin(p1) - self.sin_psi) / k,
-                    self.y - (math.cos(p1) - self.cos_psi) / k)
-        knots = self.knots
-        n = len(knots) - 1
-        step = self.L / n
-        i = min(n, max(0, int(round(u / step))))
-        u0, xk, yk = knots[i]
-        dx, dy = _clothoid_delta(self.heading(u0), self.curv(u0), self.c, u - u0)
-        return xk + dx, yk + dy
+@njit(cache=True)
+def _newton(g, px, py, s):
+    """Newton on the orthogonality condition from s: (s, lateral_error, heading, curvature, converged)."""
+    for _ in range(12):
+        x, y, psi, k = _pose(g, s)
+        c, sn = math.cos(psi), math.sin(psi)
+        dx, dy = px - x, py - y
+        along = dx * c + dy * sn
+        lat = -dx * sn + dy * c
+        den = 1.0 - k * lat
+        if den < 0.2:
+            den = 0.2  # far inside a tight bend: damped step
+        step = along / den
+        if step > 10.0:
+            step = 10.0
+        elif step < -10.0:
+            step = -10.0
+        s += step
+        if abs(step) < 1e-10:
+            x, y, psi, k = _pose(g, s)
+            c, sn = math.cos(psi), math.sin(psi)
+            return s, -(px - x) * sn + (py - y) * c, psi, k, True
+    x, y, psi, k = _pose(g, s)
+    c, sn = math.cos(psi), math.sin(psi)
+    return s, -(px - x) * sn + (py - y) * c, psi, k, False
 
-    def end_pose(self):
-        x, y = self.point(self.L)
-        if self.kind == CLOTHOID:
-            _, x, y = self.knots[-1]
-        return x, y, self.heading(self.L)
+
+@njit(cache=True)
+def _global(g, px, py):
+    """Coarse search: the knot nearest to (px, py), or a point on a straight extension."""
+    best, d2 = 0.0, math.inf
+    c0 = int(g[_H_COARSE])
+    for i in range(int(g[_H_NCOARSE])):
+        r = c0 + _COARSE * i
+        e = (px - g[r + 1]) ** 2 + (py - g[r + 2]) ** 2
+        if e < d2:
+            best, d2 = g[r], e
+    # beyond the ends: the straight extensions
+    for end in range(2):
+        if end == 0:
+            s_end, x, y, psi = 0.0, g[_H_X0], g[_H_Y0], g[_H_PSI0]
+        else:
+            s_end, x, y, psi = g[_H_LEN], g[_H_XE], g[_H_YE], g[_H_PSIE]
+        along = (px - x) * math.cos(psi) + (py - y) * math.sin(psi)
+        if (s_end == 0.0 and along < 0.0) or (s_end > 0.0 and along > 0.0):
+            lat = -(px - x) * math.sin(psi) + (py - y) * math.cos(psi)
+            if lat * lat < d2:
+                best, d2 = s_end + along, lat * lat
+    return best
+
+
+@njit(cache=True)
+def _memo_clear(g):
+    """Empty memo: keys x = NaN (equal to nothing), every set's next row to replace = 0."""
+    m0, w0 = int(g[_H_MEMO]), int(g[_H_WAYS])
+    for i in range(PROJECTION_MEMO_SIZE):
+        g[m0 + _MEMO * i] = math.nan
+    for i in range(_MEMO_SETS):
+        g[w0 + i] = 0.0
+
+
+@njit(cache=True)
+def _memo_set(g, x, y):
+    """The memo set of (x, y): a multiplicative hash of the two floats' bits."""
+    g[_H_SCRATCH] = x
+    bits = g.view(np.int64)
+    h = bits[_H_SCRATCH] * 0x1E3779B97F4A7C15
+    g[_H_SCRATCH] = y
+    h ^= bits[_H_SCRATCH] * 0x42B2AE3D27D4EB4F
+    return (h >> 40) & (_MEMO_SETS - 1)
+
+
+@njit(cache=True)
+def _memo_find(g, k, x, y, has_s0, s0):
+    """Offset of the row keyed (x, y, s0) in memo set k, or -1."""
+    r = int(g[_H_MEMO]) + _MEMO * MEMO_WAYS * k
+    for _ in range(MEMO_WAYS):
+        if g[r] == x and g[r + 1] == y and g[r + 2] == has_s0 and (not has_s0 or g[r + 3] == s0):
+            return r
+        r += _MEMO
+    return -1
+
+
+@njit(cache=True)
+def _memo_add(g, k, x, y, has_s0, s0, s, e, psi, k_path):
+    """Remember a projection in memo set k (replacing the set's oldest row)."""
+    w = int(g[_H_WAYS]) + k
+    way = int(g[w])
+    g[w] = (way + 1) % MEMO_WAYS
+    r = int(g[_H_MEMO]) + _MEMO * (MEMO_WAYS * k + way)
+    g[r], g[r + 1], g[r + 2], g[r + 3] = x, y, has_s0, s0
+    g[r + 4], g[r + 5], g[r + 6], g[r + 7] = s, e, psi, k_path
+
+
+@njit(cache=True)
+def project_point(g, slot, x, y, has_hint, s_hint):
+    """(s, lateral_error, heading, curvature) of the closest path point to (x, y), from s_hint
+    (has_hint) or twin ``slot``'s previous s; the slot's s is updated (see Trajectory.project).
+
+    The compiled form of ``Trajectory.project`` for other compiled code (the pilot, the metrics):
+    ``g, slot = trajectory._geo, trajectory._slot``."""
+    st = int(g[_H_SLOTS]) + _SLOT * slot
+    if has_hint:
+        has_s0, s0 = 1.0, s_hint
+    else:
+        has_s0, s0 = g[st], g[st + 1]
+    # memo key: not for signed zeros (0.0 == -0.0 as keys, but not necessarily as inputs)
+    keyed = x != 0.0 and y != 0.0 and (not has_s0 or s0 != 0.0)
+    m = _memo_set(g, x, y) if keyed else 0
+    r = _memo_find(g, m, x, y, has_s0, s0) if keyed else -1
+    if r >= 0:
+        s, e, psi, k = g[r + 4], g[r + 5], g[r + 6], g[r + 7]
+    else:
+        ok = False
+        if has_s0:
+            s, e, psi, k, ok = _newton(g, x, y, s0)
+            if ok and abs(s - s0) > MAX_LOCAL_JUMP:
+                ok = False
+        if not ok:
+            s, e, psi, k, _ = _newton(g, x, y, _global(g, x, y))
+        if keyed:
+            _memo_add(g, m, x, y, has_s0, s0, s, e, psi, k)
+    g[st], g[st + 1] = 1.0, s
+    return s, e, psi, k
 
 
 @dataclass
@@ -167,124 +410,54 @@ class Trajectory:
         if not self.segments:
             raise ValueError("a trajectory needs at least one segment")
         self.segments = list(self.segments)
-        pieces, s, x, y, psi = [], 0.0, float(self.x0), float(self.y0), float(self.psi0)
-        for seg in self.segments:
-            p = _Piece(seg, s, x, y, psi)
-            pieces.append(p)
-            x, y, psi = p.end_pose()
-            s = p.s1
-        self._pieces = pieces
-        self._starts = [p.s0 for p in pieces]
-        self.length = s
-        self.end_pose = (x, y, psi)
-        # coarse table for the global search
-        n = max(2, int(math.ceil(self.length / GLOBAL_STEP)) + 1)
-        self._coarse = [(self.length * i / (n - 1),) + self.pose(self.length * i / (n - 1))[:2]
-                        for i in range(n)]
-        self._s_prev = None
-        self._projections = {}  # (x, y, starting s) -> (s, lateral_error, heading, curvature)
+        col = [np.array([getattr(sg, f) for sg in self.segments], dtype=float)
+               for f in ("length", "curvature_start", "curvature_end")]
+        kinds = np.array([sg.kind for sg in self.segments], dtype=np.int64)
+        self._geo = _build(kinds, *col, float(self.x0), float(self.y0), float(self.psi0))
+        self._geo[_H_NSLOTS] = 1
+        self._slot = 0
+        g = self._geo
+        self.length = float(g[_H_LEN])
+        self.end_pose = (float(g[_H_XE]), float(g[_H_YE]), float(g[_H_PSIE]))
 
     # ------------------------------------------------------------------ evaluation
-    def _piece(self, s):
-        i = bisect_right(self._starts, s) - 1     # <= len - 1 always
-        return self._pieces[i if i > 0 else 0]
-
     def pose(self, s):
         """(x, y, heading, curvature) at arc length s; straight extensions outside [0, length]."""
-        if s < 0.0:
-            return (self.x0 + s * math.cos(self.psi0), self.y0 + s * math.sin(self.psi0), self.psi0, 0.0)
-        if s > self.length:
-            x, y, psi = self.end_pose
-            d = s - self.length
-            return x + d * math.cos(psi), y + d * math.sin(psi), psi, 0.0
-        p = self._piece(s)
-        u = s - p.s0
-        x, y = p.point(u)
-        return x, y, p.heading(u), p.curv(u)
+        return _pose(self._geo, float(s))
 
     def curvature(self, s):
-        if s < 0.0 or s > self.length:
-            return 0.0
-        p = self._piece(s)
-        return p.curv(s - p.s0)
+        return _curvature(self._geo, float(s))
 
     def heading(self, s):
         return self.pose(s)[2]
 
     # ------------------------------------------------------------------ projection
     def reset_projection(self):
-        self._s_prev = None
+        g = self._geo
+        g[int(g[_H_SLOTS]) + _SLOT * self._slot] = 0.0
 
     def twin(self):
-        """The same path for a second user: its own projection state, the memo of projections shared."""
+        """The same path for a second user: its own projection state, the memo of projections shared
+        (with up to TWIN_SLOTS - 1 twins; further twins start a memo of their own)."""
         t = copy.copy(self)
+        g = self._geo
+        if g[_H_NSLOTS] >= TWIN_SLOTS:
+            g = t._geo = g.copy()
+            g[_H_NSLOTS] = 0.0
+            _memo_clear(g)
+        t._slot = int(g[_H_NSLOTS])
+        g[_H_NSLOTS] += 1.0
         t.reset_projection()
         return t
-
-    def _newton(self, px, py, s):
-        for _ in range(12):
-            x, y, psi, k = self.pose(s)
-            c, sn = math.cos(psi), math.sin(psi)
-            dx, dy = px - x, py - y
-            along = dx * c + dy * sn
-            lat = -dx * sn + dy * c
-            den = 1.0 - k * lat
-            if den < 0.2:
-                den = 0.2  # far inside a tight bend: damped step
-            step = along / den
-            if step > 10.0:
-                step = 10.0
-            elif step < -10.0:
-                step = -10.0
-            s += step
-            if abs(step) < 1e-10:
-                x, y, psi, k = self.pose(s)
-                c, sn = math.cos(psi), math.sin(psi)
-                return s, -(px - x) * sn + (py - y) * c, psi, k, True
-        x, y, psi, k = self.pose(s)
-        c, sn = math.cos(psi), math.sin(psi)
-        return s, -(px - x) * sn + (py - y) * c, psi, k, False
-
-    def _global(self, px, py):
-        best, d2 = 0.0, math.inf
-        for s, x, y in self._coarse:
-            e = (px - x) ** 2 + (py - y) ** 2
-            if e < d2:
-                best, d2 = s, e
-        # beyond the ends: the straight extensions
-        for s_end, (x, y, psi) in ((0.0, (self.x0, self.y0, self.psi0)), (self.length, self.end_pose)):
-            along = (px - x) * math.cos(psi) + (py - y) * math.sin(psi)
-            if (s_end == 0.0 and along < 0.0) or (s_end > 0.0 and along > 0.0):
-                lat = -(px - x) * math.sin(psi) + (py - y) * math.cos(psi)
-                if lat * lat < d2:
-                    best, d2 = s_end + along, lat * lat
-        return best
 
     def project(self, x, y, s_hint=None):
         """(s, lateral_error, heading, curvature) of the closest path point to (x, y).
 
         Local search from ``s_hint`` or the previous call's s; global search when there is none,
         when Newton fails, or when the local result jumps more than MAX_LOCAL_JUMP."""
-        s0 = self._s_prev if s_hint is None else s_hint
-        # memo key: not for signed zeros (0.0 == -0.0 as keys, but not necessarily as inputs)
-        key = (x, y, s0) if x and y and s0 != 0.0 else None
-        out = self._projections.get(key)
-        if out is None:
-            res = None
-            if s0 is not None:
-                res = self._newton(x, y, s0)
-                if not res[4] or abs(res[0] - s0) > MAX_LOCAL_JUMP:
-                    res = None
-            if res is None:
-                res = self._newton(x, y, self._global(x, y))
-            out = res[0], res[1], res[2], res[3]
-            if key is not None:
-                memo = self._projections
-                if len(memo) >= PROJECTION_MEMO_SIZE:
-                    del memo[next(iter(memo))]
-                memo[key] = out
-        self._s_prev = out[0]
-        return out
+        if s_hint is None:
+            return project_point(self._geo, self._slot, float(x), float(y), False, 0.0)
+        return project_point(self._geo, self._slot, float(x), float(y), True, float(s_hint))
 
     # ------------------------------------------------------------------ messages / dicts
     def to_dict(self):

@@ -25,6 +25,11 @@ import math
 from dataclasses import asdict, dataclass
 from typing import NamedTuple
 
+import numpy as np
+from numba import njit
+
+from iesp_autopilot.trajectory import project_point
+
 SPIN_BETA = 0.5 * math.pi
 
 
@@ -58,60 +63,82 @@ class Summary:
                 f"({self.final_speed * 3.6:.1f} km/h), {self.distance:.1f} m in {self.duration:.2f} s")
 
 
+# RunMetrics' accumulators: one float64 array (one cheap argument for the compiled update)
+_N, _SUM_ABS, _MAX_ABS, _MAX_BETA, _MAX_R, _HAS_BETA, _BETA, _SPIN_TIME, _T, _SPEED, _S = range(11)
+
+
+@njit(cache=True)
+def _sample(g, slot, M, t, x, y, yaw_rate, speed, beta):
+    """One ground-truth sample into the accumulators M (path g, twin ``slot``): the Sample's fields."""
+    s, e, _, kappa = project_point(g, slot, x, y, False, 0.0)
+    M[_N] += 1.0
+    a = abs(e)
+    M[_SUM_ABS] += a
+    if a > M[_MAX_ABS]:
+        M[_MAX_ABS] = a
+    er = yaw_rate - speed * kappa
+    if abs(er) > M[_MAX_R]:
+        M[_MAX_R] = abs(er)
+    if M[_HAS_BETA] == 0.0:
+        b = beta
+    else:
+        d = (beta - M[_BETA] + math.pi) % (2.0 * math.pi) - math.pi
+        b = M[_BETA] + d
+    M[_BETA], M[_HAS_BETA] = b, 1.0
+    if abs(b) > M[_MAX_BETA]:
+        M[_MAX_BETA] = abs(b)
+    if abs(b) > SPIN_BETA and math.isnan(M[_SPIN_TIME]):
+        M[_SPIN_TIME] = t
+    M[_T], M[_SPEED], M[_S] = t, speed, s
+    return s, e, M[_SUM_ABS] / M[_N], er, b
+
+
+@njit(cache=True)
+def _samples(g, slot, M, t, x, y, yaw_rate, speed, beta):
+    """_sample over arrays: one row of Sample fields per sample."""
+    out = np.empty((len(t), 5))
+    for i in range(len(t)):
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = _sample(
+            g, slot, M, t[i], x[i], y[i], yaw_rate[i], speed[i], beta[i])
+    return out
+
+
 class RunMetrics:
-    """Accumulates the metrics of one run, one ground-truth sample at a time."""
+    """Accumulates the metrics of one run, one ground-truth sample at a time (compiled per sample)."""
 
     def __init__(self, trajectory):
         self.trajectory = trajectory
         trajectory.reset_projection()
-        self.n = 0
-        self._sum_abs = 0.0
-        self._max_abs = 0.0
-        self._max_beta = 0.0
-        self._max_r = 0.0
-        self._beta = None
-        self.spin_time = math.nan
-        self.t = 0.0
-        self.speed = 0.0
-        self.s = 0.0
+        self._acc = np.zeros(11)
+        self._acc[_SPIN_TIME] = math.nan
+
+    n = property(lambda self: int(self._acc[_N]), doc="samples so far")
+    spin_time = property(lambda self: float(self._acc[_SPIN_TIME]), doc="s, first sample with |beta| > 90 deg (nan: none)")
+    t = property(lambda self: float(self._acc[_T]), doc="s, the last sample's time")
+    speed = property(lambda self: float(self._acc[_SPEED]), doc="m/s, the last sample's speed")
+    s = property(lambda self: float(self._acc[_S]), doc="m, the last sample's arc length")
 
     def update(self, t, x, y, yaw_rate, speed, beta) -> Sample:
-        s, e, _, kappa = self.trajectory.project(x, y)
-        self.n += 1
-        a = abs(e)
-        self._sum_abs += a
-        if a > self._max_abs:
-            self._max_abs = a
-        er = yaw_rate - speed * kappa
-        if abs(er) > self._max_r:
-            self._max_r = abs(er)
-        if self._beta is None:
-            b = beta
-        else:
-            d = (beta - self._beta + math.pi) % (2.0 * math.pi) - math.pi
-            b = self._beta + d
-        self._beta = b
-        if abs(b) > self._max_beta:
-            self._max_beta = abs(b)
-        if abs(b) > SPIN_BETA and math.isnan(self.spin_time):
-            self.spin_time = t
-        self.t, self.speed, self.s = t, speed, s
-        return Sample(s, e, self._sum_abs / self.n, er, b)
+        tr = self.trajectory
+        return _make_sample(_sample(tr._geo, tr._slot, self._acc, t, x, y, yaw_rate, speed, beta))
 
     def summary(self) -> Summary:
-        return Summary(duration=self.t, max_abs_beta_deg=math.degrees(self._max_beta),
+        M = self._acc
+        n = self.n
+        return Summary(duration=self.t, max_abs_beta_deg=math.degrees(M[_MAX_BETA]),
                        spin=not math.isnan(self.spin_time), spin_time=self.spin_time,
-                       max_trajectory_error=self._max_abs,
-                       mean_trajectory_error=self._sum_abs / self.n if self.n else 0.0,
-                       max_yaw_rate_error_deg_s=math.degrees(self._max_r), final_speed=self.speed,
+                       max_trajectory_error=float(M[_MAX_ABS]),
+                       mean_trajectory_error=float(M[_SUM_ABS]) / n if n else 0.0,
+                       max_yaw_rate_error_deg_s=math.degrees(M[_MAX_R]), final_speed=self.speed,
                        distance=self.s)
+
+
+_make_sample = Sample._make
 
 
 def metrics_from_arrays(trajectory, t, x, y, yaw_rate, speed, beta):
     """(dict of numpy arrays per Sample field, Summary) for sample arrays (same as RunMetrics)."""
-    import numpy as np
     m = RunMetrics(trajectory)
-    rows = [m.update(*vals) for vals in zip(map(float, t), map(float, x), map(float, y),
-                                            map(float, yaw_rate), map(float, speed), map(float, beta))]
-    cols = {f: np.array([getattr(r, f) for r in rows]) for f in Sample._fields}
-    return cols, m.summary()
+    cols = [np.asarray(c, dtype=float) for c in (t, x, y, yaw_rate, speed, beta)]
+    out = _samples(trajectory._geo, trajectory._slot, m._acc, *cols)
+    return {f: out[:, i].copy() for i, f in enumerate(Sample._fields)}, m.summary()
