@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-BENCHES = ["bench_fuzzy.py", "bench_plant.py", "bench_abs.py", "bench_graph.py", "bench_campaign.py", "bench_peer.py"]
+BENCHES = ["bench_fuzzy.py", "bench_plant.py", "bench_abs.py", "bench_pilot.py", "bench_graph.py", "bench_campaign.py", "bench_peer.py"]
 
 
 def machine() -> str:

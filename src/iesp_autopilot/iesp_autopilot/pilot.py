@@ -142,24 +142,34 @@ class PedalPlan:
         return _scheduled(self._table, float(t))
 
 
-# The pilot's state and settings: one float64 array (one cheap argument for the compiled calls).
+# The pilot's state and settings: one float64 array (one cheap argument for the compiled calls;
+# a float argument costs about as much as an array, so the period's t, speed and dt are kept too).
 (_DELTA, _TRIM, _INTEGRAL, _LAST_THR,                                      # state
  _S, _EY, _EPSI, _EP, _ER, _DKIN,                                          # last diagnostics
  _WHEELBASE, _T_KIN, _K_US, _T_FUZZY, _MAX_ANGLE, _MAX_RATE, _CLUTCH_SPEED, _KI_LAT, _I_LIM,
  _HOLDER, _SH_SPEED, _SH_KP, _SH_KI, _SH_FROM, _SH_HAS_UNTIL, _SH_UNTIL, _SH_HOLD,  # speed holder
- _N_DELAY, _VIEWS, _HEAD) = range(30)
-_STATE = 30                    # then the views of the reaction delay: a ring of n_delay + 1 rows
-_VIEW = 6                      # t, x, y, yaw, yaw_rate, speed
+ _N_DELAY, _VIEWS, _HEAD, _T_NOW, _SPEED_NOW, _DT, _N_SCHED) = range(34)
+_STATE = 34                    # then the pedal schedule (n_sched rows t, throttle, brake), then the
+_VIEW = 6                      # views of the reaction delay: a ring of n_delay + 1 rows t, x, y, yaw, yaw_rate, speed
 
 
 @njit(cache=True)
-def _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed):
+def _schedule(P):
+    """The pedal schedule kept in P (a view)."""
+    n = int(P[_N_SCHED])
+    return P[_STATE:_STATE + 3 * n].reshape((n, 3))
+
+
+@njit(cache=True)
+def _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed, dt):
     """Period part 1: remember the view, take the one of reaction_delay ago (the first at start),
     project it on the path (twin ``slot`` of g) and return the fuzzy pilot's inputs (PreviewErr,
     YawRateErr); the kinematic pilot's angle (eq. 3 + learnt understeer) is kept in P."""
+    P[_T_NOW], P[_SPEED_NOW], P[_DT] = t, speed, dt
     cap = int(P[_N_DELAY]) + 1
+    ring = _STATE + 3 * int(P[_N_SCHED])
     head, count = int(P[_HEAD]), int(P[_VIEWS])
-    r = _STATE + _VIEW * head
+    r = ring + _VIEW * head
     P[r], P[r + 1], P[r + 2], P[r + 3], P[r + 4], P[r + 5] = t, x, y, yaw, yaw_rate, speed
     head = (head + 1) % cap
     if count < cap:
@@ -168,7 +178,7 @@ def _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed):
     i = head - count
     if i < 0:
         i += cap
-    r = _STATE + _VIEW * i                          # the oldest view kept
+    r = ring + _VIEW * i                            # the oldest view kept
     v = max(P[r + 5], 0.0)
     s, e_y, heading, kappa = project_point(g, slot, P[r + 1], P[r + 2], False, 0.0)
     e_psi = wrap(P[r + 3] - heading)
@@ -181,9 +191,9 @@ def _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed):
 
 
 @njit(cache=True)
-def _pedal_positions(P, sch, t, speed, dt):
+def _pedal_positions(P, t, speed, dt):
     """(throttle, brake_pedal) at time t: the pedal schedule, the speed holder's PI if active."""
-    thr, brk = _scheduled(sch, t)
+    thr, brk = _scheduled(_schedule(P), t)
     if P[_HOLDER] == 0.0 or t < P[_SH_FROM]:
         return thr, brk
     if P[_SH_HAS_UNTIL] != 0.0 and t >= P[_SH_UNTIL]:
@@ -199,9 +209,10 @@ def _pedal_positions(P, sch, t, speed, dt):
 
 
 @njit(cache=True)
-def _act(P, sch, d_fz, t, speed, dt):
+def _act(P, d_fz):
     """Period part 2, after the fuzzy pilot's d_fz: lateral trim, steering rate and angle limits,
     pedals, clutch. Returns (road_wheel_angle, throttle, brake_pedal, clutch)."""
+    t, speed, dt = P[_T_NOW], P[_SPEED_NOW], P[_DT]
     ki = P[_KI_LAT]
     if dt > 0.0 and ki != 0.0:
         tr = P[_TRIM] - ki * P[_EY] * dt
@@ -212,7 +223,7 @@ def _act(P, sch, d_fz, t, speed, dt):
     d = delta + min(step_max, max(-step_max, target - delta))
     d = min(P[_MAX_ANGLE], max(-P[_MAX_ANGLE], d))
     P[_DELTA] = d
-    thr, brk = _pedal_positions(P, sch, t, speed, dt)
+    thr, brk = _pedal_positions(P, t, speed, dt)
     clutch = 1.0 if speed < P[_CLUTCH_SPEED] else 0.0
     return d, thr, brk, clutch
 
@@ -246,7 +257,10 @@ class Autopilot:
         self._n_delay = None           # set by the first step's dt
         self._fz = (0.0, 0)             # the fuzzy pilot's last (output, flags)
         sh = self.pedals.speed_holder
-        P = np.zeros(_STATE)
+        sch = self.pedals._table
+        P = np.zeros(_STATE + sch.size)
+        P[_N_SCHED] = len(sch)
+        P[_STATE:] = sch.ravel()
         P[_WHEELBASE], P[_T_KIN], P[_K_US], P[_T_FUZZY] = self.wheelbase, self.t_kin, self.k_us, self.t_fuzzy
         P[_MAX_ANGLE], P[_MAX_RATE], P[_CLUTCH_SPEED] = self.max_angle, self.max_rate, self.clutch_speed
         P[_KI_LAT], P[_I_LIM] = self.ki_lat, self.i_lim
@@ -281,8 +295,8 @@ class Autopilot:
     def _start(self, dt):
         """First period: the reaction delay in whole periods of dt, and room for its views."""
         self._n_delay = max(0, int(round(self.delay / dt)))
-        P = np.zeros(_STATE + _VIEW * (self._n_delay + 1))
-        P[:_STATE] = self._state[:_STATE]
+        P = np.zeros(len(self._state) + _VIEW * (self._n_delay + 1))
+        P[:len(self._state)] = self._state
         P[_N_DELAY] = self._n_delay
         self._state = P
 
@@ -291,7 +305,7 @@ class Autopilot:
         """DriverInput for the sample ``view`` (a :class:`View` or any object with its fields)."""
         if self._n_delay is None:
             self._start(dt)
-        P, traj, t, speed = self._state, self.trajectory, view.t, view.speed
-        e_p, e_r = _perceive(traj._geo, traj._slot, P, t, view.x, view.y, view.yaw, view.yaw_rate, speed)
+        P, traj = self._state, self.trajectory
+        e_p, e_r = _perceive(traj._geo, traj._slot, P, view.t, view.x, view.y, view.yaw, view.yaw_rate, view.speed, dt)
         fz = self._fz = self.fis.evaluate(e_p, e_r)        # (delta_fuzzy, flags)
-        return DriverInput(*_act(P, self.pedals._table, fz[0], t, speed, dt))
+        return DriverInput(*_act(P, fz[0]))

@@ -120,7 +120,7 @@ class RunMetrics:
 
     def update(self, t, x, y, yaw_rate, speed, beta) -> Sample:
         tr = self.trajectory
-        return _make_sample(_sample(tr._geo, tr._slot, self._acc, t, x, y, yaw_rate, speed, beta))
+        return tuple.__new__(Sample, _sample(tr._geo, tr._slot, self._acc, t, x, y, yaw_rate, speed, beta))
 
     def summary(self) -> Summary:
         M = self._acc
@@ -131,9 +131,6 @@ class RunMetrics:
                        mean_trajectory_error=float(M[_SUM_ABS]) / n if n else 0.0,
                        max_yaw_rate_error_deg_s=math.degrees(M[_MAX_R]), final_speed=self.speed,
                        distance=self.s)
-
-
-_make_sample = Sample._make
 
 
 def metrics_from_arrays(trajectory, t, x, y, yaw_rate, speed, beta):

@@ -22,6 +22,7 @@ CLI: ``python -m iesp_tools.inprocess scenarios/x.yaml [--controller none] [--pl
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -91,16 +92,20 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
     sensor_model = SensorModel(SensorNoise(), seed=scenario.seed)
     pilot, esp, abs_ = make_ecus(scenario, controller, pilot_cfg, controller_cfg, abs_cfg)
     metrics = RunMetrics(pilot.trajectory.twin())  # shares the pilot's memo of projections
+    view = _View()   # the driver's view, refilled every period (the pilot keeps values, not the object)
+    # positional construction (half the cost of keywords), its field order checked once
+    sensors_of = _positional(EcuSensors, "yaw_rate", "ax", "ay", "wheel_speeds", "road_wheel_angle")
+    inputs_of = _positional(Inputs, "road_wheel_angle", "throttle", "clutch", "brake_torque")
     rows = []
     k = 0
     while True:
         t = k * T
         s_raw = sensor_model.measure(veh.sensors())
         gt = veh.motion()
-        sensors = EcuSensors(yaw_rate=s_raw.yaw_rate, ax=s_raw.ax, ay=s_raw.ay,
-                             wheel_speeds=tuple(s_raw.wheel_speeds), road_wheel_angle=s_raw.road_wheel_angle)
+        sensors = sensors_of(s_raw.yaw_rate, s_raw.ax, s_raw.ay, tuple(s_raw.wheel_speeds), s_raw.road_wheel_angle)
         m = metrics.update(t, gt.x, gt.y, gt.yaw_rate, gt.speed, gt.beta)
-        driver = pilot.step(_View(t, gt.x, gt.y, gt.yaw, gt.yaw_rate, gt.speed), T)
+        view.t, view.x, view.y, view.yaw, view.yaw_rate, view.speed = t, gt.x, gt.y, gt.yaw, gt.yaw_rate, gt.speed
+        driver = pilot.step(view, T)
         cmd, diag = esp.step(sensors, driver, T)
         act = abs_.step(sensors, driver, cmd, T)
         if record:
@@ -110,8 +115,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
                          diag.beta_est, tuple(veh.inflation)))
         if scenario.finished(k, gt.speed):
             break
-        veh.step(Inputs(road_wheel_angle=driver.road_wheel_angle, throttle=act.throttle, clutch=driver.clutch,
-                        brake_torque=tuple(act.brake_torque)), T)
+        veh.step(inputs_of(driver.road_wheel_angle, act.throttle, driver.clutch, tuple(act.brake_torque)), T)
         k += 1
     history = {}
     if record:
@@ -121,10 +125,19 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
                   wall_time=time.perf_counter() - wall0, periods=k)
 
 
+def _positional(cls, *names):
+    """``cls`` (a dataclass or a named tuple) once its leading fields are checked to be ``names``."""
+    have = getattr(cls, "_fields", None) or tuple(f.name for f in dataclasses.fields(cls))
+    if tuple(have[:len(names)]) != names:
+        raise TypeError(f"{cls.__name__} fields {have} do not start with {names}: update run_scenario")
+    return cls
+
+
 class _View:
+    """What the driver sees (the fields of ``iesp_autopilot.pilot.View``), reused period after period."""
     __slots__ = ("t", "x", "y", "yaw", "yaw_rate", "speed")
 
-    def __init__(self, t, x, y, yaw, yaw_rate, speed):
+    def __init__(self, t=0.0, x=0.0, y=0.0, yaw=0.0, yaw_rate=0.0, speed=0.0):
         self.t, self.x, self.y, self.yaw, self.yaw_rate, self.speed = t, x, y, yaw, yaw_rate, speed
 
 
