@@ -33,9 +33,12 @@ from iesp_scenario.metrics import RunMetrics  # noqa: E402
 from iesp_tools import inprocess  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "paper_bend100_rr_burst_iesp.yaml"
-# us per call, pure Python (commit 0f5224a), this script on this machine (2 shared cores, loaded)
-BEFORE = {"Autopilot.step": 31.0, "  of which fis.evaluate": 17.0, "  pilot's own part": 14.0,
-          "RunMetrics.update": 9.6, "Trajectory.project": 8.8, "loop overhead": 3.4}
+# us per call, pure Python (commit 0f5224a), this script (the loop's statements as they were then:
+# a new _View per period, keyword construction) on the same machine just before the compiled run
+# quoted in the report (2 shared cores, load about 2; best of two runs). The fuzzy evaluator is
+# another engineer's core (still pure Python when these were taken).
+BEFORE = {"Autopilot.step": 53.5, "  of which fis.evaluate": 30.0, "  pilot's own part": 7.5,
+          "RunMetrics.update": 15.9, "Trajectory.project": 8.0, "loop overhead": 2.8}
 
 
 class RecordedFis:
@@ -139,6 +142,7 @@ def time_loop_overhead(sc, h):
 def main(repeats=7):
     sc = load_scenario(SCENARIO)
     T = sc.control_period
+    inprocess.run_scenario(sc, record=False)   # warm-up: numba's start-up and cache loads are not the loop's
     run = inprocess.run_scenario(sc)
     h = run.history
     timings = {name: [] for name in BEFORE}
@@ -165,7 +169,7 @@ def main(repeats=7):
     own = after["  pilot's own part"] + after["RunMetrics.update"] + after["loop overhead"]
     print(f"  driver + scoring + loop, without the fuzzy evaluator: {own:.2f} us per {T * 1e3:g} ms period "
           f"(the 100 x real-time budget is {T * 1e6 / 100:.0f} us for everything)")
-    print(f"  whole closed loop (this run, wall): {run.wall_time / run.periods * 1e6:.1f} us per period, "
+    print(f"  whole closed loop (second run in this process, wall): {run.wall_time / run.periods * 1e6:.1f} us per period, "
           f"{run.real_time_factor:.1f} x real time")
 
 

@@ -26,7 +26,9 @@ Throttle and brake pedal: from a :class:`PedalPlan` (the scenario's schedule, an
 PI speed holder over a time window); the paper's driver does not control them.
 
 Everything is a plain function of the previous calls' values (no clocks, no randomness): the
-ROS node and the in-process runner give bit-identical commands.
+ROS node and the in-process runner give bit-identical commands. The per-period work is compiled
+(numba ``njit``, ``cache=True``; IEEE arithmetic, no fastmath): ``step`` is ``_perceive`` and
+``_act`` around the fuzzy pilot's ``evaluate``, the pilot's state and settings one float64 array.
 """
 from __future__ import annotations
 
