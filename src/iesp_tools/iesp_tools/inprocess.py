@@ -22,7 +22,6 @@ CLI: ``python -m iesp_tools.inprocess scenarios/x.yaml [--controller none] [--pl
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import sys
@@ -127,6 +126,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
 
 def _positional(cls, *names):
     """``cls`` (a dataclass or a named tuple) once its leading fields are checked to be ``names``."""
+    import dataclasses   # here, not at the top: the module's first lines are another change's
     have = getattr(cls, "_fields", None) or tuple(f.name for f in dataclasses.fields(cls))
     if tuple(have[:len(names)]) != names:
         raise TypeError(f"{cls.__name__} fields {have} do not start with {names}: update run_scenario")
