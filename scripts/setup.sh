@@ -98,6 +98,9 @@ fi
 grep -E '^(Finished|Summary)' "$log" | sed 's/^/[setup] /'
 # the numerical cores are numba-compiled on first use, into a cache inside install/: compile them
 # here, once, so that no demo, test or node start-up pays it (src/iesp_tools/iesp_tools/warmup.py)
+# numba checks only the file a cached function is defined in, not the modules it calls into (a
+# kernel of trajectory.py inlined into the pilot's): after a build every cache is stale, drop all
+find install -path '*/__pycache__/*' \( -name '*.nbi' -o -name '*.nbc' \) -delete
 say "compiling the numerical cores (numba; cached in install/, a minute or two the first time)"
 if ! ( source scripts/env.sh && python -m iesp_tools.warmup ) > "$ROOT/log/setup-warmup.log" 2>&1; then
     tail -30 "$ROOT/log/setup-warmup.log" >&2
