@@ -60,7 +60,8 @@ def test_two_concurrent_graph_runs_do_not_cross_talk(tmp_path):
                        capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stdout + r.stderr
     r = subprocess.run(cli("compare", out, tmp_path / "i"), capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0 and "2 runs finished in both" in r.stdout and "2 identical" in r.stdout, r.stdout + r.stderr
+    assert r.returncode == 0 and "2 runs finished in both" in r.stdout and "2 the same to the last bit" in r.stdout, \
+        r.stdout + r.stderr
 
 
 def test_graph_campaign_killed_mid_way_resumes(tmp_path):
