@@ -27,8 +27,8 @@ PI speed holder over a time window); the paper's driver does not control them.
 
 Everything is a plain function of the previous calls' values (no clocks, no randomness): the
 ROS node and the in-process runner give bit-identical commands. The per-period work is compiled
-(numba ``njit``, ``cache=True``; IEEE arithmetic, no fastmath): ``step`` is ``_perceive`` and
-``_act`` around the fuzzy pilot's ``evaluate``, the pilot's state and settings one float64 array.
+(numba ``njit``, ``cache=True``; IEEE arithmetic, no fastmath): ``step`` is one compiled call, ``_perceive``,
+the fuzzy pilot's evaluation and ``_act``, the pilot's state and settings one float64 array.
 """
 from __future__ import annotations
 
@@ -230,11 +230,22 @@ def _act(P, d_fz):
     return d, thr, brk, clutch
 
 
+@njit(cache=True)
+def _period(g, slot, P, fb, ib, t, x, y, yaw, yaw_rate, speed, dt):
+    """One period in one compiled call: :func:`_perceive`, the fuzzy pilot (tables ``fb, ib``),
+    :func:`_act`. Returns (road_wheel_angle, throttle, brake_pedal, clutch, delta_fuzzy, fis flags)."""
+    e = np.empty(2)
+    e[0], e[1] = _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed, dt)
+    d_fz, f = fuzzy.evaluate_tables(fb, ib, e)
+    d, thr, brk, clutch = _act(P, d_fz)
+    return d, thr, brk, clutch, d_fz, f
+
+
 class Autopilot:
     """Kinematic + fuzzy pilot following ``trajectory`` (an ``iesp_autopilot.trajectory.Trajectory``).
 
-    The per-period work is compiled (numba): ``step`` is two compiled calls around the steering
-    fuzzy system's ``evaluate``; the state lives in one float64 array."""
+    The per-period work is compiled (numba): ``step`` is one compiled call (:func:`_period`:
+    perception, the steering fuzzy system, action); the state lives in one float64 array."""
 
     def __init__(self, trajectory, cfg=None, pedals: Optional[PedalPlan] = None, wheelbase=None):
         cfg = load_config() if cfg is None else cfg
@@ -307,7 +318,8 @@ class Autopilot:
         """DriverInput for the sample ``view`` (a :class:`View` or any object with its fields)."""
         if self._n_delay is None:
             self._start(dt)
-        P, traj = self._state, self.trajectory
-        e_p, e_r = _perceive(traj._geo, traj._slot, P, view.t, view.x, view.y, view.yaw, view.yaw_rate, view.speed, dt)
-        fz = self._fz = self.fis.evaluate(e_p, e_r)        # (delta_fuzzy, flags)
-        return DriverInput(*_act(P, fz[0]))
+        traj, fis = self.trajectory, self.fis
+        d, thr, brk, clutch, d_fz, f = _period(traj._geo, traj._slot, self._state, fis.fb, fis.ib, view.t, view.x,
+                                               view.y, view.yaw, view.yaw_rate, view.speed, dt)
+        self._fz = (d_fz, f)
+        return DriverInput(d, thr, brk, clutch)
