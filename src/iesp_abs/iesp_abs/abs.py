@@ -244,6 +244,6 @@ class Abs:
         """
         self._load_inputs(sensors, driver, esp_command, dt, true_slip)
         n = abs_tick(self._P, self._S, self._io, self._F, self.modulator.fis.fb, self.modulator.fis.ib)
-        self._flags = flags = tuple(FLAGS.strings(self._F)) if n else ()
-        t0, t1, t2, t3, throttle = self._io[O_TORQUE:O_THROTTLE + 1].tolist()
-        return Actuators(brake_torque=(t0, t1, t2, t3), throttle=throttle, flags=flags)
+        self._flags = flags = FLAGS.as_tuple(self._F)
+        out = self._io[O_TORQUE:O_THROTTLE + 1].tolist()
+        return Actuators(tuple(out[:4]), out[4], flags)   # positional: half the cost of keywords

@@ -72,18 +72,28 @@ class FlagTable:
     """The names of an ECU's flag codes: ``texts[code]``, its ``{}`` replaced by ``arg(code, a)``
     (default: the argument ``a`` itself)."""
 
+    #: the most flag sets remembered (a period's flags are usually one of a few sets)
+    CACHE_MAX = 4096
+
     def __init__(self, texts, arg=None):
         self.texts = tuple(texts)
         self.arg = arg or (lambda code, a: a)
         self._cache = {}
 
-    def strings(self, F, start=0):
-        """The flag strings of buffer ``F`` from its entry ``start`` on (a list)."""
-        out = []
-        for k in range(start, int(F[0])):
-            key = (int(F[1 + 2 * k]), int(F[2 + 2 * k]))
-            text = self._cache.get(key)
-            if text is None:
-                text = self._cache[key] = self.texts[key[0]].format(self.arg(*key))
-            out.append(text)
+    def as_tuple(self, F, start=0):
+        """The flag strings of buffer ``F`` from its entry ``start`` on (a tuple); the strings of
+        a set of (code, argument) pairs are built once and remembered."""
+        n = int(F[0])
+        if n <= start:
+            return ()
+        key = tuple(F[1 + 2 * start:1 + 2 * n].tolist())
+        out = self._cache.get(key)
+        if out is None:
+            if len(self._cache) >= self.CACHE_MAX:
+                self._cache.clear()
+            out = self._cache[key] = tuple(self.texts[c].format(self.arg(c, a)) for c, a in zip(key[::2], key[1::2]))
         return out
+
+    def strings(self, F, start=0):
+        """The flag strings of buffer ``F`` from its entry ``start`` on (a new list)."""
+        return list(self.as_tuple(F, start))

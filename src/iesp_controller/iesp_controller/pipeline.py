@@ -66,6 +66,10 @@ O_BRAKE, O_CUT, O_DM, O_BETA, O_BETA_REF, O_PSI_REF, O_PSI_LIMIT, O_PSI_TARGET, 
     12, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26
 O_DT, O_FAULT, O_AX, O_AY = 27, 28, 29, 30
 N_IO = 31
+# step builds EspDiagnostics positionally from IO[O_BETA:O_V + 1], then delta_m_yaw, cut, flags
+assert tuple(EspDiagnostics.__dataclass_fields__) == (
+    "beta_est", "beta_ref", "psi_dot_ref", "psi_dot_limit", "psi_dot_target", "e_beta", "e_psi_dot", "limit",
+    "v_est", "delta_m_yaw", "engine_torque_cut", "flags")
 # -- pre's verdict
 ZEROED, LOW_SPEED, CONTROL = 0, 1, 2
 # -- flags: F[0] = count, then (code, argument) pairs; the text of a code, {} = its argument
@@ -213,6 +217,7 @@ def none_tick(P, S, IO, F, FF, FI):
 
 FLAGS = FlagTable(FLAG_TEXT, lambda code, a: fuzzy.FLAG_NAMES.get(a) if code in (F_DM_FIS, F_CUT_FIS) else a)
 flag_strings = FLAGS.strings
+flag_tuple = FLAGS.as_tuple
 
 
 class StabilityController:
@@ -313,7 +318,7 @@ class StabilityController:
         if self._fused is not None:
             n = self._fused(self._P, self._S, io, F, self._FF, self._FI)
             status = ZEROED if n and F[2 * n - 1] == F_COMMAND_ZEROED else CONTROL  # zeroed: its flag last
-            flags = flag_strings(F) if n else ()
+            flags = flag_tuple(F)
         else:
             status = pre(self._P, self._S, io, F)
             flags = flag_strings(F)
@@ -328,13 +333,11 @@ class StabilityController:
                 flags += flag_strings(F, n0)
         if status == ZEROED:
             return EspCommand(), EspDiagnostics(v_est=float(io[O_V]), beta_est=float(io[O_BETA]), flags=tuple(flags))
-        b0, b1, b2, b3, cut, dm, beta, beta_ref, psi_ref, psi_lim, target, e_beta, e_psi, limit, v = \
-            io[O_BRAKE:O_V + 1].tolist()
-        cmd = EspCommand(brake_delta=(b0, b1, b2, b3), engine_torque_cut=cut, delta_m_yaw=dm)
-        diag = EspDiagnostics(beta_est=beta, beta_ref=beta_ref, psi_dot_ref=psi_ref, psi_dot_limit=psi_lim,
-                              psi_dot_target=target, e_beta=e_beta, e_psi_dot=e_psi, limit=limit, v_est=v,
-                              delta_m_yaw=dm, engine_torque_cut=cut, flags=tuple(flags))
-        return cmd, diag
+        out = io[O_BRAKE:O_V + 1].tolist()
+        cut, dm = out[4], out[5]
+        # positional (half the cost of keywords): IO holds beta_est .. v_est in EspDiagnostics' field order
+        return (EspCommand(tuple(out[:4]), cut, dm),
+                EspDiagnostics(*out[6:], dm, cut, tuple(flags)))
 
 
 class NoControl(StabilityController):
