@@ -585,21 +585,20 @@ class Vehicle:
         rolled and pitched body frame: f_b = Rx(phi)^T Ry(theta)^T f_yawframe, so a rolled body at rest
         reads ay = g sin(phi) (sign per ISO roll), az = g cos. Gyro: body rates from the Euler rates.
         """
-        ws = self._ws[:_WS_PP].tolist()
-        fx, fy, fz = self._specific_force(ws)
-        phi, theta, p, q, r = ws[_WS_X + _PHI], ws[_WS_X + _THETA], ws[_WS_X + _P], ws[_WS_X + _Q], ws[_WS_X + _R]
+        st = self._s[:_ZW].tolist()        # only what is read: the state up to the wheel spins ...
+        o = self._out[:_O_TE].tolist()      # ... and the body forces and steering
+        m = self.params.mass
+        fx, fy, fz = o[_O_FX] / m, o[_O_FY] / m, o[_O_FZ] / m
+        phi, theta, p, q, r = st[_PHI], st[_THETA], st[_P], st[_Q], st[_R]
         cph, sph = math.cos(phi), math.sin(phi)
         cth, sth = math.cos(theta), math.sin(theta)
         f1 = cth * fx - sth * fz
         f3 = sth * fx + cth * fz
-        return Sensors(
-            t=ws[_WS_CLK + _C_T],
-            yaw_rate=-q * sph + r * cth * cph,
-            roll_rate=p - r * sth,
-            pitch_rate=q * cph + r * cth * sph,
-            ax=f1, ay=cph * fy + sph * f3, az=-sph * fy + cph * f3,
-            wheel_speeds=tuple(ws[_WS_X + _OMEGA:_WS_X + _OMEGA + N_WHEELS]),
-            road_wheel_angle=ws[_WS_OUT + _O_DELTA])
+        # positional, in the field order (t, yaw_rate, roll_rate, pitch_rate, ax, ay, az, wheel_speeds,
+        # road_wheel_angle): a frozen dataclass's keyword construction costs twice as much
+        return Sensors(float(self._clk[_C_T]), -q * sph + r * cth * cph, p - r * sth, q * cph + r * cth * sph,
+                       f1, cph * fy + sph * f3, -sph * fy + cph * f3, tuple(st[_OMEGA:_OMEGA + N_WHEELS]),
+                       o[_O_DELTA])
 
     def motion(self):
         """The planar motion at the current time (``ground_truth()`` restricted to ``Motion``'s fields)."""
