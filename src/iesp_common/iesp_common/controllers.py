@@ -26,7 +26,9 @@ topic contract instead (``controller: <package>/<executable>`` in a scenario fil
 """
 from __future__ import annotations
 
+import os
 import re
+import sys
 from importlib.metadata import EntryPoint, entry_points
 from typing import Protocol, runtime_checkable
 
@@ -48,9 +50,33 @@ class ControllerError(ValueError):
     """An unknown, badly registered or failing controller plug-in (the message says which)."""
 
 
+def _path_stamp():
+    """What the installed packages' metadata depends on: the import path and each entry's mtime
+    (installing or removing a package adds or removes a ``*.dist-info`` directory in one)."""
+    stamp = []
+    for p in sys.path:
+        try:
+            stamp.append((p, os.stat(p or ".").st_mtime_ns))
+        except OSError:
+            stamp.append((p, None))
+    return tuple(stamp)
+
+
+_registry: list = [None, None]   # (path stamp, registered()'s entries) of the last scan
+
+
 def registered() -> dict[str, EntryPoint]:
-    """Every installed controller, by name (read from the installed packages' metadata each time,
-    so a package installed while a program runs is seen)."""
+    """Every installed controller, by name (read from the installed packages' metadata, again
+    whenever the import path or one of its directories changed, so a package installed while a
+    program runs is seen; the scan of every package's metadata takes tens of ms)."""
+    stamp = _path_stamp()
+    if _registry[0] != stamp:
+        _registry[:] = [stamp, _scan()]
+    return dict(_registry[1])
+
+
+def _scan() -> dict[str, EntryPoint]:
+    """The entry points of group ENTRY_POINT_GROUP by name (a name registered twice: ControllerError)."""
     eps = {}
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         if ep.name in eps and eps[ep.name].value != ep.value:
