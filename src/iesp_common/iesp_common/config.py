@@ -2,6 +2,7 @@
 installed share/<package>/config (ament index)."""
 import functools
 import importlib
+import pickle
 from pathlib import Path
 
 
@@ -131,6 +132,9 @@ def read_yaml_text(text, source, error=ValueError) -> dict:
         raise error(f"{source}: not YAML text but {type(text).__name__}")
     if len(text) > MAX_YAML_BYTES or len(text.encode("utf-8", "surrogatepass")) > MAX_YAML_BYTES:
         raise error(f"{source}: larger than {MAX_YAML_BYTES} bytes (1 MiB): not a config or scenario file")
+    hit = _PARSED.get(text)
+    if hit is not None:
+        return pickle.loads(hit)        # a fresh copy: callers may change what they get
     try:
         data = yaml.load(text, Loader=_limited_loader())
     except yaml.YAMLError as e:
@@ -141,4 +145,13 @@ def read_yaml_text(text, source, error=ValueError) -> dict:
         raise error(f"{source}: refused: nested too deeply") from None
     if not isinstance(data, dict):
         raise error(f"{source}: the top level must be a mapping, not {type(data).__name__}")
+    if len(_PARSED) >= PARSED_CACHE_MAX:
+        _PARSED.clear()
+    _PARSED[text] = pickle.dumps(data, pickle.HIGHEST_PROTOCOL)
     return data
+
+
+#: the most YAML texts whose parse is remembered (by text; a run reads the same five config
+#: files every time, and parsing them took about a tenth of a short in-process run)
+PARSED_CACHE_MAX = 64
+_PARSED: dict = {}
