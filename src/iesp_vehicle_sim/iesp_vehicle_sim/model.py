@@ -58,9 +58,11 @@ class Inputs:
     brake_torque: tuple = (0.0, 0.0, 0.0, 0.0)  # N m requested per wheel (FL, FR, RL, RR)
 
 
-@dataclass(frozen=True)
-class Sensors:
-    """What the ESP sensor cluster measures (ideal, noise-free; the node adds noise and bias)."""
+class Sensors(NamedTuple):
+    """What the ESP sensor cluster measures (ideal, noise-free; the node adds noise and bias).
+
+    Immutable, as a frozen dataclass, but a named tuple: built every period, at a quarter of the
+    cost (``_replace`` makes a changed copy)."""
     t: float
     yaw_rate: float          # rad/s, body z component of the angular velocity
     roll_rate: float         # rad/s, body x
@@ -467,6 +469,7 @@ class Vehicle:
         self._out = ws[_WS_OUT:_WS_PP]
         self._model = model_index(tyre_model)
         self._run = plant_kernel()
+        self._last_duration, self._last_n = None, 1    # step's last duration and its substeps
         self.reset()
 
     def _check_regularisation(self, field_name, v_reg, k_max):
@@ -567,9 +570,13 @@ class Vehicle:
     def step(self, inputs, duration=None):
         """Hold ``inputs`` and integrate ``round(duration/dt)`` substeps (default one substep), in
         one call of the compiled plant; non-finite inputs raise ValueError (state unchanged)."""
-        n = 1 if duration is None else int(round(duration / self.dt))
-        if duration is not None and (n < 1 or abs(n * self.dt - duration) > 1e-9 * max(1.0, duration)):
-            raise ValueError(f"duration {duration!r} s is not a whole number of dt = {self.dt} s steps")
+        if duration == self._last_duration:     # the same period as the last call's: checked then
+            n = self._last_n
+        else:
+            n = 1 if duration is None else int(round(duration / self.dt))
+            if duration is not None and (n < 1 or abs(n * self.dt - duration) > 1e-9 * max(1.0, duration)):
+                raise ValueError(f"duration {duration!r} s is not a whole number of dt = {self.dt} s steps")
+            self._last_duration, self._last_n = duration, n
         self._call(n, inputs)
 
     # ------------------------------------------------------------------ outputs
@@ -594,16 +601,16 @@ class Vehicle:
         cth, sth = math.cos(theta), math.sin(theta)
         f1 = cth * fx - sth * fz
         f3 = sth * fx + cth * fz
-        # positional, in the field order (t, yaw_rate, roll_rate, pitch_rate, ax, ay, az, wheel_speeds,
-        # road_wheel_angle): a frozen dataclass's keyword construction costs twice as much
-        return Sensors(float(self._clk[_C_T]), -q * sph + r * cth * cph, p - r * sth, q * cph + r * cth * sph,
-                       f1, cph * fy + sph * f3, -sph * fy + cph * f3, tuple(st[_OMEGA:_OMEGA + N_WHEELS]),
-                       o[_O_DELTA])
+        # in the field order (t, yaw_rate, roll_rate, pitch_rate, ax, ay, az, wheel_speeds, road_wheel_angle)
+        return tuple.__new__(Sensors, (float(self._clk[_C_T]), -q * sph + r * cth * cph, p - r * sth,
+                                       q * cph + r * cth * sph, f1, cph * fy + sph * f3, -sph * fy + cph * f3,
+                                       tuple(st[_OMEGA:_OMEGA + N_WHEELS]), o[_O_DELTA]))
 
     def motion(self):
         """The planar motion at the current time (``ground_truth()`` restricted to ``Motion``'s fields)."""
         x, y, psi, u, v, r = self._s[:_Z].tolist()
-        return Motion(self.t, x, y, psi, r, math.hypot(u, v), math.atan2(v, u))
+        # tuple.__new__: a NamedTuple's own __new__ is a Python function, twice the cost
+        return tuple.__new__(Motion, (float(self._clk[_C_T]), x, y, psi, r, math.hypot(u, v), math.atan2(v, u)))
 
     def ground_truth(self):
         ws = self._ws[:_WS_PP].tolist()

@@ -7,7 +7,7 @@ sensors), so the paper's cases are reproduced exactly; the same seed gives the s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -36,7 +36,8 @@ class SensorNoise:
 
 
 class SensorModel:
-    """Turns the plant's ideal ``Sensors`` into measured ones, deterministically for a seed."""
+    """Turns the plant's ideal ``Sensors`` (``model.Sensors``, a named tuple) into measured ones,
+    deterministically for a seed."""
 
     def __init__(self, noise: SensorNoise, seed: int = 0):
         self.noise = noise
@@ -48,8 +49,7 @@ class SensorModel:
             return s
         n = self.noise
         e = self._rng.standard_normal(8)
-        return replace(
-            s,
+        return s._replace(
             yaw_rate=s.yaw_rate + n.yaw_rate_bias + n.yaw_rate_std * e[0],
             ax=s.ax + n.ax_bias + n.accel_std * e[1],
             ay=s.ay + n.ay_bias + n.accel_std * e[2],
