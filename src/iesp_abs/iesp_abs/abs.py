@@ -243,7 +243,7 @@ class Abs:
         ``true_slip`` (ground truth, [4]) is used only if ``use_true_slip`` is set.
         """
         self._load_inputs(sensors, driver, esp_command, dt, true_slip)
-        n = abs_tick(self._P, self._S, self._io, self._F, self.modulator.fis.fb, self.modulator.fis.ib)
+        abs_tick(self._P, self._S, self._io, self._F, self.modulator.fis.fb, self.modulator.fis.ib)
         self._flags = flags = FLAGS.as_tuple(self._F)
         out = self._io[O_TORQUE:O_THROTTLE + 1].tolist()
         return Actuators(tuple(out[:4]), out[4], flags)   # positional: half the cost of keywords
