@@ -7,8 +7,9 @@ ground-truth samples are then replayed, in the closed loop's order, into
 
 * ``RunMetrics.update`` and ``Autopilot.step`` (interleaved as in ``inprocess.run_scenario``, so the
   pilot's delayed projections find the metrics' ones in the shared memo), each call timed alone;
-* the steering fuzzy system's ``evaluate`` on the pilot's own inputs (another engineer's core), and
-  ``Autopilot.step`` once more with that system replaced by its recorded answers: the pilot's own part;
+* the steering fuzzy system's ``evaluate`` on the pilot's own inputs, called alone from Python
+  (``Autopilot.step`` now runs it inside its one compiled call, so the pilot's own part is the
+  difference, no longer timed apart);
 * ``Trajectory.project`` on the samples (a fresh path: no memo hit, the local Newton search);
 * the in-process loop's own statements per period (the _View, the EcuSensors, the history row,
   the plant Inputs).
@@ -37,7 +38,7 @@ SCENARIO = ROOT / "scenarios" / "paper_bend100_rr_burst_iesp.yaml"
 # a new _View per period, keyword construction) on the same machine just before the compiled run
 # quoted in the report (2 shared cores, load about 2; best of two runs). The fuzzy evaluator is
 # another engineer's core (still pure Python when these were taken).
-BEFORE = {"Autopilot.step": 53.5, "  of which fis.evaluate": 30.0, "  pilot's own part": 7.5,
+BEFORE = {"Autopilot.step": 53.5, "  fis.evaluate alone": 30.0,
           "RunMetrics.update": 15.9, "Trajectory.project": 8.0, "loop overhead": 2.8}
 
 
@@ -149,25 +150,25 @@ def main(repeats=7):
     for _ in range(repeats):
         t_m, t_p, fin, answers, steering = replay(load_scenario(SCENARIO), h, T)
         t_f = per_call(inprocess.make_ecus(sc)[0].fis.evaluate, fin)
-        _, t_own, _, _, steering_own = replay(load_scenario(SCENARIO), h, T, answers)
         traj = load_scenario(SCENARIO).trajectory()           # a fresh path: no memo
         timings["Autopilot.step"].append(t_p)
-        timings["  of which fis.evaluate"].append(t_f)
-        timings["  pilot's own part"].append(t_own)
+        timings["  fis.evaluate alone"].append(t_f)
         timings["RunMetrics.update"].append(t_m)
         timings["Trajectory.project"].append(per_call(traj.project, list(zip(h["x"].tolist(), h["y"].tolist()))))
         timings["loop overhead"].append(time_loop_overhead(sc, h))
     zero = timer_cost()
     after = {name: (robust_mean(v) - zero) * 1e6 for name, v in timings.items() if v}
-    same = list(steering) == list(h["steering"]) == list(steering_own)
+    same = list(steering) == list(h["steering"])
     print(f"{SCENARIO.name}: {len(h['t'])} samples replayed x {repeats}; the pilot's commands "
           f"{'equal' if same else 'DIFFER from'} the closed loop's; timer cost {zero * 1e6:.2f} us taken off")
     print(f"  {'us per call':28s} {'before':>8s} {'after':>8s}  {'x':>6s}")
     for name, b in BEFORE.items():
+        if name not in after:
+            continue
         v = after[name]
         print(f"  {name:28s} {b:8.2f} {v:8.2f}  {b / v:6.1f}")
-    own = after["  pilot's own part"] + after["RunMetrics.update"] + after["loop overhead"]
-    print(f"  driver + scoring + loop, without the fuzzy evaluator: {own:.2f} us per {T * 1e3:g} ms period "
+    own = after["Autopilot.step"] + after["RunMetrics.update"] + after["loop overhead"]
+    print(f"  driver (its fuzzy system included) + scoring + loop: {own:.2f} us per {T * 1e3:g} ms period "
           f"(the 100 x real-time budget is {T * 1e6 / 100:.0f} us for everything)")
     print(f"  whole closed loop (second run in this process, wall): {run.wall_time / run.periods * 1e6:.1f} us per period, "
           f"{run.real_time_factor:.1f} x real time")
