@@ -198,7 +198,8 @@ class Car(StrictModel):
     @field_validator("params_file")
     @classmethod
     def _car_file(cls, value: str, info: ValidationInfo):
-        """The resolved, loaded and valid car file (its own problem is named if it is not)."""
+        """The resolved, loaded and valid car file (its own problem is named if it is not); the
+        loaded VehicleParams are kept in the context (``car_params``) for the events' checks."""
         from iesp_vehicle_sim.params import ParameterError, load_vehicle_params
         base_dir = Path((info.context or {}).get("base_dir") or Path.cwd())
         p = Path(value)
@@ -208,9 +209,11 @@ class Car(StrictModel):
             raise problem("no such car parameter file (looked in " + ", ".join(str(c) for c in candidates) + ")",
                            value)
         try:
-            load_vehicle_params(found)
+            params = load_vehicle_params(found)
         except ParameterError as e:
             raise problem(f"not a valid car parameter file: {e}", value) from None
+        if info.context is not None:
+            info.context["car_params"] = params
         return found.resolve()
 
 
@@ -454,7 +457,7 @@ class ScenarioModel(StrictModel):
                             "multiple of integration_step") = 0.005
 
     @model_validator(mode="after")
-    def _consistent(self):
+    def _consistent(self, info: ValidationInfo):
         h, T = self.integration_step, self.control_period
         if not limits.is_whole_multiple(T, h):
             raise problem(f"must be a whole multiple of integration_step = {h:g}", T, "control_period")
@@ -465,10 +468,12 @@ class ScenarioModel(StrictModel):
         for loc, ev in located:
             if ev.time is not None and ev.time > self.end.duration:
                 raise problem(f"must be in [0, {self.end.duration:g}] s (within end.duration)", ev.time, *loc, "time")
-        from iesp_vehicle_sim.params import load_vehicle_params
+        car = (info.context or {}).get("car_params")   # loaded by Car._car_file
+        if car is None:
+            from iesp_vehicle_sim.params import load_vehicle_params
+            car = load_vehicle_params(self.car.params_file)
         try:   # the plant's own checks of each event on this car and road
-            plant_events.check_events([ev.spec() for _, ev in located], load_vehicle_params(self.car.params_file),
-                                      self.road.mu)
+            plant_events.check_events([ev.spec() for _, ev in located], car, self.road.mu)
         except plant_events.EventError as e:
             loc, ev = located[e.index]
             field = "wheel" if e.field == "wheels" and hasattr(ev, "wheel") else e.field

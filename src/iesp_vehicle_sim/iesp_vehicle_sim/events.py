@@ -84,10 +84,7 @@ class Environment:
     ``env`` attribute reports them."""
     __slots__ = ("a",)
 
-    def __init__(self, a=None):
-        if a is None:
-            a = np.zeros(ENV_SIZE)
-            clear_env(a)
+    def __init__(self, a):
         self.a = a
 
     @property
@@ -116,9 +113,6 @@ class Environment:
     @property
     def wind(self):
         return bool(self.a[ENV_WIND])
-
-    def clear(self):
-        clear_env(self.a)
 
 
 # --- the event table: one float64 row per event, in the order added

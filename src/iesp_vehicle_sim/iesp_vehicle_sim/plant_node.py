@@ -17,7 +17,7 @@ from sensor_msgs.msg import Imu
 from iesp_common import limits
 from iesp_common.config import config_file
 from iesp_common.graph import PLANT_GATED_TOPICS
-from iesp_common.events import events_from
+from iesp_common.events import TIME, events_from
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, declare_parameters, drop_qos_event_handlers, parse_counts,
                              seconds_of, spin_node, stamp_of)
 from iesp_common.schema import StrictModel, by_rule, integer, number, problem
@@ -229,7 +229,7 @@ class PlantNode(Node):
             raise SystemExit(2) from None
         self.events_received = True
         for spec in specs:
-            late = self.vehicle.t - spec.at if spec.trigger == "time" else 0.0
+            late = self.vehicle.t - spec.at if spec.trigger == TIME else 0.0
             self.get_logger().info(f"event {spec.label()}: " + ", ".join(f"{k} {v:g}" for k, v in spec.params)
                                    + (f" (received {late:.3f} s late)" if late > 0 else ""))
 
