@@ -37,9 +37,13 @@ def main():
     worst = 0
     for name in BENCHES:
         print(f"== {name}", flush=True)
+        before, t0 = os.getloadavg()[0], datetime.datetime.now()
         r = subprocess.run([sys.executable, str(HERE / name)], capture_output=True, text=True)
         print(r.stdout + r.stderr, flush=True)
-        out.append(f"## {name}\n\n```\n{(r.stdout + (r.stderr if r.returncode else '')).strip()}\n```\n")
+        # the shared machine's load beside each figure: a benchmark run beside other work reads slower
+        load = (f"{t0.strftime('%H:%M:%S')}-{datetime.datetime.now().strftime('%H:%M:%S')}, load average "
+                f"(1 min) {before:.1f} at the start, {os.getloadavg()[0]:.1f} at the end, on {os.cpu_count()} CPUs")
+        out.append(f"## {name}\n\n{load}\n\n```\n{(r.stdout + (r.stderr if r.returncode else '')).strip()}\n```\n")
         worst = worst or r.returncode
     (HERE / "results.md").write_text("\n".join(out))
     print(f"written: {HERE / 'results.md'}")
