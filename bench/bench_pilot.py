@@ -30,7 +30,6 @@ for pkg in ("iesp_common", "iesp_vehicle_sim", "iesp_autopilot", "iesp_scenario"
     sys.path.insert(0, str(ROOT / "src" / pkg))
 
 from iesp_scenario.scenario import load_scenario  # noqa: E402
-from iesp_scenario.metrics import RunMetrics  # noqa: E402
 from iesp_tools import inprocess  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "paper_bend100_rr_burst_iesp.yaml"
@@ -58,7 +57,7 @@ def replay(sc, h, T, answers=None):
     answers, the pilot's commands: one pass interleaved as in the closed loop (the fuzzy system
     replaced by ``answers``, a list of its recorded answers, if given)."""
     pilot, _, _ = inprocess.make_ecus(sc)
-    metrics = RunMetrics(pilot.trajectory.twin())
+    metrics = sc.run_metrics(pilot.trajectory.twin())
     fis = pilot.fis
     if answers is not None:
         pilot.fis = RecordedFis(answers)
@@ -69,7 +68,7 @@ def replay(sc, h, T, answers=None):
     for t, x, y, yaw, r, v, beta in rows:
         view = View(t, x, y, yaw, r, v)
         a = pc()
-        metrics.update(t, x, y, r, v, beta)
+        metrics.update(t, x, y, yaw, r, v, beta)
         b = pc()
         d = pilot.step(view, T)
         c = pc()
@@ -119,7 +118,7 @@ def time_loop_overhead(sc, h):
     driver = DriverInput()
     cmd, diag = esp.step(Sensors(), driver, sc.control_period)
     act = abs_.step(Sensors(), driver, cmd, sc.control_period)
-    m = RunMetrics(sc.trajectory()).update(0.0, 1.0, 1.0, 0.0, 1.0, 0.0)
+    m = sc.run_metrics().update(0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0)
     T = sc.control_period
     view = inprocess._View()
     sensors_of = inprocess._positional(inprocess.EcuSensors, "yaw_rate", "ax", "ay", "wheel_speeds", "road_wheel_angle")

@@ -328,7 +328,7 @@ def test_iesp_bag_metrics_and_compare_give_each_run_its_own_summary(recorded, tm
     out = iesp_bag("compare", run_dir / "bag", cut, "--out", tmp_path / "cmp", "--labels", "full,cut")
     lines = out.splitlines()
     assert lines[0].split() == ["full", "cut"], out
-    table = {line[:27].strip(): line[27:].split() for line in lines[1:8]}
+    table = {line[:27].strip(): line[27:].split() for line in lines[1:10]}
     assert table["controller"] == ["iesp", "iesp"]
     for name, key, fmt in (("max |beta| [deg]", "max_abs_beta_deg", "{:.2f}"),
                            ("max trajectory error [m]", "max_trajectory_error", "{:.3f}"),
@@ -336,6 +336,6 @@ def test_iesp_bag_metrics_and_compare_give_each_run_its_own_summary(recorded, tm
                            ("max yaw-rate error [deg/s]", "max_yaw_rate_error_deg_s", "{:.2f}")):
         assert table[name] == [fmt.format(live["summary"][key]), fmt.format(part[key])], (name, out)
     assert table["final speed [km/h]"] == [f"{live['summary']['final_speed'] * 3.6:.1f}", f"{part['final_speed'] * 3.6:.1f}"]
-    assert table["spin"] == ["no", "no"]
+    assert table["spin"] == table["heading spin"] == table["road departure"] == ["no", "no"]
     assert sorted(p.name for p in (tmp_path / "cmp").glob("compare_*.png")) == \
         sorted(f"compare_{f}.png" for f in ("beta_yaw_rate", "trajectory_error", "path", "brakes"))

@@ -1,5 +1,6 @@
 """Campaigns: expansion, validation errors, the SQLite resume logic, the report's conclusions table
 (on synthetic results) and an in-process campaign killed mid-way and resumed."""
+import csv
 import json
 import os
 import signal
@@ -13,7 +14,7 @@ import yaml
 
 from iesp_tools.campaign import (CampaignError, Item, compare, export_csv, finished, load_campaign, main, open_db,
                                        read_results, record, write_scenarios)
-from iesp_tools.campaign_report import conclusions, write_report
+from iesp_tools.campaign_report import conclusions, gated_out, write_report
 from iesp_scenario.scenario import load_scenario, parse_scenario
 from campaign_waits import kill_after_first_result
 
@@ -222,6 +223,43 @@ def test_compare_with_a_tolerance_fails_on_a_spin_verdict_or_a_calm_run_not_on_a
     assert "2 the same to the last bit" in capsys.readouterr().out
 
 
+def test_compare_against_a_kept_result_of_an_older_version_compares_the_columns_both_have(tmp_path, capsys):
+    """A results.csv / results.sqlite kept before the issue-17 metrics has no spin_speed, heading_spin,
+    ... columns: compare uses the others and says which it left out; a differing old metric still fails."""
+    new = ("spin_speed", "heading_spin", "heading_spin_time", "road_departure", "departure_time", "max_departure")
+    (tmp_path / "a").mkdir()
+    with open_db(tmp_path / "a" / "results.sqlite") as db:
+        record(db, row("s0", "h0", max_trajectory_error=0.5, road_departure=0, max_departure=0.0))
+        record(db, row("s1", "h1", max_trajectory_error=2.0, road_departure=1, max_departure=1.13,
+                       departure_time=7.5))
+        export_csv(db, tmp_path / "a.csv")
+    for kind in ("csv", "sqlite"):
+        old = tmp_path / f"old_{kind}"
+        old.mkdir()
+        with (tmp_path / "a.csv").open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        cols = [c for c in rows[0] if c not in new]
+        if kind == "csv":
+            with (old / "results.csv").open("w", newline="") as f:
+                w = csv.DictWriter(f, cols, extrasaction="ignore")
+                w.writeheader()
+                w.writerows(rows)
+        else:   # a table of the old module: only the old columns (read_results must not ask for others)
+            with sqlite3.connect(tmp_path / "a" / "results.sqlite") as db:
+                values = db.execute(f"SELECT {', '.join(cols)} FROM results").fetchall()
+            with sqlite3.connect(old / "results.sqlite") as db:
+                db.execute(f"CREATE TABLE results ({', '.join(cols)})")
+                db.executemany(f"INSERT INTO results VALUES ({', '.join('?' * len(cols))})", values)
+        assert main(["compare", str(old), str(tmp_path / "a"), "--rtol", "1e-6"]) == 0, kind
+        out = capsys.readouterr().out
+        assert f"not compared: {', '.join(new)} (missing in {old}" in out, out
+        assert "2 the same within 1e-06 relative in every metric (duration, " in out and "max_departure)" not in out
+    with sqlite3.connect(tmp_path / "old_sqlite" / "results.sqlite") as db:
+        db.execute("UPDATE results SET max_trajectory_error = 2.5 WHERE name = 's1'")
+    assert main(["compare", str(tmp_path / "old_sqlite"), str(tmp_path / "a"), "--rtol", "1e-6"]) == 1
+    assert "s1: max_trajectory_error 2.5 vs 2.0" in capsys.readouterr().out
+
+
 # ------------------------------------------------------------------ conclusions table
 
 def synthetic(**over):
@@ -234,7 +272,9 @@ def synthetic(**over):
                 err = {"iesp": 0.5, "none": 5.0}[ctrl]
                 name = f"{traj}_{v:g}_{wheel}_{ctrl}"
                 r = row(name, "h", trajectory=traj, speed_kmh=v, burst_wheel=wheel, controller=ctrl, spin=int(spin),
-                        max_abs_beta_deg=200.0 if spin else 2.0, max_trajectory_error=err)
+                        max_abs_beta_deg=200.0 if spin else 2.0, max_trajectory_error=err,
+                        spin_time=7.0 if spin else None, spin_speed=20.0 if spin else None, heading_spin=int(spin),
+                        road_departure=int(err > 0.87), max_departure=max(err - 0.87, 0.0))
                 r.update(over.get(name, {}))
                 rows.append(r)
     return rows
@@ -289,9 +329,31 @@ def test_report_is_written_with_figures_and_says_where_it_differs(tmp_path):
     assert "| headline case (100 m bend, 95 km/h, RR, mu 0.05), IESP: max abs" not in text  # '|' escaped
     assert "5.20 deg | FAIL |" in text
     assert "## Where this project differs from the paper" in text and "this project measures 5.20 deg" in text
-    for png in ("max_beta.png", "max_error.png", "spin_rate.png", "straight_rear_error.png"):
+    for png in ("max_beta.png", "max_error.png", "spin_rate.png", "heading_spin_rate.png", "departure_rate.png",
+                "straight_rear_error.png"):
         assert (tmp_path / png).stat().st_size > 1000 and f"]({png})" in text
     assert (tmp_path / "results.csv").read_text().count("\n") == 1 + 24
+    # per controller: 12 runs each; none spins in its 6 rear runs and 2 front bend100 runs = 8, all 12
+    # of them depart (5 m error); the IESP's 0.5 m stays in the lane; onset speed 20 m/s = 72 km/h
+    assert "| iesp | 12 | 0 | 0 | 0 |  | 2.00 | 0.50 | 0.50 | 0.00 |" in text
+    assert "| none | 12 | 8 | 8 | 12 | 72 | 200.00 | 5.00 | 5.00 | 4.13 |" in text
+    # per group: beta / heading / departures of the runs; straight front: none departs 4 of 4, spins 0
+    assert "| straight front | 0 / 0 / 0 of 4 | 0 / 0 / 4 of 4 |" in text
+    assert "| bend100 rear | 0 / 0 / 0 of 2 | 2 / 2 / 2 of 2 |" in text
+    assert "None: every run whose |beta| passed 90 deg did so above the speed gate." in text
+
+
+def test_the_report_lists_the_runs_the_speed_gate_took_out_and_shows_the_heading_criterion():
+    """A run with max |beta| 150 deg and no (speed-gated) spin passed 90 deg only below 5 m/s: it is
+    listed; a rear IESP run with a heading spin but no beta spin is counted beside the verdict."""
+    rows = synthetic(straight_160_RL_iesp={"heading_spin": 1},
+                     straight_250_RR_iesp={"max_abs_beta_deg": 150.0, "final_speed": 1.0})
+    assert [r["name"] for r in gated_out(rows)] == ["straight_250_RR_iesp"]
+    checks = {c["claim"]: c for c in conclusions(rows)}
+    rear = checks["rear burst: IESP avoids the spin"]
+    assert rear["verdict"] == "PASS" and "heading criterion: 1/6" in rear["measured"]
+    assert "heading criterion: 0/6" in checks["front burst: IESP avoids the spin"]["measured"]
+    assert "bend100_95_RR_none at 7.0 s, 72 km/h" in checks["headline case, without IESP: the car spins"]["measured"]
 
 
 def test_report_names_the_code_version_and_warns_when_there_are_two(tmp_path, monkeypatch):

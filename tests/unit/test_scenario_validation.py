@@ -5,6 +5,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from iesp_common.config import config_file
 from iesp_scenario.scenario import ScenarioError, load_scenario, parse_scenario
 
 SCEN = Path(__file__).resolve().parents[2] / "scenarios"
@@ -24,6 +25,7 @@ def test_paper_example_fields():
     assert burst.type == "burst" and burst.wheel_names == ("RR",) and (burst.trigger, burst.at) == ("time", 6.0)
     assert burst.param("mu_long_burst") == 0.05 and burst.param("deflation_duration") == 3.0
     assert sc.road_mu == 0.9 and sc.controller == "iesp"
+    assert sc.lane_width == 3.5   # the default of road.lane_width
     assert sc.initial_speed * 3.6 == pytest.approx(95.0, abs=1e-3)
     assert sc.trajectory().curvature(200.0) == pytest.approx(-0.01)  # a RIGHT bend
 
@@ -47,6 +49,9 @@ def _bad(mutate):
     (lambda d: d.update(initial_speed=True), "initial_speed", "number"),
     (lambda d: d["road"].update(mu=-0.1), "road.mu", "[0.05, 1.5]"),
     (lambda d: d["road"].update(condition="gravel"), "road.condition", "dry"),
+    (lambda d: d["road"].update(lane_width=1.5), "road.lane_width", "[2, 20]"),
+    (lambda d: d["road"].update(lane_width=1.7), "road.lane_width", "[2, 20]"),
+    (lambda d: d["road"].update(lane_width=25.0), "road.lane_width", "[2, 20]"),
     (lambda d: d["car"].update(params_file="nope.yaml"), "car.params_file", "no such"),
     (lambda d: d["car"].update(max_engine_torque=float("nan")), "car.max_engine_torque", "finite"),
     (lambda d: d["trajectory"]["segments"][1].update(radius=0.5), "trajectory.segments[1].radius", ">= 2 m"),
@@ -180,3 +185,23 @@ def _bad_lines(d):
     with pytest.raises(ScenarioError) as e:
         parse_scenario(d, source="bad.yaml", base_dir=SCEN)
     return str(e.value).splitlines()
+
+
+def test_a_lane_narrower_than_the_car_is_refused_and_a_wider_one_is_kept(tmp_path):
+    """road.lane_width must exceed the car's width over the tyres, 2 x VehicleParams.half_width:
+    a 2.2 m lane holds the saloon (1.552 + 0.205 = 1.757 m) but not a car of 2.1 m tracks
+    (2.1 + 0.205 = 2.305 m); the metrics' lane edge is lane_width / 2 - half_width."""
+    from iesp_scenario import metrics
+    d = copy.deepcopy(BASE)
+    d["road"]["lane_width"] = 2.2
+    sc = parse_scenario(d, source="ok.yaml", base_dir=SCEN)
+    assert sc.lane_width == 2.2
+    assert sc.run_metrics()._acc[metrics._EDGE] == pytest.approx(1.1 - 0.5 * (1.552 + 0.205), abs=1e-12)
+    car = yaml.safe_load(config_file("iesp_vehicle_sim", "saloon.yaml").read_text())
+    car["body"].update(track_front=2.1, track_rear=2.1)
+    (tmp_path / "wide.yaml").write_text(yaml.safe_dump(car))
+    d["car"]["params_file"] = str(tmp_path / "wide.yaml")
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario(d, source="bad.yaml", base_dir=SCEN)
+    assert str(e.value).startswith("bad.yaml: field 'road.lane_width' = 2.2: must exceed the car's width over "
+                                   "the tyres, 2.305 m"), str(e.value)

@@ -22,6 +22,8 @@ Schema (``?`` = optional, with its default)::
     road:
       condition: dry                        # dry | wet | snow | ice (shape of the undamaged tyre curves)
       mu: 0.9                               # peak friction of the undamaged tyres (paper: 0.9), [0.05, 1.5]
+      lane_width: 3.5                       # ? m, the car's lane, centred on the path (road-departure
+                                            #   metric), [2, 20], wider than the car (VehicleParams.half_width)
     trajectory:
       start: {x: 0.0, y: 0.0, yaw: 0.0}     # ? start pose (the car starts there, on the path)
       segments:                             # in driving order, at least one
@@ -114,6 +116,10 @@ class ScenarioError(ValueError):
     """An invalid scenario: message ``<file>: field '<path>' = <value>: <why>``."""
 
 
+#: [m] the default lane width: a motorway lane (3.5 m in most of Europe, 3.65 m = 12 ft in the US)
+DEFAULT_LANE_WIDTH = 3.5
+
+
 @dataclass
 class Scenario:
     name: str
@@ -134,6 +140,7 @@ class Scenario:
     integration_step: float
     control_period: float
     tyre_model: str = DEFAULT_TYRE_MODEL   # inflated-tyre model (tyre.TYRE_MODELS)
+    lane_width: float = DEFAULT_LANE_WIDTH   # m, road.lane_width
 
     def trajectory(self) -> Trajectory:
         """A fresh Trajectory (projection state is per user)."""
@@ -153,6 +160,15 @@ class Scenario:
         if self.max_engine_torque is not None:
             p = dataclasses.replace(p, max_engine_torque=float(self.max_engine_torque))
         return p
+
+    def run_metrics(self, trajectory=None, params=None):
+        """A fresh ``metrics.RunMetrics`` on ``trajectory`` (default: a fresh ``self.trajectory()``)
+        with this scenario's lane width and the car's half width (``params``: the VehicleParams
+        when the caller has loaded them already; default: ``self.vehicle_params()``)."""
+        from .metrics import RunMetrics
+        params = params if params is not None else self.vehicle_params()
+        return RunMetrics(trajectory if trajectory is not None else self.trajectory(),
+                          lane_width=self.lane_width, half_width=params.half_width)
 
     def events_of(self, type_: str) -> tuple:
         """The events of one type (e.g. ``burst``), in order."""
@@ -180,6 +196,8 @@ TIME = limits.RUN_TIME
 FRACTION = limits.FRACTION
 GAIN = limits.SPEED_HOLDER_GAIN
 DURATION = Range(0.0, 3600.0, "s", lo_open=True)
+#: [m] road.lane_width: from a narrow lane (2 m, below any car with its mirrors) to a wide test pad
+LANE_WIDTH = Range(2.0, 20.0, "m")
 
 
 class Car(StrictModel):
@@ -221,6 +239,8 @@ class Road(StrictModel):
     """The road under the undamaged tyres."""
     condition: Literal[ROADS] = Field(description="road condition: the shape of the undamaged tyres' curves")
     mu: number(limits.ROAD_MU, "peak friction coefficient of the undamaged tyres (the paper: 0.9)", unit="1")
+    lane_width: number(LANE_WIDTH, "width of the car's lane, centred on the required path: a road departure is "
+                       "|trajectory error| beyond lane_width / 2 minus the car's half width") = DEFAULT_LANE_WIDTH
 
 
 class Start(StrictModel):
@@ -472,6 +492,9 @@ class ScenarioModel(StrictModel):
         if car is None:
             from iesp_vehicle_sim.params import load_vehicle_params
             car = load_vehicle_params(self.car.params_file)
+        if not self.road.lane_width > 2.0 * car.half_width:
+            raise problem(f"must exceed the car's width over the tyres, {2.0 * car.half_width:g} m",
+                          self.road.lane_width, "road", "lane_width")
         try:   # the plant's own checks of each event on this car and road
             plant_events.check_events([ev.spec() for _, ev in located], car, self.road.mu)
         except plant_events.EventError as e:
@@ -532,7 +555,8 @@ def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
                     initial_speed=m.initial_speed, pedals=PedalPlan([tuple(p) for p in ped.schedule or []], holder),
                     events=events, controller=m.controller, duration=m.end.duration,
                     stop_below_speed=m.end.stop_below_speed, seed=m.seed, integration_step=m.integration_step,
-                    control_period=m.control_period, tyre_model=m.car.tyre_model)
+                    control_period=m.control_period, tyre_model=m.car.tyre_model,
+                    lane_width=m.road.lane_width)
 
 
 def load_scenario(path) -> Scenario:

@@ -21,7 +21,6 @@ from iesp_common.schema import StrictModel, by_rule, required
 from iesp_msgs.msg import ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
 from rclpy.node import Node
 
-from .metrics import RunMetrics
 from .scenario import controller_problem, load_scenario
 
 PROGRESS_EVERY = 2.0  # s of simulated time between progress lines
@@ -69,7 +68,7 @@ class ScenarioNode(Node):
         self.scenario = sc = load_scenario(p.scenario_file)   # ScenarioError (a ValueError) names file, field and value
         if p.controller:
             sc.controller = p.controller
-        self.metrics = RunMetrics(sc.trajectory())
+        self.metrics = sc.run_metrics()
         self.T = sc.control_period
         self.period_ns = round(self.T * 1e9)
         self.next_progress = PROGRESS_EVERY
@@ -84,7 +83,7 @@ class ScenarioNode(Node):
         drop_qos_event_handlers(self)   # the chain runs: discovery is over
         k = round(nanoseconds(gt.header.stamp) / self.period_ns)
         t = k * self.T
-        self.metrics.update(t, gt.pose.position.x, gt.pose.position.y, gt.yaw_rate, gt.speed, gt.beta)
+        self.metrics.update(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed, gt.beta)
         if t >= self.next_progress:
             self.get_logger().info(f"t = {t:5.1f} s of {self.scenario.duration:g} s, speed {gt.speed * 3.6:5.1f} km/h")
             self.next_progress += PROGRESS_EVERY

@@ -549,7 +549,8 @@ def bag_scenario(bag: Bag):
     except ScenarioError as e:
         if "car.params_file" not in str(e):
             raise BagError(str(e)) from None
-        # the car file of the recording machine is not here; the metrics do not use the car
+        # the car file of the recording machine is not here; the metrics use only the car's half
+        # width (road departure): the shipped saloon's stands in
         data = dict(data, car=dict(data["car"], params_file="saloon.yaml"))
         try:
             return parse_scenario(data, source=src, base_dir=base)
@@ -572,11 +573,13 @@ class Run:
 def analyse(bag: Bag, label: str | None = None) -> Run:
     """Recompute the run's metrics from the bag's ground truth with ``metrics.RunMetrics``, the same
     code and the same samples as the live scenario node (samples up to the scenario's end condition
-    when the scenario is embedded; all of them otherwise)."""
+    when the scenario is embedded; all of them otherwise). Road departures: the embedded scenario's
+    lane width and car; without one, the default lane width and the shipped saloon."""
     import numpy as np
     from iesp_autopilot.trajectory import Trajectory
 
     from iesp_scenario.metrics import RunMetrics
+    from iesp_scenario.scenario import DEFAULT_LANE_WIDTH
 
     for t in ("/scenario/trajectory", "/vehicle/ground_truth"):
         if bag.counts.get(t, 0) == 0:
@@ -594,7 +597,13 @@ def analyse(bag: Bag, label: str | None = None) -> Run:
         steps = sorted({b.log_time - a.log_time for a, b in zip(truth, truth[1:]) if b.log_time > a.log_time})
         T = steps[0] / 1e9 if steps else 0.005
     period_ns = round(T * 1e9)
-    metrics = RunMetrics(traj)
+    if sc is not None:
+        metrics = sc.run_metrics(traj)
+    else:
+        from iesp_common.config import config_file
+        from iesp_vehicle_sim.params import load_vehicle_params
+        car = load_vehicle_params(config_file("iesp_vehicle_sim", "saloon.yaml"))
+        metrics = RunMetrics(traj, lane_width=DEFAULT_LANE_WIDTH, half_width=car.half_width)
     cols = {k: [] for k in ("t", "x", "y", "beta", "beta_raw", "yaw_rate", "speed", "s", "trajectory_error",
                             "medium_error", "yaw_rate_error", "brake_torque", "inflation", "road_wheel_angle")}
     for m in truth:
@@ -602,7 +611,7 @@ def analyse(bag: Bag, label: str | None = None) -> Run:
         k = round(stamp_ns_msg(gt.header.stamp) / period_ns)
         t = k * T
         x, y = gt.pose.position.x, gt.pose.position.y
-        smp = metrics.update(t, x, y, gt.yaw_rate, gt.speed, gt.beta)
+        smp = metrics.update(t, x, y, gt.yaw, gt.yaw_rate, gt.speed, gt.beta)
         for name, v in (("t", t), ("x", x), ("y", y), ("beta", smp.beta), ("beta_raw", gt.beta),
                         ("yaw_rate", gt.yaw_rate), ("speed", gt.speed), ("s", smp.s),
                         ("trajectory_error", smp.trajectory_error), ("medium_error", smp.medium_error),

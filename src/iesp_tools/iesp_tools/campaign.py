@@ -78,8 +78,12 @@ from iesp_scenario.scenario import ScenarioError, controller_problem, external_n
 TRAJECTORIES = ("none", "straight", "bend100", "bend50")
 VARY_KEYS = ("burst_wheel", "mu_burst", "trajectory", "speed_kmh", "max_engine_torque", "controller", "seed")
 PARAMS = ("trajectory", "speed_kmh", "burst_wheel", "mu_burst", "max_engine_torque", "controller", "seed")
+#: the Summary fields kept per run (metrics.Summary: spin speed-gated; the last six since issue 17)
 METRICS = ("duration", "max_abs_beta_deg", "spin", "spin_time", "max_trajectory_error", "mean_trajectory_error",
-           "max_yaw_rate_error_deg_s", "final_speed", "distance")
+           "max_yaw_rate_error_deg_s", "final_speed", "distance", "spin_speed", "heading_spin", "heading_spin_time",
+           "road_departure", "departure_time", "max_departure")
+#: the METRICS that are verdicts (stored as 0 / 1)
+VERDICTS = ("spin", "heading_spin", "road_departure")
 COLUMNS = ("name",) + PARAMS + ("status", "exit_code", "mode") + METRICS + (
     "error", "wall_time", "run_dir", "scenario_sha", "code_sha", "session", "finished_at", "params")
 #: a dotted-path axis: scenario keys, list items by index (road.mu, trajectory.segments.1.radius)
@@ -438,12 +442,15 @@ def record(db, row: dict):
 
 
 def read_results(db) -> list[dict]:
-    """Every row, with its dotted-path axes (from column ``params``) as keys of their own."""
-    cur = db.execute(f"SELECT {', '.join(COLUMNS)} FROM results ORDER BY name")
+    """Every row, with its dotted-path axes (from column ``params``) as keys of their own. A table
+    of an older version of this module (not opened by :func:`open_db`) gives the columns it has."""
+    have = {r[1] for r in db.execute("PRAGMA table_info(results)")}
+    cols = [c for c in COLUMNS if c in have]
+    cur = db.execute(f"SELECT {', '.join(cols)} FROM results ORDER BY name")
     rows = []
     for r in cur:
-        row = dict(zip(COLUMNS, r))
-        row.update(path_axes(json.loads(row["params"])) if row["params"] else {})
+        row = dict(zip(cols, r))
+        row.update(path_axes(json.loads(row["params"])) if row.get("params") else {})
         rows.append(row)
     return rows
 
@@ -471,8 +478,8 @@ def finished_runs(d: Path) -> dict:
         with (d / "results.csv").open(newline="") as f:
             rows = list(csv.DictReader(f))
         def value(m, v):   # the CSV holds repr()s: float() reads them back exactly
-            return None if v in ("", "None") else int(v) if m == "spin" else float(v)
-        return {r["name"]: {**r, **{m: value(m, r[m]) for m in METRICS}} for r in rows if r["status"] == "ok"}
+            return None if v in ("", "None") else int(v) if m in VERDICTS else float(v)
+        return {r["name"]: {**r, **{m: value(m, r[m]) for m in METRICS if m in r}} for r in rows if r["status"] == "ok"}
     raise CampaignError(f"{d}: no results.sqlite or results.csv (not a campaign directory)")
 
 
@@ -494,11 +501,17 @@ def compare(dir_a: Path, dir_b: Path, stream=None, rtol: float | None = None) ->
     stream = stream or sys.stdout
     a, b = finished_runs(dir_a), finished_runs(dir_b)
     both = sorted(a.keys() & b.keys())
-    differ = [(n, m, a[n][m], b[n][m]) for n in both for m in METRICS if not _close(a[n][m], b[n][m], rtol)]
-    codes = {r["code_sha"] for r in (*a.values(), *b.values())}
+    has = lambda runs, m: all(m in r for r in runs.values())   # a result of an older version lacks some
+    metrics = [m for m in METRICS if has(a, m) and has(b, m)]
+    differ = [(n, m, a[n][m], b[n][m]) for n in both for m in metrics if not _close(a[n][m], b[n][m], rtol)]
+    codes = {r.get("code_sha") for r in (*a.values(), *b.values())}
     tol = "to the last bit" if rtol is None else f"within {rtol:g} relative"
     stream.write(f"{len(both)} runs finished in both ({len(a)} in {dir_a}, {len(b)} in {dir_b}); "
-                 f"{len(both) - len({n for n, *_ in differ})} the same {tol} in every metric ({', '.join(METRICS)})\n")
+                 f"{len(both) - len({n for n, *_ in differ})} the same {tol} in every metric ({', '.join(metrics)})\n")
+    for d, runs in ((dir_a, a), (dir_b, b)):
+        missing = [m for m in METRICS if not has(runs, m)]
+        if missing:
+            stream.write(f"not compared: {', '.join(missing)} (missing in {d}, a result of an older version)\n")
     if len(codes) > 1:
         stream.write(f"note: the runs come from {len(codes)} different versions of the code (code_sha)\n")
     failing = differ
@@ -535,10 +548,8 @@ def run_one(task: dict) -> dict:
         code, run_dir, rec = run(task["path"], Path(task["runs_dir"]), timeout=task["timeout"], quiet=True)
         s = (rec or {}).get("summary") or {}
         run_dir = str(run_dir)
-    row = {k: s.get(k) for k in METRICS}
-    if isinstance(row["spin_time"], float) and math.isnan(row["spin_time"]):
-        row["spin_time"] = None
-    row["spin"] = None if row["spin"] is None else int(bool(row["spin"]))
+    row = {k: None if isinstance(v := s.get(k), float) and math.isnan(v) else v for k in METRICS}
+    row.update({k: None if row[k] is None else int(bool(row[k])) for k in VERDICTS})
     status = "ok" if code == 0 and s else ("interrupted" if code == 130 else "failed")
     row.update(exit_code=code, status=status, run_dir=run_dir, wall_time=time.perf_counter() - t0,
                error=None if status == "ok" else f"exit code {code}" + (f"; logs in {run_dir}/logs" if run_dir else ""))

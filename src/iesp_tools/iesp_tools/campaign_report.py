@@ -3,7 +3,11 @@
 The conclusions of the paper (sections 5-6) are checked one by one by :func:`conclusions`, a plain
 function of the result rows (dicts with the columns of ``campaign.COLUMNS``), so that it can be
 tested on synthetic rows. Only rows with status ``ok`` count. A claim with no matching runs in the
-campaign is ``n/a``.
+campaign is ``n/a``. A spin verdict is the speed-gated one (``metrics.Summary.spin``: |beta| > 90 deg
+above ``metrics.SPIN_MIN_SPEED``); the heading criterion (``heading_spin``) is shown beside it, and
+the runs whose |beta| passed 90 deg only below that speed are listed. Road departures
+(``road_departure``: the tyres' outer edge beyond the lane edge) are counted per controller and per
+group (trajectory x burst axle).
 """
 from __future__ import annotations
 
@@ -15,9 +19,13 @@ from pathlib import Path
 
 from iesp_common.wheels import WHEEL_NAMES
 
+from iesp_scenario.metrics import SPIN_MIN_SPEED
+
 from .campaign import CampaignError, open_db, read_results, export_csv
 
 FRONT, REAR = ("FL", "FR"), ("RL", "RR")
+AXLES = (("front", FRONT), ("rear", REAR))
+CONTROLLERS = ("iesp", "linear", "none")   # the report's order; others after them
 HEADLINE = {"trajectory": "bend100", "speed_kmh": 95.0, "burst_wheel": "RR", "mu_burst": 0.05}
 
 
@@ -41,8 +49,8 @@ def conclusions(rows: list[dict]) -> list[dict]:
     spins = [r for r in front_iesp if r["spin"]]
     out.append(_check("front burst: IESP avoids the spin", "no spin", not spins,
                       f"{len(spins)}/{len(front_iesp)} front-burst runs spin with IESP "
-                      f"(without: {sum(1 for r in front_none if r['spin'])}/{len(front_none)})"
-                      + (f"; e.g. {spins[0]['name']}" if spins else ""), len(front_iesp)))
+                      f"(without: {_count(front_none, 'spin')}/{len(front_none)}); {_heading(front_iesp)}"
+                      + (f"; e.g. {_onset(spins[0])}" if spins else ""), len(front_iesp)))
     for only_big, label in ((False, "every matched pair"), (True, "pairs where the no-IESP error exceeds 1 m")):
         pairs = _pairs(rows, lambda r: r["burst_wheel"] in FRONT)
         if only_big:
@@ -60,8 +68,8 @@ def conclusions(rows: list[dict]) -> list[dict]:
     rear = [r for r in rows if r["burst_wheel"] in REAR and r["controller"] == "iesp"]
     rs = [r for r in rear if r["spin"]]
     out.append(_check("rear burst: IESP avoids the spin", "no spin", not rs,
-                      f"{len(rs)}/{len(rear)} rear-burst runs spin with IESP"
-                      + (f"; e.g. {rs[0]['name']}" if rs else ""), len(rear)))
+                      f"{len(rs)}/{len(rear)} rear-burst runs spin with IESP; {_heading(rear)}"
+                      + (f"; e.g. {_onset(rs[0])}" if rs else ""), len(rear)))
     st = [r for r in rear if r["trajectory"] == "straight" and r["speed_kmh"] < 250.0]
     over = sorted((r for r in st if r["max_trajectory_error"] > 1.0), key=lambda r: -r["max_trajectory_error"])
     worst = max(st, key=lambda r: r["max_trajectory_error"], default=None)
@@ -84,9 +92,57 @@ def conclusions(rows: list[dict]) -> list[dict]:
                           False, "", 0))
     out.append(_check("headline case, without IESP: the car spins", "spins (beta to about 700 deg)",
                       all(r["spin"] for r in hn),
-                      ", ".join(f"{'spins' if r['spin'] else 'no spin'} (max |beta| {r['max_abs_beta_deg']:.0f} deg)"
+                      ", ".join(f"{_onset(r) if r['spin'] else 'no spin'} (max |beta| {r['max_abs_beta_deg']:.0f} deg)"
                                 for r in hn), len(hn)))
     return out
+
+
+def _count(rows, key) -> int:
+    """How many rows have verdict ``key`` (a result without the column counts none)."""
+    return sum(1 for r in rows if r.get(key))
+
+
+def _heading(rows) -> str:
+    return f"heading criterion: {_count(rows, 'heading_spin')}/{len(rows)}"
+
+
+def _onset(r) -> str:
+    """A spinning run's name with the time and speed of its onset."""
+    t, v = r.get("spin_time"), r.get("spin_speed")
+    return r["name"] + (f" at {t:.1f} s" if t is not None else "") + (f", {v * 3.6:.0f} km/h" if v is not None else "")
+
+
+def gated_out(rows) -> list[dict]:
+    """The runs whose |beta| passed 90 deg but never above SPIN_MIN_SPEED: spins before the speed
+    gate (every |beta| > 90 deg counted), not spins now."""
+    return [r for r in rows if r["status"] == "ok" and r["max_abs_beta_deg"] > 90.0 and not r["spin"]]
+
+
+def _groups(rows):
+    """(label, predicate) of the report's groups: trajectory x burst axle, then no burst."""
+    out = [(f"{t} {axle}", lambda r, t=t, w=wheels: r["trajectory"] == t and r["burst_wheel"] in w)
+           for t in _trajs(rows) for axle, wheels in AXLES]
+    out.append(("no burst", lambda r: r["burst_wheel"] not in WHEEL_NAMES))
+    return [(label, pred) for label, pred in out if any(pred(r) for r in rows)]
+
+
+def _ctrls(rows):
+    return sorted({r["controller"] for r in rows},
+                  key=lambda c: (CONTROLLERS.index(c) if c in CONTROLLERS else len(CONTROLLERS), c))
+
+
+def verdict_table(rows) -> str:
+    """Per group (rows) and controller (columns): beta spins / heading spins / road departures of the runs."""
+    ctrls = _ctrls(rows)
+    lines = []
+    for label, pred in _groups(rows):
+        cells = []
+        for c in ctrls:
+            sel = [r for r in rows if r["controller"] == c and pred(r)]
+            cells.append(f"{_count(sel, 'spin')} / {_count(sel, 'heading_spin')} / "
+                         f"{_count(sel, 'road_departure')} of {len(sel)}" if sel else "")
+        lines.append((label, *cells))
+    return _table(("group", *ctrls), lines)
 
 
 # ------------------------------------------------------------------------------------ figures
@@ -114,7 +170,7 @@ def heatmaps(rows, metric, label, path, log=False):
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
     import numpy as np
-    ctrls = sorted({r["controller"] for r in rows}, key=lambda c: ("iesp", "linear", "none").index(c) if c in ("iesp", "linear", "none") else 9)
+    ctrls = _ctrls(rows)
     trajs = _trajs(rows)
     mus = sorted({r["mu_burst"] for r in rows if r["mu_burst"] is not None}, reverse=True)
     grids = {(c, t): _grid(rows, metric, c, t, mus) for c in ctrls for t in trajs}
@@ -143,11 +199,13 @@ def heatmaps(rows, metric, label, path, log=False):
     plt.close(fig)
 
 
-def spin_bars(rows, path):
+def rate_bars(rows, key, title, path):
+    """Share of the runs with verdict ``key`` (spin, heading_spin, road_departure) per burst wheel,
+    one panel per trajectory, one bar per controller."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    ctrls = sorted({r["controller"] for r in rows})
+    ctrls = _ctrls(rows)
     trajs = _trajs(rows)
     fig, axes = plt.subplots(1, len(trajs), figsize=(4 * len(trajs), 3.2), squeeze=False, sharey=True)
     w = 0.8 / max(len(ctrls), 1)
@@ -157,14 +215,14 @@ def spin_bars(rows, path):
             rates = []
             for wh in WHEEL_NAMES:
                 sel = [r for r in rows if r["trajectory"] == t and r["controller"] == c and r["burst_wheel"] == wh]
-                rates.append(100.0 * sum(1 for r in sel if r["spin"]) / len(sel) if sel else 0.0)
+                rates.append(100.0 * _count(sel, key) / len(sel) if sel else 0.0)
             ax.bar([x + k * w for x in range(len(WHEEL_NAMES))], rates, w, label=c)
         ax.set_xticks([x + w * (len(ctrls) - 1) / 2 for x in range(len(WHEEL_NAMES))], WHEEL_NAMES)
         ax.set_title(t)
         ax.set_ylim(0, 105)
-    axes[0][0].set_ylabel("runs that spin [%]")
+    axes[0][0].set_ylabel("runs [%]")
     axes[0][-1].legend(fontsize=8)
-    fig.suptitle("spin rate (|beta| > 90 deg) per burst wheel, over mu_burst and speeds")
+    fig.suptitle(f"{title} per burst wheel, over mu_burst and speeds", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -223,12 +281,17 @@ def write_report(campaign_dir) -> Path:
     ok = [r for r in rows if r["status"] == "ok"]
     if not ok:
         raise CampaignError(f"{d}: no finished run in results.sqlite")
+    v = f"{SPIN_MIN_SPEED:g} m/s"
+    rates = [("spin_rate.png", "spin", f"spin rate (|beta| > 90 deg above {v})"),
+             ("heading_spin_rate.png", "heading_spin", f"heading-spin rate (|heading - path| > 90 deg above {v})"),
+             ("departure_rate.png", "road_departure", "road-departure rate (tyres beyond the lane edge)")]
     figs = [("max_beta.png", "max |beta| [deg]"), ("max_error.png", "max trajectory error [m]"),
-            ("spin_rate.png", "spin rate"), ("straight_rear_error.png", "rear burst on the straight")]
+            *[(f, t) for f, _, t in rates], ("straight_rear_error.png", "rear burst on the straight")]
     heatmaps(ok, "max_abs_beta_deg", "max |beta| [deg]", d / figs[0][0], log=True)
     heatmaps(ok, "max_trajectory_error", "max trajectory error [m]", d / figs[1][0], log=True)
-    spin_bars(ok, d / figs[2][0])
-    straight_rear_error(ok, d / figs[3][0])
+    for f, key, title in rates:
+        rate_bars(ok, key, title, d / f)
+    straight_rear_error(ok, d / figs[-1][0])
     checks = conclusions(rows)
     failed = [r for r in rows if r["status"] != "ok"]
     total = meta.get("scenarios", len(rows))
@@ -255,8 +318,24 @@ def write_report(campaign_dir) -> Path:
             c["verdict"] == "n/a" for c in checks) else "."))
     L += ["", "## Figures", ""] + [f"![{t}]({f})\n" for f, t in figs]
     L += ["## Per controller", "",
-          _table(("controller", "runs", "spin", "median max abs(beta) [deg]", "median max error [m]", "worst max error [m]"),
-                 [_ctrl_line(ok, c) for c in sorted({r["controller"] for r in ok})]), ""]
+          f"spin: |beta| > 90 deg above {v} (SPIN_MIN_SPEED); heading spin: |heading - path tangent| > 90 deg "
+          f"above {v}; road departure: |trajectory error| > lane_width / 2 - the car's half width (the tyres' "
+          "outer edge beyond the lane edge).", "",
+          _table(("controller", "runs", "spin", "heading spin", "road departure", "median spin onset [km/h]",
+                  "median max abs(beta) [deg]", "median max error [m]", "worst max error [m]",
+                  "worst departure [m]"),
+                 [_ctrl_line(ok, c) for c in _ctrls(ok)]), "",
+          "## Spins and road departures per group", "",
+          "beta spins / heading spins / road departures of the group's runs, per controller.", "",
+          verdict_table(ok), ""]
+    low = gated_out(ok)
+    L += [f"## Runs whose |beta| passed 90 deg only below {v}", "",
+          "Not spins (the speed gate); every |beta| > 90 deg counted before issue 17." if low else
+          "None: every run whose |beta| passed 90 deg did so above the speed gate.", ""]
+    if low:
+        L += [_table(("scenario", "max abs(beta) [deg]", "heading spin", "final speed [km/h]"),
+                     [(r["name"], f"{r['max_abs_beta_deg']:.0f}", "yes" if r.get("heading_spin") else "no",
+                       f"{r['final_speed'] * 3.6:.1f}") for r in low]), ""]
     if failed:
         L += ["## Runs that did not finish", "",
               _table(("scenario", "status", "exit code", "run dir"),
@@ -269,5 +348,8 @@ def write_report(campaign_dir) -> Path:
 def _ctrl_line(rows, c):
     sel = [r for r in rows if r["controller"] == c]
     med = lambda xs: sorted(xs)[len(xs) // 2]
-    return (c, len(sel), sum(1 for r in sel if r["spin"]), f"{med([r['max_abs_beta_deg'] for r in sel]):.2f}",
-            f"{med([r['max_trajectory_error'] for r in sel]):.2f}", f"{max(r['max_trajectory_error'] for r in sel):.2f}")
+    onsets = [r["spin_speed"] * 3.6 for r in sel if r["spin"] and r.get("spin_speed") is not None]
+    return (c, len(sel), _count(sel, "spin"), _count(sel, "heading_spin"), _count(sel, "road_departure"),
+            f"{med(onsets):.0f}" if onsets else "", f"{med([r['max_abs_beta_deg'] for r in sel]):.2f}",
+            f"{med([r['max_trajectory_error'] for r in sel]):.2f}", f"{max(r['max_trajectory_error'] for r in sel):.2f}",
+            f"{max(r.get('max_departure') or 0.0 for r in sel):.2f}")

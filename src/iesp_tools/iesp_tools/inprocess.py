@@ -32,7 +32,7 @@ import numpy as np
 
 from iesp_common.signals import Sensors as EcuSensors
 
-from iesp_scenario.metrics import RunMetrics, Summary
+from iesp_scenario.metrics import Summary
 from iesp_vehicle_sim.model import Inputs, Vehicle
 from iesp_scenario.scenario import Scenario, ScenarioError, external_node, load_scenario
 from iesp_vehicle_sim.sensors import SensorModel, SensorNoise
@@ -90,7 +90,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
         veh.add_event(spec)
     sensor_model = SensorModel(SensorNoise(), seed=scenario.seed)
     pilot, esp, abs_ = make_ecus(scenario, controller, pilot_cfg, controller_cfg, abs_cfg)
-    metrics = RunMetrics(pilot.trajectory.twin())  # shares the pilot's memo of projections
+    metrics = scenario.run_metrics(pilot.trajectory.twin(), params)  # shares the pilot's memo of projections
     view = _View()   # the driver's view, refilled every period (the pilot keeps values, not the object)
     # positional construction (half the cost of keywords), its field order checked once
     sensors_of = _positional(EcuSensors, "yaw_rate", "ax", "ay", "wheel_speeds", "road_wheel_angle")
@@ -102,7 +102,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
         s_raw = sensor_model.measure(veh.sensors())
         gt = veh.motion()
         sensors = sensors_of(s_raw.yaw_rate, s_raw.ax, s_raw.ay, tuple(s_raw.wheel_speeds), s_raw.road_wheel_angle)
-        m = metrics.update(t, gt.x, gt.y, gt.yaw_rate, gt.speed, gt.beta)
+        m = metrics.update(t, gt.x, gt.y, gt.yaw, gt.yaw_rate, gt.speed, gt.beta)
         view.t, view.x, view.y, view.yaw, view.yaw_rate, view.speed = t, gt.x, gt.y, gt.yaw, gt.yaw_rate, gt.speed
         driver = pilot.step(view, T)
         cmd, diag = esp.step(sensors, driver, T)

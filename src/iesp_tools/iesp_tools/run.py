@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import signal
 import sys
@@ -158,15 +157,17 @@ def compare_plots(records: list, out_dir: Path) -> list:
 
 def summary_of(record: dict) -> Summary:
     """The metrics Summary of a summary.json record."""
-    s = record["summary"]
-    return Summary(**{**s, "spin_time": math.nan if s["spin_time"] is None else s["spin_time"]})
+    return Summary.from_record(record["summary"])
 
 
 def comparison(records: list) -> str:
     """Side-by-side table of several runs' summaries."""
     rows = [("controller", lambda r, s: r["controller"]),
             ("max |beta| [deg]", lambda r, s: f"{s.max_abs_beta_deg:.2f}"),
-            ("spin", lambda r, s: f"yes, at {s.spin_time:.2f} s" if s.spin else "no"),
+            ("spin", lambda r, s: f"yes, at {s.spin_time:.2f} s, {s.spin_speed * 3.6:.0f} km/h" if s.spin else "no"),
+            ("heading spin", lambda r, s: f"yes, at {s.heading_spin_time:.2f} s" if s.heading_spin else "no"),
+            ("road departure", lambda r, s: f"yes, at {s.departure_time:.2f} s, {s.max_departure:.2f} m"
+             if s.road_departure else "no"),
             ("max trajectory error [m]", lambda r, s: f"{s.max_trajectory_error:.3f}"),
             ("mean trajectory error [m]", lambda r, s: f"{s.mean_trajectory_error:.3f}"),
             ("max yaw-rate error [deg/s]", lambda r, s: f"{s.max_yaw_rate_error_deg_s:.2f}"),

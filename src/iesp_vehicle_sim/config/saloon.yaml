@@ -49,6 +49,8 @@ wheel:
   radius: 0.31              # m; 205/55 R16: unloaded 0.203 + 0.55*0.205 = 0.316 m, rolling radius about 0.31 m
   spin_inertia: 1.1         # kg m^2; [A] 1.7 kg m^2 at r = 0.344 m, scaled by (0.31/0.344)^4 (mass ~ r^2, gyration ~ r)
   rolling_resistance: 0.012 # -; passenger tyres on asphalt 0.010-0.015 [G] ch. 4
+  tyre_width: 0.205         # m; section width of the 205/55 R16 above (ETRTO size code). Width over the tyres
+                            # 1.552 + 0.205 = 1.757 m: the car's edge in the road-departure metric
 
 tyre:
   # Cornering stiffness load sensitivity, p_Ky2 of [P] eq. 4.E25 (K_y ~ sin(2 atan(Fz/(p_Ky2 Fz0)))):

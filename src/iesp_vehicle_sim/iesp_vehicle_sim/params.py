@@ -93,6 +93,7 @@ class VehicleParams:
     wheel_radius: float
     wheel_inertia: float
     rolling_resistance: float
+    tyre_width: float
     lateral_stiffness_load_sensitivity: float
     nominal_load: float
     low_speed_velocity: float
@@ -122,6 +123,14 @@ class VehicleParams:
     @property
     def wheelbase(self):
         return self.lf + self.lr
+
+    @property
+    def half_width(self):
+        """[m] half the width over the tyres' outer edges, (max track + tyre width) / 2: the
+        road-departure metric's car edge (the outer edge of the tyre on the lane marking is the
+        lane-departure reference of Euro NCAP's lane support tests; the body's own width is not in
+        the car file)."""
+        return 0.5 * (max(self.track_front, self.track_rear) + self.tyre_width)
 
     def roll_stiffness(self):
         """(K_rollF, K_rollR) in N m/rad: spring + anti-roll bar in series with the tyre (eq. 7).
@@ -196,6 +205,7 @@ class Wheel(StrictModel):
     radius: number(POSITIVE, "rolling radius of the inflated tyre", "m")
     spin_inertia: number(POSITIVE, "spin moment of inertia of wheel and tyre", "kg m^2")
     rolling_resistance: number(NON_NEGATIVE, "rolling resistance coefficient", "1")
+    tyre_width: number(POSITIVE, "tyre section width (the car's half width is (max track + tyre width) / 2)", "m")
 
 
 class RoadCurvesModel(StrictModel):
@@ -326,6 +336,7 @@ class CarFile(StrictModel):
             damper_rear=s.damper_rear, antiroll_front=s.antiroll_front, antiroll_rear=s.antiroll_rear,
             tyre_vertical_stiffness=s.tyre_vertical_stiffness,
             wheel_radius=w.radius, wheel_inertia=w.spin_inertia, rolling_resistance=w.rolling_resistance,
+            tyre_width=w.tyre_width,
             lateral_stiffness_load_sensitivity=t.lateral_stiffness_load_sensitivity, nominal_load=t.nominal_load,
             low_speed_velocity=t.low_speed_velocity, deflated_sliding_velocity=t.deflated_sliding_velocity,
             driven_axle=pt.driven_axle, max_engine_torque=pt.max_engine_torque, max_power=pt.max_power,
