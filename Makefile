@@ -1,5 +1,5 @@
 # IESP workspace. `make test` and `make demo` set up whatever is missing first (see scripts/setup.sh).
-.PHONY: setup test lint demo bench clean
+.PHONY: setup test lint demo bench paper-results clean
 
 setup:
 	@bash scripts/setup.sh
@@ -23,3 +23,8 @@ demo: setup
 ## make bench: set up, then run every benchmark of bench/ and write bench/results.md
 bench: setup
 	@bash -c 'source scripts/env.sh && python bench/run_all.py'
+
+## make paper-results [WORKERS=2]: set up, then regenerate campaigns/results/paper/ (the paper campaign
+## in-process, its report, compared with the kept results first): scripts/paper-results.sh
+paper-results: setup
+	@bash scripts/paper-results.sh $(or $(WORKERS),2)

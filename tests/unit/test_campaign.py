@@ -359,7 +359,8 @@ def test_the_report_lists_the_runs_the_speed_gate_took_out_and_shows_the_heading
 def test_report_names_the_code_version_and_warns_when_there_are_two(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "campaign.json").write_text(json.dumps({"name": "paper", "source": "campaigns/paper.yaml",
-                                                       "base": str(tmp_path / "scenarios" / "base.yaml")}))
+                                                       "base": str(tmp_path / "scenarios" / "base.yaml"),
+                                                       "git": "0123abc"}))
     db = open_db(tmp_path / "results.sqlite")
     rows = synthetic()
     for i, r in enumerate(rows):
@@ -374,6 +375,7 @@ def test_report_names_the_code_version_and_warns_when_there_are_two(tmp_path, mo
     db.close()
     text = write_report(tmp_path).read_text()
     assert "code `aaaaaaaaaaaa` (column" in text and "versions of the code" not in text
+    assert "calibration files), git `0123abc`. 24 of" in text
 
 
 # ------------------------------------------------------------------ in-process campaign: kill and resume
@@ -498,3 +500,14 @@ def test_dotted_axes_are_stored_as_json_and_read_back_as_columns(tmp_path):
                                                                             by[0.9]["max_abs_beta_deg"])
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
     assert "road.mu" in header and "params" not in header
+
+
+def test_the_campaign_records_the_git_commit_of_its_source_tree():
+    """campaign.json's ``git``: this checkout's HEAD (the report's first lines quote it)."""
+    from iesp_tools.campaign import git_commit
+    import iesp_tools
+    src = Path(iesp_tools.__file__).resolve().parents[1]
+    head = subprocess.run(["git", "-C", str(src), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    if head.returncode != 0:
+        pytest.skip("not a git checkout")
+    assert git_commit().split()[0] == head.stdout.strip()

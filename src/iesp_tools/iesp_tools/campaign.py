@@ -52,6 +52,7 @@ import os
 import re
 import signal
 import sqlite3
+import subprocess
 import sys
 import threading
 import time
@@ -427,6 +428,22 @@ def code_fingerprint(controller_names=()) -> str:
     return h.hexdigest()
 
 
+def git_commit() -> str | None:
+    """The git commit of the source tree this module runs from (short hash, "+src changes" when
+    src/ has uncommitted changes), for the report's first lines; None outside a git checkout."""
+    src = Path(__file__).resolve().parents[2]   # src/iesp_tools/iesp_tools/campaign.py -> src/
+    try:
+        head = subprocess.run(["git", "-C", str(src), "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, timeout=10)
+        dirty = subprocess.run(["git", "-C", str(src), "status", "--porcelain", "--", "."], capture_output=True,
+                               text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if head.returncode != 0:
+        return None
+    return head.stdout.strip() + (" +src changes" if dirty.returncode == 0 and dirty.stdout.strip() else "")
+
+
 def finished(db, items: list[Item], mode: str, code: str | None = None) -> set:
     """Names of the scenarios already run to their end with the same file content, mode and code."""
     done = {(n, s, m, c) for n, s, m, c in
@@ -621,7 +638,8 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
     except OSError:
         raise CampaignError(f"{out}: another iesp-campaign is running in this directory") from None
     write_scenarios(items, out)
-    (out / "campaign.json").write_text(json.dumps({**meta, "mode": mode, "scenarios": len(items)}, indent=1))
+    (out / "campaign.json").write_text(json.dumps({**meta, "mode": mode, "scenarios": len(items),
+                                                   "git": git_commit()}, indent=1))
     db = open_db(out / "results.sqlite")
     code = code_fingerprint({it.params["controller"] for it in items})
     skip = finished(db, items, mode, code)

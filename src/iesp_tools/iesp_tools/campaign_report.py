@@ -301,7 +301,8 @@ def write_report(campaign_dir) -> Path:
          f"{meta.get('description', '')}".strip(), "",
          f"Campaign file `{meta.get('source', '?')}`, base scenario `{_shown(meta.get('base', '?'))}`, mode "
          f"{meta.get('mode', '?')}, code `{'`, `'.join(sorted(str(c)[:12] for c in codes))}` (column `code_sha`: "
-         f"sha256 of the packages' sources and calibration files). {len(ok)} of {total} scenarios finished, {len(failed)} failed or not finished"
+         f"sha256 of the packages' sources and calibration files)"
+         + (f", git `{meta['git']}`" if meta.get("git") else "") + f". {len(ok)} of {total} scenarios finished, {len(failed)} failed or not finished"
          + (f"; run wall time per scenario median {sorted(walls)[len(walls) // 2]:.1f} s, sum {sum(walls) / 60:.1f} min"
             if walls else "") + ". Results: `results.sqlite` (table `results`), `results.csv`.", "",
          *([f"**Warning: these results come from {len(codes)} versions of the code (column `code_sha`); "
