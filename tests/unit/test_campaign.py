@@ -507,7 +507,8 @@ def test_the_campaign_records_the_git_commit_of_its_source_tree():
     from iesp_tools.campaign import git_commit
     import iesp_tools
     src = Path(iesp_tools.__file__).resolve().parents[1]
-    head = subprocess.run(["git", "-C", str(src), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    head = subprocess.run(["git", "-C", str(src), "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                          timeout=30)
     if head.returncode != 0:
         pytest.skip("not a git checkout")
     assert git_commit().split()[0] == head.stdout.strip()
