@@ -4,15 +4,48 @@
 vehicle:
   wheelbase: 2.709          # m, l of eq. 3 (what the driver "knows" of his car; the scenario may override)
 
-kinematic:                  # delta_k = atan(l * kappa(s + V * preview_time))   (eq. 3, kappa = 1/rho)
-  preview_time: 0.25        # s
-  understeer_gradient: 0.0  # rad/(m/s^2): learnt understeer feed-forward (0 = eq. 3 alone)
+kinematic:                  # delta_k = atan(l * kappa_p) + U(a), kappa_p = kappa(s + V t_kin)   (eq. 3, kappa = 1/rho)
+  # learnt understeer U(a) = K a / (1 - (a / a_lim)^2), a = V^2 kappa_p: the saloon's steady-state
+  # steering measured in-process (constant-radius runs, driver alone: 0.0015 rad at 1.2 m/s^2, 0.0038
+  # at 2.8, 0.010 at 5.0, 0.030 at 7.0 m/s^2 on the 100 m bend at 95 km/h), fitted within 5 %. Without
+  # it eq. 3 gives a quarter of the steering the car needs at 250 km/h (K V^2 = 6 m against l = 2.7 m)
+  # and the feedback has to make up the rest, late.
+  understeer_gradient: 0.00125          # rad/(m/s^2): K (0 = eq. 3 alone)
+  understeer_limit_acceleration: 8.26   # m/s^2: a_lim (0 = linear K a); |a|/a_lim is clamped at 0.9
 
-fuzzy_pilot:                # delta_f = FIS(PreviewErr, YawRateErr)
-  preview_time: 0.35        # s: PreviewErr = e_y + V * preview_time * sin(e_psi)   (GC position, yaw angle, speed)
-                            #    YawRateErr = psi_dot - V * kappa(s)                (yaw rate, speed)
-  integral_gain: 0.1        # rad/(m s): lateral trim, delta_i = -ki int e_y dt (understeer adaptation)
-  integral_limit: 0.06      # rad (more drives the saloon's front axle past its peak at 0.71 g: diverges)
+fuzzy_pilot:                # delta_f = g_o * FIS(g_p * PreviewErr, g_r * YawRateErr)
+  # PreviewErr = e_y + V * t_f * sin(e_psi)   (GC position, direction, speed)
+  # YawRateErr = psi_dot - V * kappa(s)       (yaw rate, speed)
+  # e_psi = (yaw + course_weight * (course - yaw)) - path heading; course = direction of the GC's motion.
+  course_weight: 0.65       # 1 (0 = the paper's yaw). With the yaw alone, the sideslip (about 2 deg at
+                            # 0.71 g) biases PreviewErr by -V t_f beta: 0.43 m outside the 100 m bend at
+                            # 95 km/h with this schedule; the course alone lags the yaw and the loop
+                            # rings (limit cycles at 30 and 130-250 km/h). 0.65: 0.26 m in the bend,
+                            # every lane change and step damped (tests/unit/test_autopilot_stability.py).
+  integral_limit: 0.06      # rad, clamp of the lateral trim delta_i = -ki int e_y dt (ki: speed_schedule)
+
+# Speed schedule (beyond the paper): piecewise linear in the perceived speed V, held beyond the ends.
+# With fixed gains the path loop's natural frequency grows with V (a heading error becomes a lateral
+# error V times faster, and the car's yaw gain r/delta = V / (l + K V^2) peaks near 150 km/h) while
+# the 0.1 s reaction delay's phase lag stays: the paper's driver rang at 30 km/h (damping about 0.3)
+# and fell into limit cycles above 95 km/h (1.3-2 Hz). The gains come from a design rule on the
+# linearised loop (quasi-static car, FIS slopes about 0.15 rad/m and 0.15 rad/(rad/s) near zero):
+#   G = V / (l + K V^2);  g_r = c / (0.15 G)   (yaw-rate loop gain c = 0.3)
+#   g_p = wn^2 (1 + c) / (0.15 V G);  t_f = 2 zeta / wn   (zeta = 0.7)
+# so the lateral error behaves like a 2nd-order system of natural frequency wn and damping zeta:
+# wn = 2.0, 2.5, 2.0, 2.0, 2.0, 1.5, 1.5 rad/s at the knots below (lower at 200-250 km/h where the
+# delay and the car's lightly damped yaw leave less phase; 2.0 at 30 km/h where the course lags).
+# Preview distance V t_f grows with speed (5.8 m at 30 km/h, 65 m at 250 km/h), the PreviewErr gain
+# falls as 1/(V G). The integral trim is off (0): with the understeer feed-forward and the course
+# it is not needed, and any integral gain large enough to matter overshoots the step by > 15 %.
+speed_schedule:
+  speed:                  [8.333, 16.667, 26.389, 36.111, 44.444, 55.556, 69.444]  # m/s (30 60 95 130 160 200 250 km/h)
+  kinematic_preview_time: [0.25, 0.25, 0.25, 0.25, 0.25, 0.25, 0.25]              # s, t_kin of eq. 3's preview point
+  fuzzy_preview_time:     [0.7, 0.56, 0.7, 0.7, 0.7, 0.933, 0.933]                # s, t_f of PreviewErr
+  preview_error_gain:     [1.3957, 0.596, 0.1782, 0.1154, 0.0909, 0.0415, 0.0353] # 1, g_p (on PreviewErr)
+  yaw_rate_error_gain:    [0.671, 0.3667, 0.2713, 0.2403, 0.233, 0.2364, 0.2516]  # 1, g_r (on YawRateErr)
+  output_gain:            [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]                     # 1, g_o (on SteerCorrection)
+  integral_gain:          [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]                     # rad/(m s), ki of the trim
 
 reaction_delay: 0.1         # s, the pilot acts on what it saw this long ago (rounded to whole periods)
 

@@ -19,7 +19,7 @@ from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, LockstepEcu, declare_paramet
 from iesp_common.schema import StrictModel, number, problem
 from iesp_msgs.msg import DriverCommand, Trajectory as TrajectoryMsg, VehicleState
 
-from .pilot import Autopilot, PedalPlan, SpeedHolder, View
+from .pilot import Autopilot, PedalPlan, SpeedHolder, View, speed_schedule
 from .trajectory import Trajectory
 
 
@@ -82,6 +82,7 @@ class AutopilotNode(LockstepEcu):
         path = p.config_file
         try:
             self.cfg = read_yaml(path)
+            speed_schedule(self.cfg)          # a bad schedule stops the node here, not at the path's arrival
         except ValueError as e:
             raise ValueError(f"parameter 'config_file': {e}") from None
         self.pedals = self._pedals(p)

@@ -8,18 +8,35 @@ Steering (road-wheel angle, rad, + = left):
 
 * kinematic pilot, eq. 3: ``delta_k = atan(l / rho) = atan(l * kappa_p)``, with kappa_p the
   path curvature at the preview point s + V * kinematic.preview_time;
-  plus, optionally, the understeer the driver has learnt of his car, K * V^2 kappa_p
-  (kinematic.understeer_gradient K, rad per m/s^2 of lateral acceleration; 0 = eq. 3 alone);
+  plus, optionally, the understeer the driver has learnt of his car at the lateral acceleration
+  a = V^2 kappa_p: K a / (1 - (a / a_lim)^2) (kinematic.understeer_gradient K, rad per m/s^2;
+  kinematic.understeer_limit_acceleration a_lim, m/s^2, 0 = linear; K = 0: eq. 3 alone): the
+  handling curve of a car whose understeer grows towards its grip limit;
 * fuzzy pilot (``fuzzy.steering`` in the YAML, evaluated by ``iesp_common.fuzzy.compile_fis``):
-  inputs PreviewErr = e_y + V t_f sin(e_psi) (GC lateral error e_y, yaw-angle error
-  e_psi = yaw - path heading, speed V) and YawRateErr = psi_dot - V kappa(s) (yaw rate, speed);
+  inputs PreviewErr = e_y + V t_f sin(e_psi) (GC lateral error e_y, heading error
+  e_psi = car direction - path heading, speed V) and YawRateErr = psi_dot - V kappa(s) (yaw rate, speed);
+  the car direction is its yaw (the paper; ``fuzzy_pilot.heading: yaw``) or the course of its
+  motion (``course``, beyond the paper: the direction of the GC's ground-truth motion between two
+  views, which a driver sees as the road streaming by). With the yaw, the sideslip beta biases
+  PreviewErr by -V t_f beta: in the 0.71 g bend (beta about 2 deg) the pilot holds the car about
+  0.4 m outside the path with the preview time that damps it at 250 km/h, and only a strong
+  integral trim (which overshoots any step) removes it;
   output a correction added to delta_k;
 * lateral trim (the driver's adaptation to his car's understeer, which eq. 3 ignores): an
   integral of the GC lateral error, delta_i = -ki int e_y dt (fuzzy_pilot.integral_gain),
   clamped to +-fuzzy_pilot.integral_limit; without it the steady cornering error is the
   understeer angle over the fuzzy gain (about 1 m at 0.71 g on the saloon);
 * the sum is rate limited (steering.max_rate) and angle limited (steering.max_angle);
-* reaction delay: the pilot works on the view of ``reaction_delay`` seconds ago (whole periods).
+* reaction delay: the pilot works on the view of ``reaction_delay`` seconds ago (whole periods);
+* speed schedule (``speed_schedule``, beyond the paper): the kinematic and fuzzy preview times,
+  gains on the fuzzy pilot's two inputs and its output, and the trim's integral gain are piecewise
+  linear in the perceived speed V (held beyond the first and last knots). The fuzzy pilot sees
+  ``g_p PreviewErr`` and ``g_r YawRateErr`` and its output is multiplied by ``g_o``: the paper's rule
+  base and membership functions stay, their scale follows the speed. Why: with fixed gains the
+  path loop's natural frequency grows with V (a lateral error turns into a heading error V times
+  faster) while the reaction delay's phase lag stays, so a driver tuned at 95 km/h is lightly damped
+  at 30 km/h and falls into a limit cycle above about 160 km/h; the schedule keeps the damping of
+  the lateral error about constant (see config/autopilot.yaml).
 
 Clutch: pressed (1) below ``clutch.press_below_speed`` (no stall), else released (0).
 Throttle and brake pedal: from a :class:`PedalPlan` (the scenario's schedule, and optionally a
@@ -150,9 +167,19 @@ class PedalPlan:
  _S, _EY, _EPSI, _EP, _ER, _DKIN,                                          # last diagnostics
  _WHEELBASE, _T_KIN, _K_US, _T_FUZZY, _MAX_ANGLE, _MAX_RATE, _CLUTCH_SPEED, _KI_LAT, _I_LIM,
  _HOLDER, _SH_SPEED, _SH_KP, _SH_KI, _SH_FROM, _SH_HAS_UNTIL, _SH_UNTIL, _SH_HOLD,  # speed holder
- _N_DELAY, _VIEWS, _HEAD, _T_NOW, _SPEED_NOW, _DT, _N_SCHED) = range(34)
-_STATE = 34                    # then the pedal schedule (n_sched rows t, throttle, brake), then the
-_VIEW = 6                      # views of the reaction delay: a ring of n_delay + 1 rows t, x, y, yaw, yaw_rate, speed
+ _N_DELAY, _VIEWS, _HEAD, _T_NOW, _SPEED_NOW, _DT, _N_SCHED,
+ _N_KNOTS, _G_OUT, _A_US, _COURSE) = range(38)                    # speed schedule, understeer, heading
+_STATE = 38                    # then the pedal schedule (n_sched rows t, throttle, brake), the speed
+_KNOT = 7                      # schedule (n_knots rows: SCHEDULE_FIELDS), then the views of the reaction
+_VIEW = 6                      # delay: a ring of n_delay + 1 rows t, x, y, yaw, yaw_rate, speed
+
+#: the learnt understeer's growth stops at this fraction of kinematic.understeer_limit_acceleration
+#: (a factor 1 / (1 - 0.9^2) = 5.3 on the linear gradient): beyond, the path asks more than the car has
+UNDERSTEER_RATIO_MAX = 0.9
+
+#: the columns of ``speed_schedule`` in config/autopilot.yaml (the first is the knots' speeds, m/s)
+SCHEDULE_FIELDS = ("speed", "kinematic_preview_time", "fuzzy_preview_time", "preview_error_gain",
+                   "yaw_rate_error_gain", "output_gain", "integral_gain")
 
 
 @njit(cache=True)
@@ -163,13 +190,75 @@ def _schedule(P):
 
 
 @njit(cache=True)
+def _ring(P):
+    """Index in P of the reaction delay's ring of views."""
+    return _STATE + 3 * int(P[_N_SCHED]) + _KNOT * int(P[_N_KNOTS])
+
+
+@njit(cache=True)
+def _schedule_at(P, v, out):
+    """The speed schedule at speed v into ``out`` (the _KNOT - 1 values after the speed column):
+    piecewise linear between knots, held beyond the first and the last."""
+    k0 = _STATE + 3 * int(P[_N_SCHED])
+    n = int(P[_N_KNOTS])
+    last = k0 + _KNOT * (n - 1)
+    if n == 1 or not v > P[k0]:                # v <= first knot (or NaN): the first row
+        for j in range(_KNOT - 1):
+            out[j] = P[k0 + 1 + j]
+        return
+    if v >= P[last]:
+        for j in range(_KNOT - 1):
+            out[j] = P[last + 1 + j]
+        return
+    i = 0
+    while P[k0 + _KNOT * (i + 1)] <= v:
+        i += 1
+    a = k0 + _KNOT * i
+    b = a + _KNOT
+    w = (v - P[a]) / (P[b] - P[a])
+    for j in range(_KNOT - 1):
+        out[j] = P[a + 1 + j] + w * (P[b + 1 + j] - P[a + 1 + j])
+
+
+@njit(cache=True)
+def _heading_seen(P, ring, i, head, count, cap):
+    """rad, the direction the driver sees the car go at the delayed view (ring row i): its yaw
+    plus fuzzy_pilot.course_weight w times (course - yaw), the course being the direction of the
+    ground-truth motion from view i to the next one kept (w = 0: the yaw, the paper's; the yaw too
+    while there is no next view or the car moves less than 1 mm between them)."""
+    r = ring + _VIEW * i
+    w = P[_COURSE]
+    if w == 0.0 or count < 2:
+        return P[r + 3]
+    j = i + 1
+    if j == cap:
+        j = 0
+    q = ring + _VIEW * j
+    dx, dy = P[q + 1] - P[r + 1], P[q + 2] - P[r + 2]
+    if dx * dx + dy * dy < 1e-6:
+        return P[r + 3]
+    return P[r + 3] + w * wrap(math.atan2(dy, dx) - P[r + 3])
+
+
+@njit(cache=True)
+def _understeer(P, a):
+    """rad, the understeer angle the driver has learnt for the lateral acceleration a (m/s^2, signed):
+    K a / (1 - (a / a_lim)^2), |a| / a_lim clamped at UNDERSTEER_RATIO_MAX (a_lim = 0: K a, linear)."""
+    a_lim = P[_A_US]
+    if a_lim <= 0.0:
+        return P[_K_US] * a
+    x = min(abs(a) / a_lim, UNDERSTEER_RATIO_MAX)
+    return P[_K_US] * a / (1.0 - x * x)
+
+
+@njit(cache=True)
 def _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed, dt):
     """Period part 1: remember the view, take the one of reaction_delay ago (the first at start),
     project it on the path (twin ``slot`` of g) and return the fuzzy pilot's inputs (PreviewErr,
     YawRateErr); the kinematic pilot's angle (eq. 3 + learnt understeer) is kept in P."""
     P[_T_NOW], P[_SPEED_NOW], P[_DT] = t, speed, dt
     cap = int(P[_N_DELAY]) + 1
-    ring = _STATE + 3 * int(P[_N_SCHED])
+    ring = _ring(P)
     head, count = int(P[_HEAD]), int(P[_VIEWS])
     r = ring + _VIEW * head
     P[r], P[r + 1], P[r + 2], P[r + 3], P[r + 4], P[r + 5] = t, x, y, yaw, yaw_rate, speed
@@ -182,14 +271,17 @@ def _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed, dt):
         i += cap
     r = ring + _VIEW * i                            # the oldest view kept
     v = max(P[r + 5], 0.0)
+    sch = np.empty(_KNOT - 1)      # t_kin, t_fuzzy, g_p, g_r, g_o, ki at the perceived speed
+    _schedule_at(P, v, sch)
+    P[_T_KIN], P[_T_FUZZY], P[_G_OUT], P[_KI_LAT] = sch[0], sch[1], sch[4], sch[5]
     s, e_y, heading, kappa = project_point(g, slot, P[r + 1], P[r + 2], False, 0.0)
-    e_psi = wrap(P[r + 3] - heading)
+    e_psi = wrap(_heading_seen(P, ring, i, head, count, cap) - heading)
     kappa_p = _curvature(g, s + v * P[_T_KIN])
-    P[_DKIN] = math.atan(P[_WHEELBASE] * kappa_p) + P[_K_US] * v * v * kappa_p  # eq. 3 (+ learnt understeer)
+    P[_DKIN] = math.atan(P[_WHEELBASE] * kappa_p) + _understeer(P, v * v * kappa_p)  # eq. 3 + learnt understeer
     e_p = e_y + v * P[_T_FUZZY] * math.sin(e_psi)
     e_r = P[r + 4] - v * kappa
     P[_S], P[_EY], P[_EPSI], P[_EP], P[_ER] = s, e_y, e_psi, e_p, e_r
-    return e_p, e_r
+    return sch[2] * e_p, sch[3] * e_r
 
 
 @njit(cache=True)
@@ -212,14 +304,14 @@ def _pedal_positions(P, t, speed, dt):
 
 @njit(cache=True)
 def _act(P, d_fz):
-    """Period part 2, after the fuzzy pilot's d_fz: lateral trim, steering rate and angle limits,
-    pedals, clutch. Returns (road_wheel_angle, throttle, brake_pedal, clutch)."""
+    """Period part 2, after the fuzzy pilot's d_fz (times the scheduled output gain): lateral trim,
+    steering rate and angle limits, pedals, clutch. Returns (road_wheel_angle, throttle, brake_pedal, clutch)."""
     t, speed, dt = P[_T_NOW], P[_SPEED_NOW], P[_DT]
     ki = P[_KI_LAT]
     if dt > 0.0 and ki != 0.0:
         tr = P[_TRIM] - ki * P[_EY] * dt
         P[_TRIM] = min(P[_I_LIM], max(-P[_I_LIM], tr))
-    target = P[_DKIN] + d_fz + P[_TRIM]
+    target = P[_DKIN] + P[_G_OUT] * d_fz + P[_TRIM]
     delta = P[_DELTA]
     step_max = P[_MAX_RATE] * dt
     d = delta + min(step_max, max(-step_max, target - delta))
@@ -233,12 +325,50 @@ def _act(P, d_fz):
 @njit(cache=True)
 def _period(g, slot, P, fb, ib, t, x, y, yaw, yaw_rate, speed, dt):
     """One period in one compiled call: :func:`_perceive`, the fuzzy pilot (tables ``fb, ib``),
-    :func:`_act`. Returns (road_wheel_angle, throttle, brake_pedal, clutch, delta_fuzzy, fis flags)."""
+    :func:`_act`. Returns (road_wheel_angle, throttle, brake_pedal, clutch, delta_fuzzy, fis flags),
+    delta_fuzzy the correction added (the fuzzy system's output times the scheduled output gain)."""
     e = np.empty(2)
     e[0], e[1] = _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed, dt)
     d_fz, f = fuzzy.evaluate_tables(fb, ib, e)
     d, thr, brk, clutch = _act(P, d_fz)
-    return d, thr, brk, clutch, d_fz, f
+    return d, thr, brk, clutch, P[_G_OUT] * d_fz, f
+
+
+def speed_schedule(cfg) -> np.ndarray:
+    """The pilot's speed schedule, rows (V, t_kin, t_fuzzy, g_p, g_r, g_o, ki) (SCHEDULE_FIELDS), from
+    ``cfg["speed_schedule"]`` (columns of equal length, speeds strictly increasing, every value
+    finite and within SCHEDULE_BOUNDS); without it, one row of the scalar settings
+    (kinematic.preview_time, fuzzy_pilot.preview_time, gains 1, fuzzy_pilot.integral_gain): the
+    paper's fixed-gain pilot; those scalars beside the schedule are refused (one definition each).
+    ValueError naming the field and the value otherwise."""
+    table = cfg.get("speed_schedule")
+    if table is None:
+        return np.array([[0.0, float(cfg["kinematic"]["preview_time"]), float(cfg["fuzzy_pilot"]["preview_time"]),
+                          1.0, 1.0, 1.0, float(cfg["fuzzy_pilot"].get("integral_gain", 0.0))]])
+    for sec, key in (("kinematic", "preview_time"), ("fuzzy_pilot", "preview_time"), ("fuzzy_pilot", "integral_gain")):
+        if key in cfg.get(sec, {}):
+            raise ValueError(f"{sec}.{key} = {cfg[sec][key]!r}: not allowed beside speed_schedule, which sets it "
+                             f"per speed")
+    if not isinstance(table, dict) or set(table) != set(SCHEDULE_FIELDS):
+        raise ValueError(f"speed_schedule = {table!r}: needs exactly the columns {', '.join(SCHEDULE_FIELDS)}")
+    cols = []
+    for name in SCHEDULE_FIELDS:
+        col = table[name]
+        lo, hi = SCHEDULE_BOUNDS[name]
+        if (not isinstance(col, list) or not col or len(col) != len(table["speed"])
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and lo <= v <= hi for v in col)):
+            raise ValueError(f"speed_schedule.{name} = {col!r}: needs {len(table['speed'])} numbers in [{lo}, {hi}] "
+                             f"(one per speed knot)")
+        cols.append([float(v) for v in col])
+    if any(b <= a for a, b in zip(cols[0], cols[0][1:])):
+        raise ValueError(f"speed_schedule.speed = {table['speed']!r}: must be strictly increasing")
+    return np.array(cols).T.copy()
+
+
+#: bounds of the speed schedule's columns (units: m/s, s, s, 1, 1, 1, rad/(m s))
+SCHEDULE_BOUNDS = {"speed": (0.0, 120.0), "kinematic_preview_time": (0.0, 3.0), "fuzzy_preview_time": (0.0, 5.0),
+                   "preview_error_gain": (0.0, 20.0), "yaw_rate_error_gain": (0.0, 20.0), "output_gain": (0.0, 20.0),
+                   "integral_gain": (0.0, 5.0)}
 
 
 class Autopilot:
@@ -253,14 +383,18 @@ class Autopilot:
         self.trajectory = trajectory
         self.pedals = pedals if pedals is not None else PedalPlan()
         self.wheelbase = float(wheelbase if wheelbase is not None else cfg["vehicle"]["wheelbase"])
-        self.t_kin = float(cfg["kinematic"]["preview_time"])
         self.k_us = float(cfg["kinematic"].get("understeer_gradient", 0.0))
-        self.t_fuzzy = float(cfg["fuzzy_pilot"]["preview_time"])
+        self.a_us = float(cfg["kinematic"].get("understeer_limit_acceleration", 0.0))
+        self.course_weight = cfg["fuzzy_pilot"].get("course_weight", 0.0)
+        if not (isinstance(self.course_weight, (int, float)) and 0.0 <= self.course_weight <= 1.0):
+            raise ValueError(f"fuzzy_pilot.course_weight = {self.course_weight!r}: needs a number in [0, 1]")
+        if not (math.isfinite(self.a_us) and 0.0 <= self.a_us <= 50.0):
+            raise ValueError(f"kinematic.understeer_limit_acceleration = {self.a_us!r}: needs a number in [0, 50] m/s^2")
+        self.speed_schedule = speed_schedule(cfg)
         self.delay = float(cfg["reaction_delay"])
         self.max_angle = float(cfg["steering"]["max_angle"])
         self.max_rate = float(cfg["steering"]["max_rate"])
         self.clutch_speed = float(cfg["clutch"]["press_below_speed"])
-        self.ki_lat = float(cfg["fuzzy_pilot"].get("integral_gain", 0.0))
         self.i_lim = float(cfg["fuzzy_pilot"].get("integral_limit", 0.0))
         self.fis = fuzzy.compile_fis(cfg["fuzzy"]["steering"])
         self.reset()
@@ -271,12 +405,15 @@ class Autopilot:
         self._fz = (0.0, 0)             # the fuzzy pilot's last (output, flags)
         sh = self.pedals.speed_holder
         sch = self.pedals._table
-        P = np.zeros(_STATE + sch.size)
-        P[_N_SCHED] = len(sch)
-        P[_STATE:] = sch.ravel()
-        P[_WHEELBASE], P[_T_KIN], P[_K_US], P[_T_FUZZY] = self.wheelbase, self.t_kin, self.k_us, self.t_fuzzy
+        knots = self.speed_schedule
+        P = np.zeros(_STATE + sch.size + knots.size)
+        P[_N_SCHED], P[_N_KNOTS] = len(sch), len(knots)
+        P[_STATE:_STATE + sch.size] = sch.ravel()
+        P[_STATE + sch.size:] = knots.ravel()
+        P[_WHEELBASE], P[_K_US], P[_A_US] = self.wheelbase, self.k_us, self.a_us
+        P[_COURSE] = self.course_weight
         P[_MAX_ANGLE], P[_MAX_RATE], P[_CLUTCH_SPEED] = self.max_angle, self.max_rate, self.clutch_speed
-        P[_KI_LAT], P[_I_LIM] = self.ki_lat, self.i_lim
+        P[_I_LIM] = self.i_lim
         if sh is not None:
             P[_HOLDER], P[_SH_SPEED], P[_SH_KP], P[_SH_KI], P[_SH_FROM] = 1.0, sh.speed, sh.kp, sh.ki, sh.from_time
             P[_SH_HAS_UNTIL] = sh.until is not None
