@@ -4,10 +4,10 @@
 # of pressure 0.6 m ahead of the centre of gravity), rising and falling over 0.3 s, 2 s in all
 # (the gust of a crosswind test such as ISO 12021's wind generator; the figures are a saloon's
 # order of magnitude, not a measured car). The driver (autopilot) holds the lane; no burst.
-# Known limit found with it: the car is displaced downwind (about 5 cm), but the fuzzy autopilot then
-# keeps steering in a limit cycle (about 1.6 Hz, yaw rate +-18 deg/s at 120 km/h, +-5 deg/s at 100
-# km/h) long after the gust, with or without a stability controller: the paper's driver model is
-# tuned for the burst cases, not for a lateral disturbance on a straight.
+# Found with it: the paper's fixed-gain fuzzy autopilot kept steering in a limit cycle after the
+# gust (about 1.6 Hz, yaw rate +-18 deg/s at 120 km/h), with or without a stability controller.
+# With the speed-scheduled driver (issue 17) the car is displaced downwind by 0.27 m (was 0.07 m:
+# the driver is softer at 120 km/h) and the yaw rate is below 0.001 deg/s 6 s after the gust.
 name: straight_side_wind_gust
 description: straight road, 120 km/h, 1.5 kN side-wind gust from the right at 2 s for 2 s, IESP on
 car:

@@ -156,3 +156,47 @@ def test_manoeuvres_are_what_they_say():
     assert path.pose(path.length)[1] == pytest.approx(LANE, abs=1e-6)
     st = manoeuvre("step", 95)
     assert st.trajectory().project(st.trajectory_spec["x0"], st.trajectory_spec["y0"])[1] == pytest.approx(STEP)
+
+
+def _cfg_with(**schedule):
+    """The shipped config with its speed schedule's columns replaced by ``schedule``'s."""
+    from iesp_autopilot.pilot import load_config
+    cfg = load_config()
+    cfg["speed_schedule"] = dict(cfg["speed_schedule"], **schedule)
+    return cfg
+
+
+def test_speed_schedule_interpolates_between_knots_and_holds_beyond():
+    """PreviewErr's preview time is the schedule's at the perceived speed (linear between knots)."""
+    from iesp_autopilot.pilot import Autopilot, View
+    one = {"kinematic_preview_time": [0.25, 0.25], "preview_error_gain": [1.0, 1.0], "yaw_rate_error_gain": [1.0, 1.0],
+           "output_gain": [1.0, 1.0], "integral_gain": [0.0, 0.0]}
+    cfg = _cfg_with(speed=[10.0, 30.0], fuzzy_preview_time=[0.4, 1.2], **one)
+    path = Trajectory(0.0, 0.0, 0.0, [manoeuvre("step", 95).trajectory().segments[0]])
+    for v, t_f in ((5.0, 0.4), (10.0, 0.4), (15.0, 0.6), (25.0, 1.0), (40.0, 1.2)):
+        p = Autopilot(path, cfg=cfg)
+        p.step(View(0.0, 20.0, 0.5, 0.1, 0.0, v), 0.005)   # a car standing still: its yaw is its direction
+        assert p.diagnostics.preview_error == pytest.approx(0.5 + v * t_f * math.sin(0.1), rel=1e-12), v
+
+
+@pytest.mark.parametrize("change, field", [
+    ({"output_gain": [1.0]}, "speed_schedule.output_gain"),
+    ({"preview_error_gain": [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, -0.1]}, "speed_schedule.preview_error_gain"),
+    ({"speed": [8.0, 16.0, 16.0, 36.0, 44.0, 55.0, 69.0]}, "speed_schedule.speed"),
+    ({"fuzzy_preview_time": [0.7, 0.56, 0.7, float("nan"), 0.7, 0.9, 0.9]}, "speed_schedule.fuzzy_preview_time"),
+])
+def test_bad_speed_schedule_is_refused_naming_the_field(change, field):
+    from iesp_autopilot.pilot import Autopilot
+    with pytest.raises(ValueError, match=field.replace(".", r"\.")):
+        Autopilot(manoeuvre("step", 95).trajectory(), cfg=_cfg_with(**change))
+
+
+def test_scalar_beside_the_schedule_is_refused_and_without_it_the_scalars_are_used():
+    from iesp_autopilot.pilot import load_config, speed_schedule
+    cfg = load_config()
+    cfg["fuzzy_pilot"]["preview_time"] = 0.35
+    with pytest.raises(ValueError, match=r"fuzzy_pilot\.preview_time = 0\.35: not allowed beside speed_schedule"):
+        speed_schedule(cfg)
+    del cfg["speed_schedule"]
+    cfg["kinematic"]["preview_time"], cfg["fuzzy_pilot"]["integral_gain"] = 0.25, 0.1
+    assert speed_schedule(cfg).tolist() == [[0.0, 0.25, 0.35, 1.0, 1.0, 1.0, 0.1]]   # the paper's fixed gains
