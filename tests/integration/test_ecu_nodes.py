@@ -134,3 +134,18 @@ def test_a_bad_parameter_refuses_to_start_naming_it(graph, node, param, expected
     name = node.split()[1]
     assert results[0].returncode == 2 and results[0].exited_by_itself, g.output(name)
     assert expected in g.output(name), g.output(name)
+
+
+def test_autopilot_refuses_a_bad_speed_schedule_naming_it(graph, tmp_path):
+    """A config file whose speed_schedule is bad stops the autopilot at start (not when the path comes)."""
+    import yaml
+    from iesp_autopilot.pilot import load_config
+    cfg = load_config()
+    cfg["speed_schedule"]["output_gain"] = [1.0]
+    bad = tmp_path / "autopilot.yaml"
+    bad.write_text(yaml.safe_dump(cfg))
+    g = graph.start(f"iesp_autopilot autopilot --ros-args -p config_file:={bad}")
+    assert g.wait(timeout=60), "autopilot did not exit"
+    results = g.stop()
+    assert results[0].returncode == 2 and results[0].exited_by_itself, g.output("autopilot")
+    assert "parameter 'config_file': speed_schedule.output_gain = [1.0]" in g.output("autopilot"), g.output("autopilot")
