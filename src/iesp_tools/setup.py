@@ -24,6 +24,7 @@ setup(
             "replay = iesp_tools.replay_node:main",
             "iesp-bag = iesp_tools.bag_cli:main",
             "iesp-campaign = iesp_tools.campaign:main",
+            "iesp-calibrate = iesp_tools.calibrate:main",
         ],
     },
 )

@@ -1,0 +1,29 @@
+# iesp-calibrate: the linear ESC baseline (issue 17 item 5, the fair baseline): the same training
+# set, constraint, cost, budget, sampler and seed as calibration/iesp.yaml, its own gains and the
+# same shared-pipeline parameters. Paths: dotted into the merged calibration (iesp.yaml + linear_esc.yaml).
+#   scripts/iesp-calibrate campaigns/calibration/linear.yaml --out runs/calibration/linear
+controller: linear
+training: ../training.yaml
+constraints:
+  passive: [../../scenarios/bend100_no_burst.yaml]   # no burst, 0.71 g: the ESC must not act
+parameters:
+  - {path: linear_esc.kp_psi_dot, low: 1000.0, high: 60000.0, log: true}    # N m per rad/s
+  - {path: linear_esc.ki_psi_dot, low: 1000.0, high: 100000.0, log: true}   # N m per rad
+  - {path: linear_esc.kd_psi_dot, low: 0.0, high: 2000.0}                    # N m per rad/s^2
+  - {path: linear_esc.kp_beta, low: 5000.0, high: 200000.0, log: true}      # N m per rad
+  - {path: linear_esc.ki_beta, low: 0.0, high: 50000.0}                      # N m per rad s
+  - {path: linear_esc.deadband_psi_dot, low: 0.01, high: 0.1}                # rad/s
+  - {path: linear_esc.deadband_beta, low: 0.0, high: 0.04}                   # rad
+  - {path: linear_esc.integrator_limit, low: 500.0, high: 5000.0}            # N m
+  - {path: linear_esc.cut_gain, low: 0.0, high: 2000.0}                      # % per rad/s
+  # shared pipeline (the same in iesp.yaml)
+  - {path: control.delta_m_yaw_max, low: 2500.0, high: 10000.0, log: true}   # N m, dispenser saturation
+  - {path: reference.mu_y_max, low: 0.55, high: 0.9}
+  - {path: reference.mu_y_max_fault, low: 0.3, high: 0.8}
+  - {path: estimator.fault_c_scale, low: 0.2, high: 1.0}
+  - {path: fault_detector.over_read, low: 0.01, high: 0.06}
+budget: 200
+sampler: cmaes
+seed: 0
+workers: 2
+study: linear

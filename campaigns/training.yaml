@@ -1,0 +1,26 @@
+# The calibration TRAINING set of issue 17 (iesp-calibrate: campaigns/calibration/*.yaml): a
+# subset of the paper matrix (paper.yaml) weighted to its hard cases, measured in the kept paper
+# campaign (campaigns/results/paper):
+# - rear bursts on the 250 km/h straight (every RL / RR one spins with the IESP) and the outer
+#   (left) rear bursts on the 100 m right bend at 95 km/h (RL mu 0.05 .. 0.6 spin with the IESP);
+# - front bursts where no control exceeds 1 m: the 100 m bend at 95 km/h (FL 6-103 m), the 50 m
+#   bend at 65 km/h (FL 3.7-51 m), the 250 km/h straight (FL mu 0.8, FR mu 0.05 / 0.2: 5-10 m);
+# - the inner wheels of the same runs (FR, RR on the right bends), where the controller must not
+#   make things worse;
+# - three mu_burst values (0.6, 0.2, 0.05) of the paper's five.
+# 3 trajectories x 4 wheels x 3 mu = 36 scenarios. The no-burst bend (must stay passive) is the
+# calibration files' constraint (constraints.passive), not a training scenario. The controller
+# axis is replaced by the calibrated controller (and none for the reference runs).
+# NEVER add a validation scenario here (issue 17 item 4: the validation campaign is held out).
+name: training
+description: calibration training set (issue 17), hard cases of the paper matrix
+base: ../scenarios/paper_bend100_rr_burst_iesp.yaml
+vary:
+  burst_wheel: [FL, FR, RL, RR]
+  mu_burst: [0.6, 0.2, 0.05]
+  trajectory: [straight, bend100, bend50]
+  speed_kmh:
+    straight: [250]
+    bend100: [95]
+    bend50: [65]
+  controller: [iesp]

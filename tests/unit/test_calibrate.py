@@ -1,0 +1,210 @@
+"""iesp-calibrate: the optimiser finds a known optimum (CMA-ES and TPE), a study stopped by
+SIGTERM resumes with no trial lost or repeated, a bad file is refused (exit 2, naming file,
+field and value, nothing written), and a small real calibration runs end to end."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from calib_objectives import OPTIMUM, quadratic
+from iesp_common import controllers
+from iesp_tools import calibrate as cal
+
+ROOT = Path(__file__).resolve().parents[2]
+TESTS = ROOT / "tests"
+BOUNDS = [{"path": "activation.beta_err", "low": 0.0, "high": 0.04},
+          {"path": "activation.psi_dot_err", "low": 0.01, "high": 0.1}]
+
+
+def write(tmp_path, name="c.yaml", **top):
+    d = {"controller": "iesp", "parameters": BOUNDS, "objective": "calib_objectives:quadratic", "budget": 5, **top}
+    p = tmp_path / name
+    p.write_text(yaml.safe_dump(d, sort_keys=False))
+    return p
+
+
+def env():
+    paths = [str(ROOT / "src" / p) for p in os.listdir(ROOT / "src")] + [str(TESTS), os.environ.get("PYTHONPATH", "")]
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(paths)}
+
+
+# ------------------------------------------------------------------ (a) a known optimum
+
+@pytest.mark.parametrize("sampler, budget, tol", [("cmaes", 60, 0.02), ("tpe", 120, 0.05)])
+def test_optimiser_finds_the_minimum_of_a_known_bowl(tmp_path, sampler, budget, tol):
+    cfg = cal.load_config(write(tmp_path, sampler=sampler, budget=budget))
+    study = cal.open_study(tmp_path / "s.sqlite3", "t", sampler, 3, cfg.defaults)
+    seen = []
+
+    def evaluate(params):
+        seen.append(params)
+        return quadratic(params)
+    assert cal.optimise(study, cal.distributions(cfg.model.parameters), evaluate, budget, stream=open(os.devnull, "w")) == 0
+    best = study.best_params
+    assert len(cal.complete_trials(study)) == budget
+    assert seen[0] == cfg.defaults                    # the hand calibration is the first trial
+    assert study.best_value < quadratic(cfg.defaults)
+    # within tol of each axis' width
+    assert abs(best["activation.beta_err"] - OPTIMUM["activation.beta_err"]) < tol * 0.04, best
+    assert abs(best["activation.psi_dot_err"] - OPTIMUM["activation.psi_dot_err"]) < tol * 0.09, best
+
+
+def test_a_parameter_set_already_evaluated_is_not_run_again(tmp_path):
+    cfg = cal.load_config(write(tmp_path, sampler="tpe"))
+    study = cal.open_study(tmp_path / "s.sqlite3", "t", "tpe", 0, cfg.defaults)
+    study.enqueue_trial(cfg.defaults)               # the same point twice in the queue
+    calls = []
+    cal.optimise(study, cal.distributions(cfg.model.parameters), lambda p: calls.append(p) or quadratic(p), 3,
+                 stream=open(os.devnull, "w"))
+    ts = cal.complete_trials(study)
+    assert len(ts) == 3 and ts[1].params == ts[0].params and ts[1].value == ts[0].value
+    assert calls.count(cfg.defaults) == 1 and ts[1].user_attrs["reused_from"] == ts[0].number
+
+
+# ------------------------------------------------------------------ (b) SIGTERM and resume
+
+def test_sigterm_mid_trial_then_resume_loses_and_repeats_no_trial(tmp_path):
+    budget = 8
+    log = tmp_path / "evaluations.jsonl"
+    cfgf = write(tmp_path, objective="calib_objectives:logged_quadratic", budget=budget, sampler="cmaes")
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "iesp_tools.calibrate", str(cfgf), "--out", str(out)]
+    e = {**env(), "IESP_CALIB_TEST_LOG": str(log)}
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=e)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and (not log.exists() or len(log.read_text().splitlines()) < 3):
+            time.sleep(0.05)
+        assert p.poll() is None, p.communicate()[0]
+        time.sleep(0.1)                 # inside the 0.3 s of the third evaluation
+        p.send_signal(signal.SIGTERM)
+        text = p.communicate(timeout=60)[0]
+    finally:
+        p.kill()
+    assert p.returncode == 130 and "rerun the same command to resume" in text, text
+    import optuna
+    from optuna.trial import TrialState
+    st = optuna.load_study(study_name="c", storage=f"sqlite:///{out / cal.STUDY_FILE}")
+    first = [t for t in st.trials if t.state == TrialState.COMPLETE]
+    assert 2 <= len(first) < budget and [t.state for t in st.trials].count(TrialState.FAIL) == 1
+    assert not (out / "provenance.json").exists()
+    r = subprocess.run(cmd, capture_output=True, text=True, env=e, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    st = optuna.load_study(study_name="c", storage=f"sqlite:///{out / cal.STUDY_FILE}")
+    done = [t for t in st.trials if t.state == TrialState.COMPLETE]
+    assert len(done) == budget and len({t.number for t in done}) == budget
+    assert [t.params for t in done[:len(first)]] == [t.params for t in first]     # nothing lost
+    evaluated = [json.loads(line) for line in log.read_text().splitlines()]
+    keys = [json.dumps(x, sort_keys=True) for x in evaluated]
+    assert len(set(keys)) == len(keys), "a parameter set was evaluated twice"
+    # every complete trial was evaluated once; the one stopped mid-way is the only extra evaluation
+    assert len(evaluated) == budget + 1
+    assert {json.dumps(t.params, sort_keys=True) for t in done} <= set(keys)
+    assert [t.state for t in st.trials].count(TrialState.FAIL) == 1
+    # a third run: the budget is complete, nothing evaluated
+    assert subprocess.run(cmd, capture_output=True, text=True, env=e, timeout=120).returncode == 0
+    assert len(log.read_text().splitlines()) == budget + 1
+    assert (out / "provenance.json").exists() and (out / "iesp_calibrated.yaml").exists()
+
+
+# ------------------------------------------------------------------ (c) bad files
+
+@pytest.mark.parametrize("change, field, value", [
+    ({"controller": "fuzzy9"}, "controller", "'fuzzy9'"),
+    ({"parameters": [{"path": "activation.nope", "low": 0.0, "high": 1.0}]}, "parameters[0].path", "'activation.nope'"),
+    ({"parameters": [{"path": "fuzzy.delta_m_yaw.inputs.BetaErr.terms.NB.0", "low": 0.0, "high": 1.0}]},
+     "parameters[0].path", "'fuzzy.delta_m_yaw.inputs.BetaErr.terms.NB.0'"),          # 'trap': no number
+    ({"parameters": [{"path": "activation.beta_err", "low": 0.02, "high": 0.01}]}, "parameters[0].high", "0.01"),
+    ({"parameters": [{"path": "activation.beta_err", "low": 0.02, "high": 0.04}]}, "parameters[0].low", "0.02"),
+    ({"parameters": [{"path": "activation.beta_err", "low": 0.0, "high": 0.04, "log": True}]}, "parameters[0].low", "0.0"),
+    ({"budget": 0}, "budget", "0"),
+    ({"sampler": "grid"}, "sampler", "'grid'"),
+    ({"budget": 5, "colour": 1}, "colour", "1"),
+    ({"training": "missing.yaml"}, "training", "'missing.yaml'"),
+])
+def test_bad_file_exits_2_naming_file_field_value_and_writes_nothing(tmp_path, capsys, change, field, value):
+    p = write(tmp_path, **change)
+    out = tmp_path / "out"
+    assert cal.main([str(p), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(p) in err and f"field '{field}' = {value}" in err, err
+    assert not out.exists()
+
+
+def test_candidate_sets_mirrored_and_scaled_paths():
+    cfg = cal.Config(cal.CalibrationModel.model_validate({
+        "controller": "iesp", "objective": "m:f", "budget": 1,
+        "parameters": [{"path": ["fuzzy.delta_m_yaw.inputs.BetaErr.terms.PS.1",
+                                 "-fuzzy.delta_m_yaw.inputs.BetaErr.terms.NS.2"], "low": 0.01, "high": 0.06},
+                       {"path": "fuzzy.delta_m_yaw.output", "scale": True, "low": 0.5, "high": 2.0}]}),
+        Path("x.yaml"), controllers.calibration("iesp"), {}, "x")
+    out = cal.candidate(cfg, {"fuzzy.delta_m_yaw.inputs.BetaErr.terms.PS.1": 0.05, "*fuzzy.delta_m_yaw.output": 2.0})
+    t = out["fuzzy"]["delta_m_yaw"]["inputs"]["BetaErr"]["terms"]
+    assert t["PS"][1] == 0.05 and t["NS"][2] == -0.05
+    o = out["fuzzy"]["delta_m_yaw"]["output"]
+    assert o["universe"] == [-10000.0, 10000.0, 1001] and o["terms"]["P4"] == ["tri", 7500.0, 10000.0, 12500.0]
+    assert cfg.base["fuzzy"]["delta_m_yaw"]["output"]["universe"][1] == 5000.0    # the base is untouched
+    with pytest.raises(controllers.ControllerError):     # a breakpoint out of order: refused by the controller
+        controllers.make_controller("iesp", cal.candidate(cfg, {"fuzzy.delta_m_yaw.inputs.BetaErr.terms.PS.1": 0.2,
+                                                                "*fuzzy.delta_m_yaw.output": 1.0}))
+
+
+def test_cost_ranks_spin_over_departure_over_error_over_speed():
+    w = cal.CostModel()
+    ref = {"max_trajectory_error": 2.0, "final_speed": 20.0, "initial_speed": 26.0}
+    calm = {"max_trajectory_error": 1.0, "final_speed": 20.0, "initial_speed": 26.0}
+    assert cal.scenario_cost(calm, ref, w) == pytest.approx(0.5)
+    slow = {**calm, "final_speed": 7.0}
+    assert cal.scenario_cost(slow, ref, w) == pytest.approx(0.5 + 0.5 * 13.0 / 26.0)
+    off = {**calm, "road_departure": True, "max_departure": 0.5}
+    spin = {**calm, "spin": True}
+    worst = {**calm, "max_trajectory_error": 100.0}       # the ratio is capped
+    assert cal.scenario_cost(spin, ref, w) > cal.scenario_cost(off, ref, w) > cal.scenario_cost(worst, ref, w) \
+        > cal.scenario_cost(slow, ref, w)
+    assert cal.scenario_cost({**calm, "heading_spin": True}, ref, w) == cal.scenario_cost(spin, ref, w)
+
+
+# ------------------------------------------------------------------ (d) a real small calibration
+
+def test_small_real_calibration_end_to_end(tmp_path):
+    camp = tmp_path / "train.yaml"
+    camp.write_text(yaml.safe_dump({"name": "train", "base": str(ROOT / "campaigns" / "smoke_base.yaml"),
+                                    "vary": {"mu_burst": [0.05, 0.4], "burst_wheel": ["RR"], "controller": ["iesp"]}}))
+    passive = tmp_path / "passive.yaml"
+    base = yaml.safe_load((ROOT / "campaigns" / "smoke_base.yaml").read_text())
+    passive.write_text(yaml.safe_dump({**base, "name": "smoke_no_burst", "burst": None}))
+    cfgf = tmp_path / "cal.yaml"
+    cfgf.write_text(yaml.safe_dump({
+        "controller": "linear", "training": "train.yaml", "constraints": {"passive": ["passive.yaml"]},
+        "parameters": [{"path": "linear_esc.kp_beta", "low": 5000.0, "high": 100000.0, "log": True},
+                       {"path": "linear_esc.kp_psi_dot", "low": 2000.0, "high": 30000.0}],
+        "budget": 4, "sampler": "tpe", "seed": 1, "workers": 2}))
+    out = tmp_path / "out"
+    assert cal.main([str(cfgf), "--out", str(out)]) == 0
+    prov = json.loads((out / "provenance.json").read_text())
+    assert prov["trials"] == 4 and prov["training_scenarios"] == 2 and prov["controller"] == "linear"
+    assert prov["best_cost"] <= prov["default_cost"] and prov["constraints"] == ["smoke_no_burst"]
+    text = (out / "linear_calibrated.yaml").read_text()
+    assert "# linear calibration written by iesp-calibrate" in text and prov["training_sha256"] in text
+    data = yaml.safe_load(text)
+    assert data["linear_esc"]["kp_beta"] == pytest.approx(prov["best_params"]["linear_esc.kp_beta"])
+    controllers.make_controller("linear", controllers.calibration("linear", data))
+    rep = (out / "report.md").read_text()
+    assert "| `linear_esc.kp_beta` | 5000 | 100000 | log |" in rep and "rear smoke" in rep
+    assert (out / "convergence.png").stat().st_size > 1000
+    ref = json.loads((out / cal.REFERENCE_FILE).read_text())
+    assert set(ref["runs"]) == {"smoke_95kmh_rr_mu0.05_linear", "smoke_95kmh_rr_mu0.4_linear", "smoke_no_burst"}
+    # the validation side: the calibrated YAML on another campaign
+    val = tmp_path / "val.yaml"
+    val.write_text(yaml.safe_dump({"name": "val", "base": str(ROOT / "campaigns" / "smoke_base.yaml"),
+                                   "vary": {"mu_burst": [0.2], "burst_wheel": ["RL"]}}))
+    assert cal.main(["--evaluate", str(out / "linear_calibrated.yaml"), "--campaign", str(val),
+                     "--out", str(tmp_path / "v")]) == 0
+    vrep = (tmp_path / "v" / "report.md").read_text()
+    assert "smoke_95kmh_rl_mu0.2_linear" in vrep and "spins calibrated" in vrep
