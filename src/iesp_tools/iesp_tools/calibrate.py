@@ -87,7 +87,8 @@ from iesp_common import controllers
 from iesp_common.config import excerpt, read_yaml
 from iesp_common.schema import StrictModel, by_rule, error_text
 
-from .campaign import CampaignError, _clock, _worker_init, code_fingerprint, load_campaign, scenario_name
+from .campaign import (CampaignError, _clock, _worker_init, code_fingerprint, load_campaign, scenario_name,
+                       set_path)
 
 #: exit codes: done, stopped (SIGTERM / Ctrl-C), invalid input
 EXIT_OK, EXIT_INVALID, EXIT_STOPPED = 0, 2, 130
@@ -215,17 +216,6 @@ def _get(tree, path: str):
         else:
             raise KeyError(".".join(path.split(".")[:i + 1]))
     return node
-
-
-def _set(tree, path: str, value):
-    *parents, leaf = path.split(".")
-    node = tree
-    for part in parents:
-        node = node[int(part)] if isinstance(node, list) else node[part]
-    if isinstance(node, list):
-        node[int(leaf)] = value
-    else:
-        node[leaf] = value
 
 
 def _is_number(v) -> bool:
@@ -376,11 +366,11 @@ def candidate(cfg: Config, params: dict) -> dict:
         v = params[p.name]
         for path in p.paths:
             if p.scale:
-                _set(out, path, _scaled(_get(out, path), float(v)))
+                set_path(out, path, _scaled(_get(out, path), float(v)))
             elif path.startswith("-"):
-                _set(out, path[1:], -v)
+                set_path(out, path[1:], -v)
             else:
-                _set(out, path, v)
+                set_path(out, path, v)
     return out
 
 
@@ -412,7 +402,10 @@ def total_cost(cfg: Config, runs: dict, passive: dict, ref: dict) -> tuple[float
         rows.append({"key": it.key, "cost": scenario_cost(r, ref[it.key], w), **_kept(r)})
     violations = [it.key for it in cfg.passive if acts(passive[it.key], ref[it.key], cfg.model.constraints)]
     mean = statistics.fmean(r["cost"] for r in rows) if rows else 0.0
-    return mean + w.constraint * len(violations), rows + [{"key": k, "violation": True} for k in violations]
+    figures = ("max_delta_m_yaw", "max_torque_cut", "max_brake_torque")
+    return mean + w.constraint * len(violations), rows + [
+        {"key": k, "violation": True, **{f: passive[k][f] for f in figures},
+         "max_brake_torque_none": ref[k]["max_brake_torque"]} for k in violations]
 
 
 def _kept(r: dict) -> dict:
@@ -736,7 +729,8 @@ def write_calibrated(cfg: Config, best, prov: dict, path: Path):
             f"# cost: {prov['cost']}",
             f"# weights: {json.dumps(prov['cost_weights'])}",
             f"# sampler {prov['sampler']}, seed {prov['seed']}, {prov['trials']} trials; best cost "
-            f"{prov['best_cost']:.6g} (trial {prov['best_trial']}), hand calibration {prov['default_cost']}",
+            f"{prov['best_cost']:.6g} (trial {prov['best_trial']}), hand calibration "
+            + ("not evaluated" if prov["default_cost"] is None else f"{prov['default_cost']:.6g}"),
             "# tuned: " + ", ".join(f"{k} = {v:.6g}" for k, v in best.params.items()),
             f"# load: controller config_file (graph) or controllers.calibration({cfg.model.controller!r}, this)", ""]
     tmp = path.with_suffix(".tmp")
@@ -753,7 +747,7 @@ def convergence_plot(study, path: Path):
     best = [min(vals[:i + 1]) for i in range(len(vals))]
     fig, ax = plt.subplots(figsize=(8, 4))
     ax.plot(range(1, len(vals) + 1), vals, ".", alpha=0.5, label="cost of the trial")
-    ax.plot(range(1, len(vals) + 1), best, "-", label="best so far")
+    ax.plot(range(1, len(vals) + 1), best, "-", drawstyle="steps-post", label="best so far")
     pos = [v for v in vals if v > 0]
     if pos and max(pos) / min(pos) > 100:
         ax.set_yscale("log")
@@ -821,7 +815,10 @@ def write_report(cfg: Config, study, ref: dict, out: Path, prov: dict) -> Path:
         lines += ["", "## Training set: before (hand calibration) and after (best)", ""]
         lines += group_table(cfg.training, cols)
         for label, t in (("hand", default), ("best", best)):
-            v = [r["key"] for r in t.user_attrs["runs"] if r.get("violation")]
+            v = [f"{r['key']} (max DeltaMyaw {r.get('max_delta_m_yaw', math.nan):.0f} N m, torque cut "
+                 f"{r.get('max_torque_cut', math.nan):.1f} %, brake {r.get('max_brake_torque', math.nan):.0f} N m "
+                 f"against {r.get('max_brake_torque_none', math.nan):.0f} without control)"
+                 for r in t.user_attrs["runs"] if r.get("violation")]
             lines.append(f"\nConstraint violations ({label}): {', '.join(v) or 'none'}.")
     lines += ["", "Validation: `iesp-calibrate --evaluate <this dir>/"
               f"{cfg.model.controller}_calibrated.yaml --campaign <validation campaign>` (never tune on it)."]

@@ -93,9 +93,14 @@ NAMED_WRITES = {"burst_wheel": ("burst",), "mu_burst": ("burst",), "controller":
 #: within about 3 x launch's grace period of 5 s) before killing it [s]
 WORKER_STOP_GRACE = 20.0
 #: the packages whose code and calibration files make a result (their fingerprint is in every row)
-#: (iesp_tools: the in-process mode and the run orchestration; its campaign*.py are left out)
+#: (iesp_tools: the in-process mode and the run orchestration; its TOOL_MODULES are left out)
 CODE_PACKAGES = ("iesp_common", "iesp_vehicle_sim", "iesp_scenario", "iesp_tools", "iesp_autopilot", "iesp_abs",
                  "iesp_controller")
+
+
+#: iesp_tools modules that compute no result (left out of the code fingerprint: a change to the
+#: campaign runner, its report or the calibration tool reruns nothing)
+TOOL_MODULES = ("campaign", "calibrate")
 
 
 class CampaignError(ValueError):
@@ -401,7 +406,7 @@ def open_db(path: Path) -> sqlite3.Connection:
 
 def code_fingerprint(controller_names=()) -> str:
     """sha256 of the Python files and config/*.yaml of the packages that compute a result, as this
-    process imports them (the campaign's own modules excepted: a report change reruns nothing),
+    process imports them (TOOL_MODULES excepted: a change to the report or the calibration tool reruns nothing),
     and of the top-level package of each plug-in controller in ``controller_names`` that lives
     outside them (so a changed plug-in reruns its scenarios)."""
     import importlib
@@ -413,7 +418,7 @@ def code_fingerprint(controller_names=()) -> str:
                      - set(CODE_PACKAGES))
     for pkg in (*CODE_PACKAGES, *plugins):
         d = Path(importlib.import_module(pkg).__file__).resolve().parent
-        files = [f for f in sorted(d.rglob("*.py")) if not f.name.startswith("campaign")]
+        files = [f for f in sorted(d.rglob("*.py")) if not f.name.startswith(TOOL_MODULES)]
         if pkg in CODE_PACKAGES:
             cfg = config_file(pkg, "x").parent
             files += sorted(cfg.glob("*.yaml")) if cfg.is_dir() else []
