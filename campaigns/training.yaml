@@ -3,8 +3,10 @@
 # campaign (campaigns/results/paper):
 # - rear bursts on the 250 km/h straight (every RL / RR one spins with the IESP) and the outer
 #   (left) rear bursts on the 100 m right bend at 95 km/h (RL mu 0.05 .. 0.6 spin with the IESP);
-# - front bursts where no control exceeds 1 m: the 100 m bend at 95 km/h (FL 6-103 m), the 50 m
-#   bend at 65 km/h (FL 3.7-51 m), the 250 km/h straight (FL mu 0.8, FR mu 0.05 / 0.2: 5-10 m);
+# - front bursts where no control exceeds 1 m: the 100 m bend at 95 km/h (FL mu 0.2 / 0.05: 36 /
+#   103 m), the 50 m bend at 65 km/h (FL mu 0.2 / 0.05: 13 / 51 m), the 250 km/h straight (FR
+#   mu 0.2 / 0.05: 4.9 / 5.0 m), and the case where the IESP is far worse than no control
+#   (bend100_95kmh_fl_mu0.6: 2.78 m against 0.29 m);
 # - the inner wheels of the same runs (FR, RR on the right bends), where the controller must not
 #   make things worse;
 # - three mu_burst values (0.6, 0.2, 0.05) of the paper's five.
