@@ -81,7 +81,7 @@ def test_sigterm_mid_trial_then_resume_loses_and_repeats_no_trial(tmp_path):
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and (not log.exists() or len(log.read_text().splitlines()) < 3):
             time.sleep(0.05)
-        assert p.poll() is None, p.communicate()[0]
+        assert p.poll() is None, p.communicate(timeout=60)[0]
         time.sleep(0.1)                 # inside the 0.3 s of the third evaluation
         p.send_signal(signal.SIGTERM)
         text = p.communicate(timeout=60)[0]
