@@ -5,7 +5,10 @@ A controller is an object with
 * ``step(sensors, driver, dt) -> (EspCommand, EspDiagnostics)``: one control period, the
   dataclasses of :mod:`iesp_common.signals` (SI units, wheel order FL, FR, RL, RR, ISO 8855 /
   REP-103 axes); it should never raise (an invalid input is a flag of the diagnostics);
-* ``reset()``: back to the state before the first period.
+* ``reset()``: back to the state before the first period;
+* optionally, ``supports_truth = True`` and ``step(sensors, driver, dt, truth=None)``: in the
+  in-process diagnostic mode ``truth`` (:class:`iesp_common.signals.Truth`: the true slip angle,
+  speed and burst wheel) replaces the controller's estimates (:func:`supports_truth`).
 
 It is registered under a name in the Python entry-point group ``iesp.controllers``; the entry
 point is a factory ``factory(cfg: dict | None) -> Controller``, where ``cfg`` is the controller's
@@ -125,6 +128,15 @@ def calibration(name: str, config: dict | None = None) -> dict | None:
         merged.update(read_yaml(f))
     merged.update(config or {})
     return merged
+
+
+def supports_truth(ctl) -> bool:
+    """Whether the controller ``ctl`` (an instance or its factory) takes the true states in its
+    step, ``step(sensors, driver, dt, truth=signals.Truth(...))``, for the in-process diagnostic
+    mode (estimation vs control): it says so with a class attribute ``supports_truth = True``
+    (the pipeline's ``StabilityController`` does). A plug-in without it runs as before, and a run
+    in truth mode refuses it."""
+    return getattr(ctl, "supports_truth", False) is True
 
 
 def make_controller(name: str, cfg: dict | None = None) -> Controller:

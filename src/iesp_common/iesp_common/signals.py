@@ -53,6 +53,17 @@ class EspDiagnostics:
 
 
 @dataclass
+class Truth:
+    """The true states a controller estimates, for the in-process diagnostic mode only
+    (``iesp_tools.inprocess.run_scenario(..., truth=True)``): given to a controller's ``step``
+    (``truth=``) they replace its estimates, so that a failure can be told apart as estimation or
+    control. Never on the node graph: an ECU has no ground truth."""
+    beta: float = 0.0              # rad, slip angle at the CG, atan2(vy, vx)
+    speed: float = 0.0             # m/s, longitudinal speed of the CG (vx: what the speed estimate estimates)
+    burst_wheel: int = -1          # index (FL FR RL RR = 0..3) of the tyre that has burst, from its start on; -1: none
+
+
+@dataclass
 class Actuators:
     """ABS -> plant."""
     brake_torque: Quad = ZERO4     # N m, >= 0 per wheel

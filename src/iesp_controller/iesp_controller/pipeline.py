@@ -65,7 +65,10 @@ N_IN = 12
 O_BRAKE, O_CUT, O_DM, O_BETA, O_BETA_REF, O_PSI_REF, O_PSI_LIMIT, O_PSI_TARGET, O_E_BETA, O_E_PSI, O_LIMIT, O_V = \
     12, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26
 O_DT, O_FAULT, O_AX, O_AY = 27, 28, 29, 30
-N_IO = 31
+# the diagnostic truth (``step(..., truth=iesp_common.signals.Truth)``, in-process only): T_ON 1
+# replaces the estimated speed, slip angle and faulty wheel by T_V, T_BETA, T_WHEEL (-1: none)
+T_ON, T_BETA, T_V, T_WHEEL = 31, 32, 33, 34
+N_IO = 35
 # step builds EspDiagnostics positionally from IO[O_BETA:O_V + 1], then delta_m_yaw, cut, flags
 assert tuple(EspDiagnostics.__dataclass_fields__) == (
     "beta_est", "beta_ref", "psi_dot_ref", "psi_dot_limit", "psi_dot_target", "e_beta", "e_psi_dot", "limit",
@@ -141,7 +144,13 @@ def pre(P, S, IO, F):
     wheels = IO[X_WHEELS:X_WHEELS + 4].copy()
     p_speed, s_speed = P[P_SPEED:P_LOADS], S[S_SPEED:S_BETA]
     faulty = -1
-    if P[HAS_FAULT] != 0.0 and math.isfinite(yaw):
+    truth = IO[T_ON] != 0.0
+    if truth and P[HAS_FAULT] != 0.0:   # the true burst wheel replaces the detector's verdict
+        faulty = int(IO[T_WHEEL])
+        if faulty >= 0:
+            push_flag(F, F_TYRE_FAULT, faulty)
+            wheels[faulty] = math.nan
+    elif P[HAS_FAULT] != 0.0 and math.isfinite(yaw):
         pedal = finite_or(IO[X_PEDAL], 0.0, F, F_PEDAL_NAN)
         braked = 0
         for i in range(4):
@@ -162,6 +171,8 @@ def pre(P, S, IO, F):
         push_flag(F, F_COMMAND_ZEROED, 0)
         return ZEROED
     v, f = speed.speed_update(p_speed, s_speed, wheels, yaw, ax, steer_meas, dt)
+    if truth:
+        v = IO[T_V]
     for i in range(4):
         if f & (1 << i):
             push_flag(F, F_WHEEL_NAN, i)
@@ -171,6 +182,8 @@ def pre(P, S, IO, F):
     kin, psi_ref, psi_lim, target, beta_ref, limit = reference_mod.reference_values(steer, v, p_ref, faulty >= 0)
     beta, f = estimator.beta_update(P[P_EST:P_FAULT], S[S_BETA:S_FAULT], v, yaw, ax, ay, dt,
                                     faulty == RL or faulty == RR)
+    if truth:
+        beta = IO[T_BETA]
     if f & estimator.LOW_SPEED:
         push_flag(F, F_LOW_SPEED, 0)
     if f & estimator.BETA_SATURATED:
@@ -224,6 +237,8 @@ class StabilityController:
     """Shared pipeline; subclasses implement ``_control``. ``cfg``: the calibration (the blocks
     of ``config/iesp.yaml``); None reads that file."""
     name = "base"
+    #: ``step`` takes ``truth=`` (the in-process diagnostic mode; ``iesp_common.controllers.supports_truth``)
+    supports_truth = True
     #: the calibration files of ``cfg=None`` (iesp_common.controllers.calibration merges a user's over them)
     default_config_files = (DEFAULT_CONFIG,)
 
@@ -311,10 +326,17 @@ class StabilityController:
         except (TypeError, ValueError):
             self._io[:N_IN] = [as_float(v) for v in x]
 
-    def step(self, sensors, driver, dt):
-        """One control period: ``(EspCommand, EspDiagnostics)``; never raises."""
+    def step(self, sensors, driver, dt, truth=None):
+        """One control period: ``(EspCommand, EspDiagnostics)``; never raises. ``truth``
+        (``iesp_common.signals.Truth``, the in-process diagnostic mode): its speed, slip angle and
+        burst wheel replace the estimates (the burst wheel only in a pipeline with a fault detector),
+        in the compiled stages; the diagnostics' ``v_est`` and ``beta_est`` are then the true values."""
         self._load_inputs(sensors, driver, dt)
         io, F = self._io, self._F
+        if truth is None:
+            io[T_ON] = 0.0
+        else:
+            io[T_ON:T_WHEEL + 1] = (1.0, as_float(truth.beta), as_float(truth.speed), float(int(truth.burst_wheel)))
         if self._fused is not None:
             n = self._fused(self._P, self._S, io, F, self._FF, self._FI)
             status = ZEROED if n and F[2 * n - 1] == F_COMMAND_ZEROED else CONTROL  # zeroed: its flag last

@@ -1,6 +1,6 @@
 """Campaigns: a YAML file that expands into many scenarios, run in parallel, resumable, with a report.
 
-    iesp-campaign run campaigns/paper.yaml [--workers N] [--mode graph|inprocess] [--out DIR]
+    iesp-campaign run campaigns/paper.yaml [--workers N] [--mode graph|inprocess] [--truth] [--out DIR]
     iesp-campaign report DIR
 
 A campaign file (see ``campaigns/README.md``)::
@@ -68,6 +68,7 @@ from typing import Annotated, Literal, Optional, Union
 from pydantic import AfterValidator, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
 
 from iesp_common import limits
+from iesp_common.constants import G
 from iesp_common.config import excerpt, read_yaml
 from iesp_common.limits import Range
 from iesp_common.schema import StrictModel, by_rule, error_text, number, optional_number, problem, within
@@ -75,9 +76,23 @@ from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_scenario.scenario import ScenarioError, controller_problem, external_node, parse_scenario, safe_name
 
-TRAJECTORIES = ("none", "straight", "bend100", "bend50")
-VARY_KEYS = ("burst_wheel", "mu_burst", "trajectory", "speed_kmh", "max_engine_torque", "controller", "seed")
-PARAMS = ("trajectory", "speed_kmh", "burst_wheel", "mu_burst", "max_engine_torque", "controller", "seed")
+#: the fixed trajectory presets; a bend is any ``bend<R>`` (right) or ``bend<R>_left`` (see BEND)
+TRAJECTORIES = ("none", "straight")
+#: the bend presets' names: radius in whole metres, right by default (the paper's bends), ``_left``
+BEND = re.compile(r"^bend([1-9][0-9]*)(_left)?$")
+BEND_RADIUS = Range(20.0, 2000.0, "m")
+#: the saloon's steady lateral limit per unit road mu (0.805 g measured on mu 0.9, front-axle
+#: limited: README), taken as proportional to the road's mu for wet and snow roads
+LATERAL_LIMIT_PER_MU = 0.805 / 0.9
+#: a bend preset's speed may ask at most this share of that limit before the burst (95 km/h on
+#: 100 m, the paper's case, is 0.71 g = 88 %; 70 km/h on 50 m, 0.77 g = 96 %, already slides)
+BEND_MARGIN = 0.9
+#: s in the arc before a bend preset's burst (the paper's slowest bend, 60 km/h on 100 m, has 1.2 s)
+BEND_SETTLE = 1.0
+VARY_KEYS = ("burst_wheel", "mu_burst", "trajectory", "speed_kmh", "max_engine_torque", "controller", "seed",
+             "burst_time")
+PARAMS = ("trajectory", "speed_kmh", "burst_wheel", "mu_burst", "max_engine_torque", "controller", "seed",
+          "burst_time")
 METRICS = ("duration", "max_abs_beta_deg", "spin", "spin_time", "max_trajectory_error", "mean_trajectory_error",
            "max_yaw_rate_error_deg_s", "final_speed", "distance")
 COLUMNS = ("name",) + PARAMS + ("status", "exit_code", "mode") + METRICS + (
@@ -85,7 +100,8 @@ COLUMNS = ("name",) + PARAMS + ("status", "exit_code", "mode") + METRICS + (
 #: a dotted-path axis: scenario keys, list items by index (road.mu, trajectory.segments.1.radius)
 PATH_AXIS = re.compile(r"^[a-z_][a-z0-9_]*(\.([a-z_][a-z0-9_]*|[0-9]+))*$")
 #: the scenario fields each named axis writes: a path axis may not write them too
-NAMED_WRITES = {"burst_wheel": ("burst",), "mu_burst": ("burst",), "controller": ("controller",), "seed": ("seed",),
+NAMED_WRITES = {"burst_wheel": ("burst.wheel",), "mu_burst": ("burst.mu_long_burst", "burst.mu_trasv_burst"),
+                "controller": ("controller",), "seed": ("seed",), "burst_time": ("burst.time", "pedals"),
                 "trajectory": ("trajectory", "pedals", "end", "initial_speed", "burst.time"),
                 "speed_kmh": ("initial_speed", "pedals.speed_holder.speed"),
                 "max_engine_torque": ("car.max_engine_torque",)}
@@ -130,7 +146,30 @@ def _values(item, description):
 
 
 SPEED_KMH = Range(0.0, 430.0, "km/h")
+#: a preset's burst time [s]: at least 1 s of settled driving before it, 6 s of run after it
+BURST_TIME = Range(1.0, 14.0, "s")
 SpeedList = Annotated[list[number(SPEED_KMH, "initial speed")], Field(min_length=1), AfterValidator(_distinct)]
+
+
+def bend_of(kind: str) -> tuple[float, float] | None:
+    """(radius [m], direction: -1 right, +1 left) of a bend preset's name, None for another preset."""
+    m = BEND.match(kind)
+    return None if m is None else (float(m.group(1)), 1.0 if m.group(2) else -1.0)
+
+
+def trajectory_problem(kind) -> str | None:
+    """Why ``kind`` is not a trajectory preset (None: it is one)."""
+    if kind in TRAJECTORIES:
+        return None
+    bend = bend_of(kind) if isinstance(kind, str) else None
+    if bend is None:
+        return f"must be one of {', '.join(TRAJECTORIES)} or a bend bend<R> (right) / bend<R>_left, R in whole m"
+    if bend[0] not in BEND_RADIUS:
+        return f"bend radius must be {BEND_RADIUS.requirement()}"
+    return None
+
+
+Trajectory = Annotated[str, Field(strict=True), AfterValidator(by_rule(trajectory_problem))]
 
 
 class Vary(StrictModel):
@@ -138,10 +177,11 @@ class Vary(StrictModel):
     burst_wheel: _values(Literal[WHEEL_NAMES + ("none",)], "tyre that bursts, or none (no burst)") = None
     mu_burst: _values(number(limits.BURST_MU, "friction coefficient"), "sets burst.mu_long_burst and "
                       "burst.mu_trasv_burst [1]") = None
-    trajectory: _values(Literal[TRAJECTORIES], "a preset path, or none (the base file's path and pedals)") = None
+    trajectory: _values(Trajectory, "a preset path (straight, bend<R>, bend<R>_left), or none (the base "
+                        "file's path and pedals)") = None
     speed_kmh: Optional[Annotated[
         Union[Annotated[SpeedList, Tag("<list>")],
-              Annotated[dict[Literal[TRAJECTORIES], SpeedList], Tag("<per trajectory>")]],
+              Annotated[dict[Trajectory, SpeedList], Tag("<per trajectory>")]],
         Discriminator(lambda v: "<per trajectory>" if isinstance(v, dict) else "<list>")]] = Field(
         None, description="initial speeds [km/h], or per trajectory: {straight: [95, 250], bend100: [60, 95]}")
     max_engine_torque: _values(Optional[Annotated[float, Field(strict=True, allow_inf_nan=False),
@@ -151,6 +191,9 @@ class Vary(StrictModel):
                         "a registered controller or '<package>/<executable>'") = None
     seed: _values(Annotated[int, Field(strict=True), within(limits.SEED)],
                   "seed of the sensor noise") = None
+    burst_time: _values(number(BURST_TIME, "burst time"), "time of the burst on a trajectory preset, "
+                        "from the start of the path (default: the preset's, 3 s straight, 6 s bends); "
+                        "the speed is held until it and the straight's braking and pull-over follow it") = None
 
     @model_validator(mode="wrap")
     @classmethod
@@ -178,6 +221,15 @@ class CampaignModel(StrictModel):
     base: str = Field(min_length=1, strict=True, description="the base scenario file, relative to the campaign file")
     timeout: optional_number(Range(0.0, 1e6, "s", lo_open=True), "wall-clock limit of one graph run") = None
     vary: Optional[Vary] = Field(None, description="the axes (null: the base scenario alone)")
+    cases: Optional[Annotated[list[Vary], Field(min_length=1)]] = Field(
+        None, description="instead of vary: a list of sub-products, each a vary mapping; the campaign is their union "
+                          "(e.g. snow roads only at the speeds the car can take there)")
+
+    @model_validator(mode="after")
+    def _vary_or_cases(self):
+        if self.vary is not None and self.cases is not None:
+            raise problem("give either vary (one product) or cases (a list of products), not both", "<both>", "cases")
+        return self
 
 
 #: s of travel over which the straight preset pulls over 3 m: the 4 clothoids' peak curvature is
@@ -186,23 +238,27 @@ class CampaignModel(StrictModel):
 STOP_ASIDE_TIME = 4.0
 
 
-def trajectory_preset(kind: str, v: float) -> dict:
-    """Segments, pedals, burst time and end of a trajectory preset at speed v (m/s)."""
+def trajectory_preset(kind: str, v: float, burst_time: float | None = None) -> dict:
+    """Segments, pedals, burst time and end of a trajectory preset at speed v (m/s): ``straight``,
+    or a bend ``bend<R>`` (right, as the paper's) / ``bend<R>_left`` of radius R m."""
     if kind == "straight":
-        return {"segments": [{"kind": "straight", "length": round(max(50.0, v * 4.2), 3)},
+        tb = 3.0 if burst_time is None else burst_time   # pull-over from where the car is 1.2 s after it
+        return {"segments": [{"kind": "straight", "length": round(max(50.0, v * (tb + 1.2)), 3)},
                              {"kind": "lateral_shift", "length": round(max(100.0, v * STOP_ASIDE_TIME), 1),
                               "offset": -3.0},
                              {"kind": "straight", "length": round(v * 25.0 + 100.0, 1)}],
-                "pedals": {"speed_holder": {"speed": round(v, 4), "until": 3.0, "after": "schedule"},
-                           "schedule": [[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [5.0, 0.0, 0.25]]},
-                "burst_time": 3.0, "end": {"duration": 20.0, "stop_below_speed": 0.5}}
-    r = {"bend100": 100.0, "bend50": 50.0}[kind]
-    return {"segments": [{"kind": "clothoid", "length": 0.8 * r, "curvature_start": 0.0, "curvature_end": -1.0 / r},
-                         {"kind": "arc", "length": round(v * 22.0, 1), "radius": -r},
-                         {"kind": "clothoid", "length": 0.8 * r, "curvature_start": -1.0 / r, "curvature_end": 0.0},
+                "pedals": {"speed_holder": {"speed": round(v, 4), "until": tb, "after": "schedule"},
+                           "schedule": [[0.0, 0.0, 0.0], [tb + 1.0, 0.0, 0.0], [tb + 2.0, 0.0, 0.25]]},
+                "burst_time": tb, "end": {"duration": tb + 17.0, "stop_below_speed": 0.5}}
+    r, side = bend_of(kind)
+    k = side / r
+    tb = 6.0 if burst_time is None else burst_time
+    return {"segments": [{"kind": "clothoid", "length": 0.8 * r, "curvature_start": 0.0, "curvature_end": k},
+                         {"kind": "arc", "length": round(v * (tb + 16.0), 1), "radius": side * r},
+                         {"kind": "clothoid", "length": 0.8 * r, "curvature_start": k, "curvature_end": 0.0},
                          {"kind": "straight", "length": 300.0}],
-            "pedals": {"speed_holder": {"speed": round(v, 4), "until": 6.0, "after": "hold"}},
-            "burst_time": 6.0, "end": {"duration": 20.0}}
+            "pedals": {"speed_holder": {"speed": round(v, 4), "until": tb, "after": "hold"}},
+            "burst_time": tb, "end": {"duration": tb + 14.0}}
 
 
 def scenario_name(p: dict, base_name: str) -> str:
@@ -212,24 +268,39 @@ def scenario_name(p: dict, base_name: str) -> str:
     if p["max_engine_torque"] is not None:
         name += f"_T{p['max_engine_torque']:g}"
     name += f"_s{p['seed']}" if p["seed"] else ""
+    name += f"_tb{p['burst_time']:g}" if p.get("burst_time") is not None else ""
     for k, v in path_axes(p).items():   # road.mu = 0.6 -> _road.mu0.6
         text = f"{v:g}" if isinstance(v, float) else json.dumps(v, separators=(",", ":")).strip('"')
         name += "_" + re.sub(r"[^A-Za-z0-9_.+-]", "-", f"{k}{text}")
     return name
 
 
+def _split_axes(raw):
+    """A vary mapping split into (named axes for the model, dotted-path keys)."""
+    if not isinstance(raw, dict):
+        return raw, []
+    keys = [k for k in raw if k not in VARY_KEYS]
+    return {k: v for k, v in raw.items() if k not in keys}, keys
+
+
 def load_campaign(path) -> tuple[dict, list[Item]]:
-    """Read and validate a campaign file; (campaign mapping, expanded scenarios, each validated)."""
+    """Read and validate a campaign file; (campaign mapping, expanded scenarios, each validated).
+    A file gives one product (``vary``) or a list of them (``cases``): the scenarios of every case,
+    a point given by two cases run once."""
     path = Path(path)
     src = str(path)
     top = read_yaml(path, CampaignError)
-    # the named axes are the model's; any other key of vary is a dotted-path axis (checked below,
-    # against the base scenario)
+    # the named axes are the model's; any other key of vary (of each case) is a dotted-path axis
+    # (checked below, against the base scenario)
     raw_vary = top.get("vary") if isinstance(top, dict) else None
-    path_keys = [k for k in raw_vary if k not in VARY_KEYS] if isinstance(raw_vary, dict) else []
+    raw_cases = top.get("cases") if isinstance(top, dict) else None
+    data = top
+    if isinstance(raw_vary, dict):
+        data = {**top, "vary": _split_axes(raw_vary)[0]}
+    elif isinstance(raw_cases, list):
+        data = {**top, "cases": [_split_axes(c)[0] for c in raw_cases]}
     try:
-        m = CampaignModel.model_validate({**top, "vary": {k: v for k, v in raw_vary.items() if k not in path_keys}}
-                                         if path_keys else top)
+        m = CampaignModel.model_validate(data)
     except ValidationError as e:
         raise CampaignError(error_text(src, e)) from None
     name = m.name or path.stem
@@ -242,43 +313,14 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
         base_sc = parse_scenario(base, str(base_path), base_path.parent)
     except ScenarioError as e:
         _fail(src, "base", m.base, f"invalid base scenario: {e}")
-    vary = m.vary or Vary()
-    paths = {k: _path_axis(src, k, raw_vary, base) for k in path_keys}
-
-    b = base.get("burst") or {}
-    lists = {
-        "burst_wheel": vary.burst_wheel or [b.get("wheel", "none")],
-        "mu_burst": vary.mu_burst or [b.get("mu_long_burst")],
-        "trajectory": vary.trajectory or ["none"],
-        "max_engine_torque": vary.max_engine_torque or [(base.get("car") or {}).get("max_engine_torque")],
-        "controller": vary.controller or [base_sc.controller],
-        "seed": vary.seed or [base_sc.seed],
-    }
-    if vary.speed_kmh is None:
-        speed_of = {t: [round(base_sc.initial_speed * 3.6, 3)] for t in lists["trajectory"]}
-    elif isinstance(vary.speed_kmh, dict):
-        speed_of = vary.speed_kmh
+    if m.cases is None:
+        products = [("vary", m.vary or Vary(), raw_vary if isinstance(raw_vary, dict) else {})]
     else:
-        speed_of = {t: vary.speed_kmh for t in lists["trajectory"]}
-    if "burst" not in base or base["burst"] is None:
-        if any(w != "none" for w in lists["burst_wheel"]) and lists["mu_burst"] == [None]:
-            _fail(src, "vary.mu_burst", None, "the base scenario has no burst: give mu_burst")
-
+        products = [(f"cases.{i}", c, raw_cases[i]) for i, c in enumerate(m.cases)]
     items, seen = [], {}
-    for traj in lists["trajectory"]:
-        for wheel, mu, v_kmh, torque, ctrl, seed, *at in itertools.product(
-                lists["burst_wheel"], lists["mu_burst"], speed_of[traj], lists["max_engine_torque"],
-                lists["controller"], lists["seed"], *paths.values()):
-            p = {"trajectory": traj, "speed_kmh": float(v_kmh), "burst_wheel": wheel,
-                 "mu_burst": None if wheel == "none" or mu is None else float(mu),
-                 "max_engine_torque": torque, "controller": ctrl, "seed": seed, **dict(zip(paths, at))}
-            nm = scenario_name(p, base_sc.name)
-            if nm in seen:
-                if p == seen[nm]:
-                    continue    # e.g. burst_wheel none x several mu: one run
-                _fail(src, "vary", top.get("vary"), f"two scenarios would be named {nm}")
-            seen[nm] = p
-            items.append(Item(nm, p, expand(base, base_path, p, nm, m.description)))
+    for where, vary, raw in products:
+        for it in _expand_product(src, where, vary, raw, base, base_path, base_sc, m.description, seen):
+            items.append(it)
     for it in items:
         try:
             parse_scenario(it.data, f"{src}: scenario {it.name} ({params_text(it.params)})", base_path.parent)
@@ -288,12 +330,80 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
             "base": str(base_path)}, items
 
 
-def _path_axis(src, key, vary, base):
+def _expand_product(src, where, vary: Vary, raw: dict, base, base_path, base_sc, description, seen):
+    """The scenarios of one product of axes (``where``: vary or cases.<i>, for the errors);
+    ``seen``: name -> parameters of the points expanded so far (shared by the cases)."""
+    paths = {k: _path_axis(src, k, raw, base, where) for k in _split_axes(raw)[1]}
+    b = base.get("burst") or {}
+    lists = {
+        "burst_wheel": vary.burst_wheel or [b.get("wheel", "none")],
+        "mu_burst": vary.mu_burst or [b.get("mu_long_burst")],
+        "trajectory": vary.trajectory or ["none"],
+        "max_engine_torque": vary.max_engine_torque or [(base.get("car") or {}).get("max_engine_torque")],
+        "controller": vary.controller or [base_sc.controller],
+        "seed": vary.seed or [base_sc.seed],
+        "burst_time": vary.burst_time or [None],
+    }
+    if vary.speed_kmh is None:
+        speed_of = {t: [round(base_sc.initial_speed * 3.6, 3)] for t in lists["trajectory"]}
+    elif isinstance(vary.speed_kmh, dict):
+        speed_of = vary.speed_kmh
+    else:
+        speed_of = {t: vary.speed_kmh for t in lists["trajectory"]}
+    if "burst" not in base or base["burst"] is None:
+        if any(w != "none" for w in lists["burst_wheel"]) and lists["mu_burst"] == [None]:
+            _fail(src, f"{where}.mu_burst", None, "the base scenario has no burst: give mu_burst")
+    if vary.burst_time is not None and "none" in lists["trajectory"]:
+        _fail(src, f"{where}.burst_time", raw.get("burst_time"), "a burst time needs a trajectory preset "
+              "(vary.trajectory): the base's own path keeps its burst time (vary burst.time for it)")
+    items = []
+    for traj in lists["trajectory"]:
+        for wheel, mu, v_kmh, torque, ctrl, seed, tb, *at in itertools.product(
+                lists["burst_wheel"], lists["mu_burst"], speed_of[traj], lists["max_engine_torque"],
+                lists["controller"], lists["seed"], lists["burst_time"], *paths.values()):
+            p = {"trajectory": traj, "speed_kmh": float(v_kmh), "burst_wheel": wheel,
+                 "mu_burst": None if wheel == "none" or mu is None else float(mu),
+                 "max_engine_torque": torque, "controller": ctrl, "seed": seed,
+                 "burst_time": None if tb is None else float(tb), **dict(zip(paths, at))}
+            nm = scenario_name(p, base_sc.name)
+            if nm in seen:
+                if p == seen[nm]:
+                    continue    # e.g. burst_wheel none x several mu, or a point of two cases: one run
+                _fail(src, where, raw, f"two scenarios would be named {nm}")
+            seen[nm] = p
+            it = Item(nm, p, expand(base, base_path, p, nm, description))
+            _check_bend_speed(src, where, it)
+            items.append(it)
+    return items
+
+
+def _check_bend_speed(src, where, it: Item):
+    """A bend preset's speed must be one the car can take before the burst on the scenario's road:
+    V^2 / R within BEND_MARGIN of the lateral limit LATERAL_LIMIT_PER_MU * road mu * g; and its
+    burst must come in steady cornering, BEND_SETTLE s into the arc at least."""
+    bend = bend_of(it.params["trajectory"])
+    if bend is None:
+        return
+    v, mu = it.params["speed_kmh"] / 3.6, float(it.data["road"]["mu"])
+    ay, limit = v * v / bend[0], LATERAL_LIMIT_PER_MU * mu * G
+    if ay > BEND_MARGIN * limit:
+        _fail(src, f"{where}.speed_kmh", it.params["speed_kmh"],
+              f"scenario {it.name}: {ay / G:.2f} g on the {bend[0]:g} m bend is beyond {BEND_MARGIN:.0%} of the car's "
+              f"lateral limit on road mu {mu:g} ({limit / G:.2f} g): the car would slide before the burst")
+    entry = 0.8 * bend[0] / v   # the clothoid entry's travel time (trajectory_preset)
+    tb = it.data["burst"]["time"] if it.data.get("burst") else None
+    if tb is not None and tb < entry + BEND_SETTLE:
+        _fail(src, f"{where}.burst_time", tb, f"scenario {it.name}: the burst must come at least {BEND_SETTLE:g} s "
+              f"into the arc (the entry takes {entry:.1f} s at this speed): give a later burst_time")
+
+
+
+def _path_axis(src, key, vary, base, where="vary"):
     """The values of the dotted-path axis ``key``, after checking that the field exists in the
     base scenario (write an optional field there to vary it: a typo must not become a new axis)
     and that no named axis of the same campaign writes that field."""
     if not PATH_AXIS.match(key):
-        _fail(src, f"vary.{key}", vary[key], f"unknown key: neither a named axis ({', '.join(VARY_KEYS)}) "
+        _fail(src, f"{where}.{key}", vary[key], f"unknown key: neither a named axis ({', '.join(VARY_KEYS)}) "
                                              "nor a dotted path of a scenario field (e.g. road.mu)")
     node, parts = base, key.split(".")
     for i, part in enumerate(parts):
@@ -302,17 +412,17 @@ def _path_axis(src, key, vary, base):
         elif isinstance(node, dict) and not part.isdigit() and part in node:
             node = node[part]
         else:
-            _fail(src, f"vary.{key}", vary[key], f"the base scenario has no field {'.'.join(parts[:i + 1])} "
+            _fail(src, f"{where}.{key}", vary[key], f"the base scenario has no field {'.'.join(parts[:i + 1])} "
                                                  f"(named axes: {', '.join(VARY_KEYS)})")
     for axis, writes in NAMED_WRITES.items():
         hit = [w for w in writes if key == w or key.startswith(w + ".") or w.startswith(key + ".")]
         if axis in vary and hit:
-            _fail(src, f"vary.{key}", vary[key], f"the named axis vary.{axis} sets {hit[0]} already")
+            _fail(src, f"{where}.{key}", vary[key], f"the named axis {where}.{axis} sets {hit[0]} already")
     values = vary[key]
     if not isinstance(values, list) or not values:
-        _fail(src, f"vary.{key}", values, "must be a non-empty list")
+        _fail(src, f"{where}.{key}", values, "must be a non-empty list")
     if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
-        _fail(src, f"vary.{key}", values, "has duplicate values")
+        _fail(src, f"{where}.{key}", values, "has duplicate values")
     return values
 
 
@@ -321,8 +431,13 @@ def path_axes(p: dict) -> dict:
     return {k: v for k, v in p.items() if k not in PARAMS}
 
 
+#: the named axes shown in a scenario's description only when given (added after the first ones,
+#: so that the scenarios of a campaign without them stay the same files)
+OPTIONAL_PARAMS = ("burst_time",)
+
+
 def params_text(p: dict) -> str:
-    return ", ".join(f"{k}={p[k]}" for k in (*PARAMS, *path_axes(p)))
+    return ", ".join(f"{k}={p[k]}" for k in (*PARAMS, *path_axes(p)) if not (k in OPTIONAL_PARAMS and p.get(k) is None))
 
 
 def set_path(d: dict, path: str, value):
@@ -357,7 +472,7 @@ def expand(base: dict, base_path: Path, p: dict, name: str, description: str) ->
         if sh is not None:
             sh["speed"] = v
     else:
-        pre = trajectory_preset(p["trajectory"], v)
+        pre = trajectory_preset(p["trajectory"], v, p.get("burst_time"))
         d["trajectory"] = {"start": {"x": 0.0, "y": 0.0, "yaw": 0.0}, "segments": pre["segments"]}
         d["pedals"], d["end"], d["initial_speed"] = pre["pedals"], pre["end"], v
         burst_time = pre["burst_time"]
@@ -369,7 +484,8 @@ def expand(base: dict, base_path: Path, p: dict, name: str, description: str) ->
                       "mu_long_burst": p["mu_burst"], "mu_trasv_burst": p["mu_burst"]}
     d["controller"], d["seed"] = p["controller"], p["seed"]
     for k, v in path_axes(p).items():
-        set_path(d, k, v)
+        if not (d["burst"] is None and k.startswith("burst.")):   # no burst: nothing of it to set
+            set_path(d, k, v)
     return d
 
 
@@ -528,7 +644,7 @@ def run_one(task: dict) -> dict:
     if task["mode"] == "inprocess":
         from .inprocess import run_scenario
         from iesp_scenario.scenario import load_scenario
-        s = run_scenario(load_scenario(task["path"]), record=False).summary.as_dict()
+        s = run_scenario(load_scenario(task["path"]), record=False, truth=task.get("truth", False)).summary.as_dict()
         code, run_dir = 0, None
     else:
         from .run import run
@@ -593,16 +709,42 @@ class Progress:
         self.stream.flush()
 
 
+def run_label(mode: str, truth: bool) -> str:
+    """The results' ``mode`` of a run: graph, inprocess, or inprocess-truth (the diagnostic mode,
+    so that a table never mixes runs with estimates and runs with the true states)."""
+    return f"{mode}-truth" if truth else mode
+
+
+def check_truth_controllers(src: str, names) -> None:
+    """A CampaignError naming the first controller of ``names`` that does not take the true states."""
+    from iesp_common import controllers
+    for name in sorted(set(names)):
+        try:
+            ctl = controllers.make_controller(name, controllers.calibration(name))
+        except controllers.ControllerError as e:
+            raise CampaignError(f"{src}: field 'vary.controller' = {name!r}: {e}") from None
+        if not controllers.supports_truth(ctl):
+            raise CampaignError(f"{src}: field 'vary.controller' = {name!r}: {type(ctl).__name__} does not take the "
+                                f"true states (no 'supports_truth = True'): it cannot run with --truth")
+
+
 def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode: str = "graph",
-                 stream=sys.stdout) -> int:
-    """Expand, validate, write and run a campaign; 0 when every scenario ran, 1 on failures, 130 when stopped."""
+                 stream=sys.stdout, truth: bool = False) -> int:
+    """Expand, validate, write and run a campaign; 0 when every scenario ran, 1 on failures, 130 when stopped.
+    ``truth``: the in-process diagnostic mode (the controllers get the true slip angle, speed and
+    burst wheel; results recorded with mode ``inprocess-truth``)."""
+    if truth and mode != "inprocess":
+        raise CampaignError(f"--truth with --mode {mode}: the true states exist only in-process (use --mode inprocess)")
     meta, items = load_campaign(campaign_file)
-    out = Path(out) if out is not None else Path("runs/campaigns") / (meta["name"] + ("-inprocess" if mode == "inprocess" else ""))
+    label = run_label(mode, truth)
+    out = Path(out) if out is not None else Path("runs/campaigns") / (meta["name"] + ("" if mode == "graph" else "-" + label))
     if mode == "inprocess":
         bad = [it for it in items if external_node(it.params["controller"])]
         if bad:
             raise CampaignError(f"{meta['source']}: field 'vary.controller' = {bad[0].params['controller']!r}: "
                                 f"an external controller cannot run in-process (use --mode graph)")
+    if truth:
+        check_truth_controllers(meta["source"], (it.params["controller"] for it in items))
     out.mkdir(parents=True, exist_ok=True)
     lock = (out / ".lock").open("w")
     try:
@@ -610,15 +752,15 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
     except OSError:
         raise CampaignError(f"{out}: another iesp-campaign is running in this directory") from None
     write_scenarios(items, out)
-    (out / "campaign.json").write_text(json.dumps({**meta, "mode": mode, "scenarios": len(items)}, indent=1))
+    (out / "campaign.json").write_text(json.dumps({**meta, "mode": label, "scenarios": len(items)}, indent=1))
     db = open_db(out / "results.sqlite")
     code = code_fingerprint({it.params["controller"] for it in items})
-    skip = finished(db, items, mode, code)
+    skip = finished(db, items, label, code)
     other = db.execute("SELECT count(*) FROM results WHERE status = 'ok' AND code_sha IS NOT ?", (code,)).fetchone()[0]
     todo = [it for it in items if it.name not in skip]
     session = f"{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
     timeout = meta["timeout"] or None
-    stream.write(f"campaign {meta['name']}: {len(items)} scenarios in {out} ({mode}, {workers} worker(s)); "
+    stream.write(f"campaign {meta['name']}: {len(items)} scenarios in {out} ({label}, {workers} worker(s)); "
                  f"{len(skip)} already done, {len(todo)} to run\n")
     if other:
         stream.write(f"  ({other} earlier results were made with other code (code_sha): those are run again)\n")
@@ -636,7 +778,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
                 it = next(queue, None)
                 if it is None:
                     break
-                task = {"mode": mode, "path": str(it.path), "runs_dir": str(out / "runs"),
+                task = {"mode": mode, "truth": truth, "path": str(it.path), "runs_dir": str(out / "runs"),
                         "timeout": timeout or 20.0 * it.data["end"]["duration"] + 120.0}
                 try:
                     fut = pool.submit(run_one, task)
@@ -662,7 +804,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
                     stream.write(f"\n{it.name}: worker error {row['error']}\n")
                 if row["status"] == "interrupted":
                     continue     # lost with the campaign: run again next time
-                row.update(name=it.name, **{k: it.params[k] for k in PARAMS}, params=json.dumps(it.params), mode=mode, scenario_sha=it.sha, code_sha=code, session=session,
+                row.update(name=it.name, **{k: it.params[k] for k in PARAMS}, params=json.dumps(it.params), mode=label, scenario_sha=it.sha, code_sha=code, session=session,
                            finished_at=time.strftime("%Y-%m-%dT%H:%M:%S"))
                 record(db, row)
                 export_csv(db, out / "results.csv")
@@ -708,7 +850,9 @@ def main(argv=None) -> int:
     r.add_argument("--workers", type=int, default=1, help="runs at once (default 1)")
     r.add_argument("--mode", choices=("graph", "inprocess"), default="graph",
                    help="graph: every node its own process over DDS (default); inprocess: the same cores in one process")
-    r.add_argument("--out", type=Path, help="campaign directory (default runs/campaigns/<name>[-inprocess])")
+    r.add_argument("--out", type=Path, help="campaign directory (default runs/campaigns/<name>[-inprocess[-truth]])")
+    r.add_argument("--truth", action="store_true", help="in-process only: the controllers get the true slip angle, "
+                   "speed and burst wheel instead of their estimates (estimation vs control; mode inprocess-truth)")
     p = sub.add_parser("report", help="write DIR/report.md with figures from a campaign's results")
     p.add_argument("dir", type=Path, help="campaign directory")
     c = sub.add_parser("compare", help="compare the finished runs of two campaign directories (results.sqlite, "
@@ -723,7 +867,7 @@ def main(argv=None) -> int:
         if a.cmd == "run":
             if a.workers < 1:
                 raise CampaignError(f"--workers = {a.workers}: must be >= 1")
-            return run_campaign(a.campaign, a.out, a.workers, a.mode)
+            return run_campaign(a.campaign, a.out, a.workers, a.mode, truth=a.truth)
         if a.cmd == "compare":
             return compare(a.dir_a, a.dir_b, rtol=a.rtol)
         from .campaign_report import write_report

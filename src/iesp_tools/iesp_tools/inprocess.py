@@ -17,7 +17,11 @@ ground truth of every sample 0..N (N = duration / T). Each per-period call is a 
 the previous messages' values, so the ROS nodes (messages mapped 1:1 onto these dataclasses,
 float64 fields) give bit-identical results.
 
-CLI: ``python -m iesp_tools.inprocess scenarios/x.yaml [--controller none] [--plot out.png]``.
+Diagnostic mode (``truth=True``, ``--truth``; in-process only): at step 3 the controller is also
+given the ground truth's slip angle, longitudinal speed and burst wheel (``signals.Truth``), which
+replace its estimates: how much of a failure is estimation and how much control.
+
+CLI: ``python -m iesp_tools.inprocess scenarios/x.yaml [--controller none] [--plot out.png] [--truth]``.
 """
 from __future__ import annotations
 
@@ -30,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from iesp_common.signals import Sensors as EcuSensors
+from iesp_common.signals import Sensors as EcuSensors, Truth
 
 from iesp_scenario.metrics import RunMetrics, Summary
 from iesp_vehicle_sim.model import Inputs, Vehicle
@@ -76,9 +80,12 @@ def make_ecus(scenario, controller=None, pilot_cfg=None, controller_cfg=None, ab
 
 
 def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=None, controller_cfg=None,
-                 abs_cfg=None) -> Result:
+                 abs_cfg=None, truth=False) -> Result:
     """Run ``scenario`` in-process; ``controller`` overrides the scenario's controller field, the
-    ``*_cfg`` dicts the default calibration files (for tuning and tests)."""
+    ``*_cfg`` dicts the default calibration files (for tuning and tests). ``truth``: the
+    estimation-vs-control diagnostic mode: the controller gets the true slip angle, longitudinal
+    speed and burst wheel (from the burst's start) of every period instead of its estimates
+    (``iesp_common.signals.Truth``); a ScenarioError for a controller that does not take them."""
     wall0 = time.perf_counter()
     params = scenario.vehicle_params()
     T = scenario.control_period
@@ -90,6 +97,8 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
         veh.add_event(spec)
     sensor_model = SensorModel(SensorNoise(), seed=scenario.seed)
     pilot, esp, abs_ = make_ecus(scenario, controller, pilot_cfg, controller_cfg, abs_cfg)
+    if truth:
+        check_truth(esp, controller or scenario.controller, scenario.source)
     metrics = RunMetrics(pilot.trajectory.twin())  # shares the pilot's memo of projections
     view = _View()   # the driver's view, refilled every period (the pilot keeps values, not the object)
     # positional construction (half the cost of keywords), its field order checked once
@@ -105,7 +114,10 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
         m = metrics.update(t, gt.x, gt.y, gt.yaw_rate, gt.speed, gt.beta)
         view.t, view.x, view.y, view.yaw, view.yaw_rate, view.speed = t, gt.x, gt.y, gt.yaw, gt.yaw_rate, gt.speed
         driver = pilot.step(view, T)
-        cmd, diag = esp.step(sensors, driver, T)
+        if truth:
+            cmd, diag = esp.step(sensors, driver, T, truth=Truth(gt.beta, gt.speed * math.cos(gt.beta), veh.burst_wheel))
+        else:
+            cmd, diag = esp.step(sensors, driver, T)
         act = abs_.step(sensors, driver, cmd, T)
         if record:
             rows.append((t, gt.x, gt.y, gt.yaw, m.beta, gt.yaw_rate, gt.speed, m.s, m.trajectory_error,
@@ -122,6 +134,15 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
         history = {name: np.array(col, dtype=float) for name, col in zip(HISTORY_FIELDS, cols)}
     return Result(scenario=scenario, summary=metrics.summary(), history=history,
                   wall_time=time.perf_counter() - wall0, periods=k)
+
+
+def check_truth(esp, name, source="<scenario>"):
+    """A ScenarioError unless the controller ``esp`` (registered as ``name``) takes the true states
+    (``iesp_common.controllers.supports_truth``)."""
+    from iesp_common import controllers
+    if not controllers.supports_truth(esp):
+        raise ScenarioError(f"{source}: field 'controller' = {name!r}: {type(esp).__name__} does not take the true "
+                            f"states (no 'supports_truth = True' and step(..., truth=)): it cannot run in truth mode")
 
 
 def _positional(cls, *names):
@@ -183,19 +204,21 @@ def main(argv=None):
     ap.add_argument("--controller", help="override the scenario's controller: any registered one (iesp, linear, none, plug-ins)")
     ap.add_argument("--plot", metavar="PNG", help="write beta / yaw rate / trajectory error plots")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
+    ap.add_argument("--truth", action="store_true", help="diagnostic mode: the controller gets the true slip "
+                    "angle, speed and burst wheel instead of its estimates (estimation vs control)")
     a = ap.parse_args(argv)
     try:
         sc = load_scenario(a.scenario)
-        res = run_scenario(sc, controller=a.controller, record=bool(a.plot))
+        res = run_scenario(sc, controller=a.controller, record=bool(a.plot), truth=a.truth)
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     if a.json:
         d = res.summary.as_dict()
-        d.update(scenario=sc.name, controller=a.controller or sc.controller, wall_time=res.wall_time)
+        d.update(scenario=sc.name, controller=a.controller or sc.controller, truth=a.truth, wall_time=res.wall_time)
         print(json.dumps(d, indent=1))
     else:
-        print(f"{sc.name} [{a.controller or sc.controller}]: {res.summary.format()}")
+        print(f"{sc.name} [{a.controller or sc.controller}{', truth' if a.truth else ''}]: {res.summary.format()}")
         print(f"wall time {res.wall_time:.2f} s, real-time factor {res.real_time_factor:.1f}")
     if a.plot:
         plot(res, a.plot)

@@ -35,7 +35,7 @@ from iesp_common.wheels import N_WHEELS, WHEEL_NAMES
 from . import events as _events_module
 from . import tyre as _tyre_module
 from .events import (ENV_BURST_MU_LONG, ENV_BURST_MU_TRASV, ENV_INFLATION, ENV_MU_SCALE, ENV_SIZE, ENV_WIND,
-                     ENV_WIND_MZ, ENV_WIND_Y, EV_WIDTH, Environment, apply_events, clear_env, make_event)
+                     ENV_WIND_MZ, ENV_WIND_Y, EV_STARTED, EV_WIDTH, Environment, apply_events, clear_env, make_event)
 from .params import ROAD_CONDITIONS, ParameterError
 from .tyre import DEFAULT_TYRE_MODEL, TYRE_MODELS, deflated_mu, inflated_mu, make_tyre, model_index, slips
 
@@ -543,6 +543,15 @@ class Vehicle:
     def inflation(self):
         """Per-wheel inflation, 1 inflated ... 0 fully deflated (a list copy)."""
         return self._env[ENV_INFLATION:ENV_INFLATION + N_WHEELS].tolist()
+
+    @property
+    def burst_wheel(self) -> int:
+        """The wheel (0..3, FL FR RL RR) of the first tyre burst that has started by now, -1 before
+        any (the true burst wheel of the in-process diagnostic mode)."""
+        for ev, row in zip(self.events, self._ev):
+            if isinstance(ev, _events_module.Burst) and row[EV_STARTED] != 0.0:
+                return int(ev.wheels[0])
+        return -1
 
     def add_event(self, spec: EventSpec):
         """Add a scenario event (``iesp_common.events.EventSpec``: a burst, a friction patch, a side
