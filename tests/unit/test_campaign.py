@@ -90,7 +90,10 @@ def test_speeds_per_trajectory_torque_seed_and_no_burst(tmp_path):
     ({"mu_burst": [0.5, 2.0]}, "vary.mu_burst[1]", "2.0"),
     ({"mu_burst": []}, "vary.mu_burst", "[]"),
     ({"mu_burst": [0.2, 0.2]}, "vary.mu_burst", "[0.2, 0.2]"),
-    ({"trajectory": ["bend75"]}, "vary.trajectory[0]", "'bend75'"),
+    ({"trajectory": ["bend5"]}, "vary.trajectory[0]", "'bend5'"),
+    ({"trajectory": ["curve100"]}, "vary.trajectory[0]", "'curve100'"),
+    ({"trajectory": ["bend100_right"]}, "vary.trajectory[0]", "'bend100_right'"),
+    ({"burst_time": [0.2]}, "vary.burst_time[0]", "0.2"),
     ({"trajectory": ["straight", "bend50"], "speed_kmh": {"straight": [90]}}, "vary.speed_kmh.bend50", "None"),
     ({"speed_kmh": {"bend100": [90]}}, "vary.speed_kmh.bend100", "[90]"),
     ({"speed_kmh": ["fast"]}, "vary.speed_kmh[0]", "'fast'"),
@@ -436,3 +439,127 @@ def test_dotted_axes_are_stored_as_json_and_read_back_as_columns(tmp_path):
                                                                             by[0.9]["max_abs_beta_deg"])
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
     assert "road.mu" in header and "params" not in header
+
+
+# ------------------------------------------------------------------ bend presets, burst time, cases
+
+def test_bend_presets_any_radius_right_or_left_and_the_paper_bends_unchanged(tmp_path):
+    _, items = load_campaign(campaign(tmp_path, {"trajectory": ["bend100", "bend75_left", "bend150"],
+                                                 "speed_kmh": {"bend100": [95], "bend75_left": [80],
+                                                               "bend150": [110]}, "controller": ["none"]}))
+    by = {it.params["trajectory"]: it.data for it in items}
+    seg = {t: d["trajectory"]["segments"] for t, d in by.items()}
+    assert seg["bend100"][0] == {"kind": "clothoid", "length": 80.0, "curvature_start": 0.0, "curvature_end": -0.01}
+    assert seg["bend100"][1]["radius"] == -100.0 and by["bend100"]["burst"]["time"] == 6.0
+    assert seg["bend75_left"][1]["radius"] == 75.0 and seg["bend75_left"][0]["curvature_end"] == 1.0 / 75.0
+    assert seg["bend150"][1]["radius"] == -150.0 and seg["bend150"][0]["length"] == 120.0
+    for it in items:   # each a valid scenario on a path of that curvature
+        sc = parse_scenario(it.data, it.name, CAMPAIGNS)
+        assert sc.trajectory_spec["segments"][1]["curvature_start"] == pytest.approx(
+            {"bend100": -0.01, "bend75_left": 1 / 75, "bend150": -1 / 150}[it.params["trajectory"]])
+
+
+@pytest.mark.parametrize("vary, field, why", [
+    # 85 km/h on 75 m: 0.76 g, beyond 90 % of 0.805 g
+    ({"trajectory": ["bend75"], "speed_kmh": [85]}, "vary.speed_kmh", "0.76 g on the 75 m bend is beyond 90 %"),
+    # 60 km/h on 100 m on snow (mu 0.2): 0.28 g, the limit there 0.18 g
+    ({"trajectory": ["bend100"], "speed_kmh": [60], "road.mu": [0.2]}, "vary.speed_kmh", "lateral limit on road mu 0.2"),
+    # 60 km/h on 150 m: the entry takes 7.2 s, the burst at 6 s would be in it
+    ({"trajectory": ["bend150"], "speed_kmh": [60]}, "vary.burst_time", "at least 1 s into the arc"),
+    ({"burst_time": [4.0]}, "vary.burst_time", "a burst time needs a trajectory preset"),
+])
+def test_a_bend_the_car_cannot_take_or_a_burst_before_the_arc_is_refused(tmp_path, vary, field, why):
+    with pytest.raises(CampaignError) as e:
+        load_campaign(campaign(tmp_path, {"controller": ["none"], **vary}))
+    assert f"field '{field}'" in str(e.value) and why in str(e.value), str(e.value)
+
+
+def test_burst_time_moves_the_burst_the_speed_holder_and_the_straights_braking(tmp_path):
+    _, items = load_campaign(campaign(tmp_path, {"trajectory": ["straight", "bend150"], "burst_time": [8.0],
+                                                 "speed_kmh": {"straight": [110], "bend150": [60]},
+                                                 "controller": ["none"]}))
+    by = {it.params["trajectory"]: it for it in items}
+    st, bd = by["straight"].data, by["bend150"].data
+    assert st["burst"]["time"] == 8.0 and st["pedals"]["speed_holder"]["until"] == 8.0
+    assert st["pedals"]["schedule"][1:] == [[9.0, 0.0, 0.0], [10.0, 0.0, 0.25]]
+    assert st["trajectory"]["segments"][0]["length"] == pytest.approx(110 / 3.6 * 9.2, abs=1e-3)
+    assert st["end"]["duration"] == 25.0 and bd["end"]["duration"] == 22.0
+    assert bd["burst"]["time"] == 8.0 and bd["pedals"]["speed_holder"]["until"] == 8.0
+    assert by["straight"].name == "straight_110kmh_rr_mu0.05_none_tb8"
+
+
+def test_cases_are_a_union_of_products_with_the_shared_axes(tmp_path):
+    p = tmp_path / "c.yaml"
+    p.write_text(yaml.safe_dump({"name": "t", "base": str(CAMPAIGNS / "smoke_base.yaml"),
+                                 "vary": {"controller": ["iesp", "none"], "burst_wheel": ["RL", "RR"]},
+                                 "cases": [{"trajectory": ["straight"], "speed_kmh": [110, 180]},
+                                           {"trajectory": ["bend150"], "speed_kmh": [50], "burst_time": [10.0],
+                                            "road.condition": ["snow"], "road.mu": [0.2]},
+                                           {"trajectory": ["straight"], "speed_kmh": [110]}]}))   # again: once
+    _, items = load_campaign(p)
+    assert len(items) == 2 * 2 * (2 + 1) and len({it.name for it in items}) == len(items)
+    snow = [it for it in items if it.params["trajectory"] == "bend150"]
+    assert len(snow) == 4 and all(it.data["road"] == {"condition": "snow", "mu": 0.2} for it in snow)
+    assert all(it.data["road"]["mu"] == 0.9 for it in items if it.params["trajectory"] == "straight")
+
+
+@pytest.mark.parametrize("top, field, why", [
+    ({"vary": {"controller": ["none"]}, "cases": [{"controller": ["iesp"]}]}, "cases.0.controller",
+     "is an axis of vary already"),
+    ({"cases": [{"controller": ["none"]}, {"speed_kmh": ["x"]}]}, "cases.1.speed_kmh[0]", "'x'"),
+    ({"cases": [{"controller": ["none"]}, {"road.nope": [1]}]}, "cases.1.road.nope", "no field road.nope"),
+    ({"cases": []}, "cases", "[]"),
+    ({"cases": [{"trajectory": ["bend75"], "speed_kmh": [95], "controller": ["none"]}]}, "cases.0.speed_kmh",
+     "beyond 90 %"),
+])
+def test_bad_cases_are_refused_naming_the_case(tmp_path, top, field, why):
+    p = tmp_path / "c.yaml"
+    p.write_text(yaml.safe_dump({"name": "t", "base": str(CAMPAIGNS / "smoke_base.yaml"), **top}))
+    with pytest.raises(CampaignError) as e:
+        load_campaign(p)
+    assert f"field '{field}'" in str(e.value) and why in str(e.value), str(e.value)
+
+
+def test_the_validation_campaign_is_held_out_of_the_paper_matrix():
+    _, paper = load_campaign(CAMPAIGNS / "paper.yaml")
+    _, val = load_campaign(CAMPAIGNS / "validation.yaml")
+    assert 150 <= len(val) <= 300
+    key = lambda it: (it.data["trajectory"]["segments"][1].get("radius"), it.params["speed_kmh"],
+                      it.params["burst_wheel"], it.params["mu_burst"], it.data["road"]["mu"],
+                      it.data["burst"]["deflation_duration"], it.data["burst"]["time"])
+    assert not {key(it) for it in paper} & {key(it) for it in val}
+    radii = {it.data["trajectory"]["segments"][1].get("radius") for it in val if it.params["trajectory"] != "straight"}
+    assert {75.0, -75.0, 150.0, -150.0} <= radii
+    assert {it.data["road"]["condition"] for it in val} == {"dry", "wet", "snow"}
+    assert 0.1 in {it.data["burst"]["deflation_duration"] for it in val}
+    assert {it.params["burst_wheel"] for it in val} == {"FL", "FR", "RL", "RR"}
+
+
+# ------------------------------------------------------------------ truth mode
+
+def test_truth_is_refused_in_graph_mode_and_for_a_controller_without_it(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "out"
+    assert main(["run", str(CAMPAIGNS / "smoke.yaml"), "--truth", "--out", str(out)]) == 2
+    assert "--truth with --mode graph: the true states exist only in-process" in capsys.readouterr().err
+    assert not out.exists()                                     # nothing written
+    from iesp_common import controllers
+    monkeypatch.setattr(controllers, "supports_truth", lambda ctl: type(ctl).__name__ != "NoControl")
+    assert main(["run", str(CAMPAIGNS / "smoke.yaml"), "--mode", "inprocess", "--truth", "--out", str(out)]) == 2
+    assert "field 'vary.controller' = 'none': NoControl does not take the true states" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_truth_campaign_records_its_mode_and_never_mixes_with_estimates(tmp_path):
+    out = tmp_path / "c"
+    camp = campaign(tmp_path, {"controller": ["iesp"], "mu_burst": [0.05]})
+    assert main(["run", str(camp), "--mode", "inprocess", "--truth", "--out", str(out)]) == 0
+    db = open_db(out / "results.sqlite")
+    (truth_row,) = read_results(db)
+    assert truth_row["mode"] == "inprocess-truth" and truth_row["status"] == "ok"
+    assert json.loads((out / "campaign.json").read_text())["mode"] == "inprocess-truth"
+    # the same directory without --truth: the run is not taken as done, it runs again with estimates
+    assert main(["run", str(camp), "--mode", "inprocess", "--out", str(out)]) == 0
+    (est_row,) = read_results(db)
+    db.close()
+    assert est_row["mode"] == "inprocess" and est_row["session"] != truth_row["session"]
+    assert est_row["max_abs_beta_deg"] != truth_row["max_abs_beta_deg"]

@@ -2,6 +2,7 @@
 
     iesp-campaign run campaigns/paper.yaml [--workers N] [--mode graph|inprocess] [--truth] [--out DIR]
     iesp-campaign report DIR
+    iesp-campaign truth-report TRUTH_DIR ESTIMATES_DIR     # estimation vs control (campaign_truth.py)
 
 A campaign file (see ``campaigns/README.md``)::
 
@@ -221,15 +222,15 @@ class CampaignModel(StrictModel):
     base: str = Field(min_length=1, strict=True, description="the base scenario file, relative to the campaign file")
     timeout: optional_number(Range(0.0, 1e6, "s", lo_open=True), "wall-clock limit of one graph run") = None
     vary: Optional[Vary] = Field(None, description="the axes (null: the base scenario alone)")
-    cases: Optional[Annotated[list[Vary], Field(min_length=1)]] = Field(
-        None, description="instead of vary: a list of sub-products, each a vary mapping; the campaign is their union "
-                          "(e.g. snow roads only at the speeds the car can take there)")
+    cases: Optional[Annotated[list[dict], Field(min_length=1)]] = Field(
+        None, description="a list of products, each a vary mapping with the axes of vary (the ones every case "
+                          "shares; a key in both is an error); the campaign is their union (e.g. snow roads only "
+                          "at the speeds the car can take there)")
 
-    @model_validator(mode="after")
-    def _vary_or_cases(self):
-        if self.vary is not None and self.cases is not None:
-            raise problem("give either vary (one product) or cases (a list of products), not both", "<both>", "cases")
-        return self
+
+class _Cases(StrictModel):
+    """The cases of a campaign, each with the shared axes of its vary (validated as one mapping each)."""
+    cases: list[Vary]
 
 
 #: s of travel over which the straight preset pulls over 3 m: the 4 clothoids' peak curvature is
@@ -294,11 +295,15 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
     # (checked below, against the base scenario)
     raw_vary = top.get("vary") if isinstance(top, dict) else None
     raw_cases = top.get("cases") if isinstance(top, dict) else None
-    data = top
+    data = dict(top) if isinstance(top, dict) else top
     if isinstance(raw_vary, dict):
-        data = {**top, "vary": _split_axes(raw_vary)[0]}
-    elif isinstance(raw_cases, list):
-        data = {**top, "cases": [_split_axes(c)[0] for c in raw_cases]}
+        data["vary"] = _split_axes(raw_vary)[0]
+    if isinstance(raw_cases, list):
+        for i, c in enumerate(raw_cases):
+            both = sorted(set(c) & set(raw_vary)) if isinstance(c, dict) and isinstance(raw_vary, dict) else []
+            if both:
+                _fail(src, f"cases.{i}.{both[0]}", c[both[0]], "is an axis of vary already (vary: the axes every "
+                      "case shares; give it in one place)")
     try:
         m = CampaignModel.model_validate(data)
     except ValidationError as e:
@@ -313,10 +318,16 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
         base_sc = parse_scenario(base, str(base_path), base_path.parent)
     except ScenarioError as e:
         _fail(src, "base", m.base, f"invalid base scenario: {e}")
+    shared = raw_vary if isinstance(raw_vary, dict) else {}
     if m.cases is None:
-        products = [("vary", m.vary or Vary(), raw_vary if isinstance(raw_vary, dict) else {})]
-    else:
-        products = [(f"cases.{i}", c, raw_cases[i]) for i, c in enumerate(m.cases)]
+        products = [("vary", m.vary or Vary(), shared)]
+    else:   # each case with the shared axes (checked as one vary mapping: e.g. speeds per trajectory)
+        merged = [{**shared, **c} for c in raw_cases]
+        try:
+            cases = _Cases.model_validate({"cases": [_split_axes(c)[0] for c in merged]}).cases
+        except ValidationError as e:
+            raise CampaignError(error_text(src, e)) from None
+        products = [(f"cases.{i}", c, raw) for i, (c, raw) in enumerate(zip(cases, merged))]
     items, seen = [], {}
     for where, vary, raw in products:
         for it in _expand_product(src, where, vary, raw, base, base_path, base_sc, m.description, seen):
@@ -862,6 +873,11 @@ def main(argv=None) -> int:
     c.add_argument("--rtol", type=float, default=None,
                    help="relative tolerance: the same spin verdict everywhere and non-spinning runs within it "
                         "(spinning runs beyond it are listed, chaotic); default: exact")
+    tr = sub.add_parser("truth-report", help="estimation vs control: a --truth campaign's spins against the same "
+                                             "campaign's with estimates, and the friction budget of the lost points")
+    tr.add_argument("truth_dir", type=Path, help="campaign directory of the --truth run")
+    tr.add_argument("estimates_dir", type=Path, help="campaign directory (or kept results) of the run with estimates")
+    tr.add_argument("--out", type=Path, help="report file (default TRUTH_DIR/truth_report.md)")
     a = ap.parse_args(argv)
     try:
         if a.cmd == "run":
@@ -870,6 +886,10 @@ def main(argv=None) -> int:
             return run_campaign(a.campaign, a.out, a.workers, a.mode, truth=a.truth)
         if a.cmd == "compare":
             return compare(a.dir_a, a.dir_b, rtol=a.rtol)
+        if a.cmd == "truth-report":
+            from .campaign_truth import write_truth_report
+            print(f"report: {write_truth_report(a.truth_dir, a.estimates_dir, a.out)}")
+            return 0
         from .campaign_report import write_report
         path = write_report(a.dir)
         print(f"report: {path}")
