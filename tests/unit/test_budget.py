@@ -51,3 +51,12 @@ def test_the_burst_wheel_side_and_the_road_mu_and_a_straight():
     data["burst"] = None
     with pytest.raises(ScenarioError, match="field 'burst'"):
         friction_budget(parse_scenario(data, "x", HEADLINE.parent))
+
+
+def test_holdable_speed_is_where_the_worst_ratio_reaches_one():
+    from iesp_scenario.budget import friction_budget, holdable_speed
+    sc = load_scenario(HEADLINE)
+    v = holdable_speed(sc)
+    assert 0.0 < v < sc.initial_speed                     # the rear axle (ratio 1.056) asks to slow down
+    worst = lambda s: max((b := friction_budget(sc, s)).ratio, b.ratio_front, b.ratio_rear)
+    assert worst(v) <= 1.0 < worst(v + 2e-3)

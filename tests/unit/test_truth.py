@@ -125,3 +125,14 @@ def test_inprocess_cli_truth_flag(capsys):
     out = capsys.readouterr().out
     assert '"truth": true' in out
     assert not math.isnan(float(out.split('"max_abs_beta_deg":')[1].split(",")[0]))
+
+
+def test_truth_report_classes_each_spin_and_finds_the_points_no_controller_holds():
+    from iesp_tools.campaign_truth import classify, lost_points
+    rows = lambda spins: {f"p{i}_{c}": {"name": f"p{i}_{c}", "controller": c, "spin": s}
+                          for (i, c), s in spins.items()}
+    est = rows({(0, "iesp"): 1, (0, "linear"): 1, (1, "iesp"): 1, (1, "linear"): 0, (2, "iesp"): 0, (2, "linear"): 0})
+    tru = rows({(0, "iesp"): 1, (0, "linear"): 1, (1, "iesp"): 0, (1, "linear"): 0, (2, "iesp"): 1, (2, "linear"): 0})
+    assert classify(est, tru) == {"p0_iesp": "control", "p0_linear": "control", "p1_iesp": "estimation",
+                                  "p1_linear": "held", "p2_iesp": "truth_spin", "p2_linear": "held"}
+    assert lost_points(tru) == ["p0"]

@@ -146,7 +146,7 @@ def pre(P, S, IO, F):
     faulty = -1
     truth = IO[T_ON] != 0.0
     if truth and P[HAS_FAULT] != 0.0:   # the true burst wheel replaces the detector's verdict
-        faulty = int(IO[T_WHEEL])
+        faulty = int(IO[T_WHEEL]) if 0.0 <= IO[T_WHEEL] <= 3.0 else -1   # anything else: no burst
         if faulty >= 0:
             push_flag(F, F_TYRE_FAULT, faulty)
             wheels[faulty] = math.nan

@@ -114,3 +114,21 @@ def friction_budget(scenario: Scenario, speed: float | None = None) -> Budget:
     return Budget(speed=v, curvature=k, lateral_acceleration=ay, loads=fz, mu=mu, demand=demand, grip=sum(grip),
                   demand_front=demand * p.lr / l, grip_front=grip[FL] + grip[FR],
                   demand_rear=demand * p.lf / l, grip_rear=grip[RL] + grip[RR])
+
+
+#: the highest speed holdable_speed looks at [m/s] (430 km/h: the scenario's bound on speeds)
+MAX_SPEED = 120.0
+
+
+def holdable_speed(scenario: Scenario, tol: float = 1e-3) -> float:
+    """The highest speed (m/s, within ``tol``) at which the burst scenario's path is within the
+    friction budget in total and on each axle (every ratio <= 1): how far the car has to slow down
+    to hold its path after the burst. MAX_SPEED when even that is within it."""
+    ok = lambda v: max((b := friction_budget(scenario, v)).ratio, b.ratio_front, b.ratio_rear) <= 1.0
+    if ok(MAX_SPEED):
+        return MAX_SPEED
+    lo, hi = 0.0, MAX_SPEED
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo

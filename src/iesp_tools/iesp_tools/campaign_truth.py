@@ -46,14 +46,41 @@ def lost_points(truth: dict, controllers=("iesp", "linear")) -> list[str]:
 
 
 def _budget_rows(truth_dir: Path, truth: dict, points: list[str]):
-    from iesp_scenario.budget import friction_budget
+    """(point, Budget, holdable speed) of each point, from its scenario file in ``truth_dir``."""
+    from iesp_scenario.budget import friction_budget, holdable_speed
     from iesp_scenario.scenario import load_scenario
     rows = []
     for p in points:
         r = next(r for r in truth.values() if _point(r) == p)
-        b = friction_budget(load_scenario(truth_dir / "scenarios" / f"{r['name']}.yaml"))
-        rows.append((p, b))
+        sc = load_scenario(truth_dir / "scenarios" / f"{r['name']}.yaml")
+        rows.append((p, friction_budget(sc), holdable_speed(sc)))
     return rows
+
+
+def _over_budget(truth_dir: Path, truth: dict) -> list[str]:
+    """The section on every burst point over its friction budget at the burst speed (any ratio > 1),
+    held or not with the true states: how far the budget explains the losses."""
+    points = sorted({_point(r) for r in truth.values() if r["controller"] in ("iesp", "linear")
+                     and r["burst_wheel"] not in (None, "none")})
+    spin = {(_point(r), r["controller"]): bool(r["spin"]) for r in truth.values()}
+    rows = [(p, b, v) for p, b, v in _budget_rows(truth_dir, truth, points)
+            if max(b.ratio, b.ratio_front, b.ratio_rear) > 1.0]
+    rows.sort(key=lambda x: x[1].speed - x[2])
+    verdict = lambda p, c: "-" if (p, c) not in spin else "spin" if spin[p, c] else "held"
+    lines = ["", f"## Every point over its friction budget at the burst speed: {len(rows)}", "",
+             "Any ratio above 1 (total, front or rear axle), with the verdicts of the IESP and the linear ESC given "
+             "the true states; sorted by the speed to shed (burst speed - holdable speed). A controller holds such "
+             "a point only by slowing the car down while the tyre deflates.", "",
+             "| point | ratio | front ratio | rear ratio | holdable V (km/h) | to shed (km/h) | iesp | linear |",
+             "|---|---|---|---|---|---|---|---|"]
+    lines += [f"| `{p}` | {_f(b.ratio)} | {_f(b.ratio_front)} | {_f(b.ratio_rear)} | {_speed(v)} | "
+              f"{(b.speed - v) * 3.6:.1f} | {verdict(p, 'iesp')} | {verdict(p, 'linear')} |" for p, b, v in rows]
+    return lines
+
+
+def _speed(v) -> str:
+    from iesp_scenario.budget import MAX_SPEED
+    return f"> {MAX_SPEED * 3.6:.0f}" if v >= MAX_SPEED else f"{v * 3.6:.0f}"
 
 
 def _f(x, d=2):
@@ -99,14 +126,16 @@ def write_truth_report(truth_dir, estimates_dir, out=None) -> Path:
                   "m V^2 |kappa| at the burst speed (the tightest curvature: the arc, or the stop aside's peak "
                   "8 d / L^2 on the straight) against sum mu_i Fz_i of the steady loads with the burst tyre "
                   "fully deflated on mu_burst; per axle the demand is its share (l_r / l front, l_f / l rear). "
-                  "A ratio above 1: that grip cannot hold the path at that speed.", "",
+                  "A ratio above 1: that grip cannot hold the path at that speed; holdable V: the highest speed "
+                  "at which every ratio is within 1 (`holdable_speed`).", "",
                   "| point | V (km/h) | a_y (g) | demand (kN) | grip (kN) | ratio | rear demand / grip (kN) | "
-                  "rear ratio | front ratio |", "|---|---|---|---|---|---|---|---|---|"]
-        for p, b in _budget_rows(truth_dir, truth, points):
+                  "rear ratio | front ratio | holdable V (km/h) |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for p, b, v_ok in _budget_rows(truth_dir, truth, points):
             lines.append(f"| `{p}` | {b.speed * 3.6:.0f} | {b.lateral_acceleration / 9.80665:.3f} | "
                          f"{b.demand / 1e3:.2f} | {b.grip / 1e3:.2f} | {_f(b.ratio)} | "
                          f"{b.demand_rear / 1e3:.2f} / {b.grip_rear / 1e3:.2f} | {_f(b.ratio_rear)} | "
-                         f"{_f(b.ratio_front)} |")
+                         f"{_f(b.ratio_front)} | {_speed(v_ok)} |")
+    lines += _over_budget(truth_dir, truth)
     path = Path(out) if out is not None else truth_dir / "truth_report.md"
     tmp = path.with_suffix(".md.tmp")
     tmp.write_text("\n".join(lines) + "\n")
