@@ -46,8 +46,10 @@ def test_the_burst_wheel_side_and_the_road_mu_and_a_straight():
                                       {"kind": "lateral_shift", "length": 120.0, "offset": -3.0},
                                       {"kind": "straight", "length": 500.0}]
     straight = parse_scenario(data, "x", HEADLINE.parent)
-    assert abs(tightest_curvature(straight)) == pytest.approx(8 * 3.0 / 120.0 ** 2, rel=1e-9)   # 8 d / L^2
-    assert friction_budget(straight, speed=30.0).lateral_acceleration == pytest.approx(900 * 8 * 3 / 14400, rel=1e-9)
+    # 8 d / L^2 (the expansion's clothoids solve the offset exactly: within 0.1 %)
+    assert abs(tightest_curvature(straight)) == pytest.approx(8 * 3.0 / 120.0 ** 2, rel=1e-3)
+    assert friction_budget(straight, speed=30.0).lateral_acceleration == pytest.approx(
+        900 * abs(tightest_curvature(straight)), rel=1e-12)
     data["burst"] = None
     with pytest.raises(ScenarioError, match="field 'burst'"):
         friction_budget(parse_scenario(data, "x", HEADLINE.parent))

@@ -461,7 +461,7 @@ def test_bend_presets_any_radius_right_or_left_and_the_paper_bends_unchanged(tmp
 
 @pytest.mark.parametrize("vary, field, why", [
     # 85 km/h on 75 m: 0.76 g, beyond 90 % of 0.805 g
-    ({"trajectory": ["bend75"], "speed_kmh": [85]}, "vary.speed_kmh", "0.76 g on the 75 m bend is beyond 90 %"),
+    ({"trajectory": ["bend75"], "speed_kmh": [85]}, "vary.speed_kmh", "0.76 g on the 75 m bend is beyond 90%"),
     # 60 km/h on 100 m on snow (mu 0.2): 0.28 g, the limit there 0.18 g
     ({"trajectory": ["bend100"], "speed_kmh": [60], "road.mu": [0.2]}, "vary.speed_kmh", "lateral limit on road mu 0.2"),
     # 60 km/h on 150 m: the entry takes 7.2 s, the burst at 6 s would be in it
@@ -475,17 +475,18 @@ def test_a_bend_the_car_cannot_take_or_a_burst_before_the_arc_is_refused(tmp_pat
 
 
 def test_burst_time_moves_the_burst_the_speed_holder_and_the_straights_braking(tmp_path):
-    _, items = load_campaign(campaign(tmp_path, {"trajectory": ["straight", "bend150"], "burst_time": [8.0],
+    # (60 km/h on 150 m: the entry takes 7.2 s, so the burst at 9 s is 1.8 s into the arc)
+    _, items = load_campaign(campaign(tmp_path, {"trajectory": ["straight", "bend150"], "burst_time": [9.0],
                                                  "speed_kmh": {"straight": [110], "bend150": [60]},
                                                  "controller": ["none"]}))
     by = {it.params["trajectory"]: it for it in items}
     st, bd = by["straight"].data, by["bend150"].data
-    assert st["burst"]["time"] == 8.0 and st["pedals"]["speed_holder"]["until"] == 8.0
-    assert st["pedals"]["schedule"][1:] == [[9.0, 0.0, 0.0], [10.0, 0.0, 0.25]]
-    assert st["trajectory"]["segments"][0]["length"] == pytest.approx(110 / 3.6 * 9.2, abs=1e-3)
-    assert st["end"]["duration"] == 25.0 and bd["end"]["duration"] == 22.0
-    assert bd["burst"]["time"] == 8.0 and bd["pedals"]["speed_holder"]["until"] == 8.0
-    assert by["straight"].name == "straight_110kmh_rr_mu0.05_none_tb8"
+    assert st["burst"]["time"] == 9.0 and st["pedals"]["speed_holder"]["until"] == 9.0
+    assert st["pedals"]["schedule"][1:] == [[10.0, 0.0, 0.0], [11.0, 0.0, 0.25]]
+    assert st["trajectory"]["segments"][0]["length"] == pytest.approx(110 / 3.6 * 10.2, abs=1e-3)
+    assert st["end"]["duration"] == 26.0 and bd["end"]["duration"] == 23.0
+    assert bd["burst"]["time"] == 9.0 and bd["pedals"]["speed_holder"]["until"] == 9.0
+    assert by["straight"].name == "straight_110kmh_rr_mu0.05_none_tb9"
 
 
 def test_cases_are_a_union_of_products_with_the_shared_axes(tmp_path):
@@ -504,13 +505,13 @@ def test_cases_are_a_union_of_products_with_the_shared_axes(tmp_path):
 
 
 @pytest.mark.parametrize("top, field, why", [
-    ({"vary": {"controller": ["none"]}, "cases": [{"controller": ["iesp"]}]}, "cases.0.controller",
+    ({"vary": {"controller": ["none"]}, "cases": [{"controller": ["iesp"]}]}, "cases[0].controller",
      "is an axis of vary already"),
-    ({"cases": [{"controller": ["none"]}, {"speed_kmh": ["x"]}]}, "cases.1.speed_kmh[0]", "'x'"),
-    ({"cases": [{"controller": ["none"]}, {"road.nope": [1]}]}, "cases.1.road.nope", "no field road.nope"),
+    ({"cases": [{"controller": ["none"]}, {"speed_kmh": ["x"]}]}, "cases[1].speed_kmh[0]", "'x'"),
+    ({"cases": [{"controller": ["none"]}, {"road.nope": [1]}]}, "cases[1].road.nope", "no field road.nope"),
     ({"cases": []}, "cases", "[]"),
-    ({"cases": [{"trajectory": ["bend75"], "speed_kmh": [95], "controller": ["none"]}]}, "cases.0.speed_kmh",
-     "beyond 90 %"),
+    ({"cases": [{"trajectory": ["bend75"], "speed_kmh": [95], "controller": ["none"]}]}, "cases[0].speed_kmh",
+     "beyond 90%"),
 ])
 def test_bad_cases_are_refused_naming_the_case(tmp_path, top, field, why):
     p = tmp_path / "c.yaml"

@@ -302,7 +302,7 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
         for i, c in enumerate(raw_cases):
             both = sorted(set(c) & set(raw_vary)) if isinstance(c, dict) and isinstance(raw_vary, dict) else []
             if both:
-                _fail(src, f"cases.{i}.{both[0]}", c[both[0]], "is an axis of vary already (vary: the axes every "
+                _fail(src, f"cases[{i}].{both[0]}", c[both[0]], "is an axis of vary already (vary: the axes every "
                       "case shares; give it in one place)")
     try:
         m = CampaignModel.model_validate(data)
@@ -327,7 +327,7 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
             cases = _Cases.model_validate({"cases": [_split_axes(c)[0] for c in merged]}).cases
         except ValidationError as e:
             raise CampaignError(error_text(src, e)) from None
-        products = [(f"cases.{i}", c, raw) for i, (c, raw) in enumerate(zip(cases, merged))]
+        products = [(f"cases[{i}]", c, raw) for i, (c, raw) in enumerate(zip(cases, merged))]
     items, seen = [], {}
     for where, vary, raw in products:
         for it in _expand_product(src, where, vary, raw, base, base_path, base_sc, m.description, seen):
@@ -342,7 +342,7 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
 
 
 def _expand_product(src, where, vary: Vary, raw: dict, base, base_path, base_sc, description, seen):
-    """The scenarios of one product of axes (``where``: vary or cases.<i>, for the errors);
+    """The scenarios of one product of axes (``where``: vary or cases[<i>], for the errors);
     ``seen``: name -> parameters of the points expanded so far (shared by the cases)."""
     paths = {k: _path_axis(src, k, raw, base, where) for k in _split_axes(raw)[1]}
     b = base.get("burst") or {}
