@@ -128,7 +128,9 @@ def reject_outlier(wheels, wheel_outlier, F):
 def pre(P, S, IO, F):
     """The stages before the control law: input checks, tyre-fault detector, outlier rejection,
     speed estimate, reference (eq. 9-14), beta estimate, errors (eq. 15-16); returns ZEROED
-    (invalid yaw rate or a_y: command nothing), LOW_SPEED or CONTROL. Resets the flags."""
+    (invalid yaw rate or a_y: command nothing), LOW_SPEED or CONTROL. Resets the flags. With
+    IO[T_ON] set (the diagnostic truth), T_WHEEL replaces the fault detector's verdict (which is
+    not run), T_V the speed estimate and T_BETA the beta estimate, after their updates."""
     F[0] = 0
     dt = finite_or(IO[X_DT], P[DT_NOMINAL], F, F_DT_NAN)
     if dt <= 0.0:

@@ -13,11 +13,12 @@ A campaign file (see ``campaigns/README.md``)::
     vary:                                    # every key optional; the product of all lists
       burst_wheel: [FL, FR, RL, RR]          # or "none" (no burst)
       mu_burst: [0.8, 0.05]                  # sets burst.mu_long_burst and burst.mu_trasv_burst
-      trajectory: [straight, bend100, bend50]   # or "none" (the base file's path and pedals)
+      trajectory: [straight, bend100, bend75_left]   # or "none" (the base file's path and pedals)
       speed_kmh: [95, 130]                   # or per trajectory: {straight: [95, 250], bend100: [60, 95]}
       max_engine_torque: [null, 200]         # N m; null = the car file's
       controller: [iesp, linear, none]
       seed: [0]
+      burst_time: [4.5]                      # s, on a preset (default: the preset's)
       road.mu: [0.9, 0.6]                    # any other key: a field of the scenario by its dotted
       burst.deflation_duration: [0.1, 3.0]   #   path (list items by index: trajectory.segments.1.radius),
                                              #   set after the named axes above
@@ -26,8 +27,12 @@ Trajectories (t = 0 at the start of the path; ``scenarios/generate_matrix.py`` w
 ``straight``: burst at 3 s, brake pedal 0.25 from 4 s to 5 s on, and a 3 m pull-over to the right
 (4 clothoids over 4 s of travel, at least 100 m, from where the car is at about 4.2 s: 0.15 g at
 most), end at 20 s or below 0.5 m/s;
-``bend100`` / ``bend50``: right bend of that radius (0.8 R clothoid entry, arc), burst at 6 s,
-throttle held after the burst, 20 s. A speed holder keeps the speed until the burst.
+``bend<R>`` / ``bend<R>_left`` (``bend100``, ``bend50``: the paper's): right / left bend of R m
+(0.8 R clothoid entry, arc), burst at 6 s, throttle held after the burst, 20 s. A speed holder keeps
+the speed until the burst; ``burst_time`` moves the burst and what follows it. A bend speed beyond
+90 % of the car's lateral limit on the scenario's road, or a burst less than 1 s into the arc, is
+refused. ``cases:`` (a list of vary mappings, each with vary's axes) makes a campaign a union of
+products (``campaigns/README.md``).
 
 The expanded scenarios are written to ``DIR/scenarios/<name>.yaml`` (each can be run alone with
 ``scripts/run_scenario.sh``) and all validated before the first run. Results go to
