@@ -45,7 +45,7 @@ parameters:
   - {path: reference.mu_y_max_fault, low: 0.3, high: 0.8}
   - {path: estimator.fault_c_scale, low: 0.2, high: 1.0}
   - {path: fault_detector.over_read, low: 0.01, high: 0.06}
-budget: 200
+budget: 120   # complete trials: about 40 min per calibration on the 2-core machine (README)
 sampler: cmaes
 seed: 0
 workers: 2
