@@ -639,4 +639,10 @@ def test_a_truth_campaign_records_its_mode_and_never_mixes_with_estimates(tmp_pa
     (est_row,) = read_results(db)
     db.close()
     assert est_row["mode"] == "inprocess" and est_row["session"] != truth_row["session"]
-    assert est_row["max_abs_beta_deg"] != truth_row["max_abs_beta_deg"]
+    # each row is its own mode's run (the controller may be passive here, so the two can be equal)
+    from iesp_scenario.scenario import load_scenario
+    from iesp_tools.inprocess import run_scenario
+    sc = load_scenario(out / "scenarios" / f"{est_row['name']}.yaml")
+    for row, truth in ((est_row, False), (truth_row, True)):
+        s = run_scenario(sc, record=False, truth=truth).summary
+        assert row["max_abs_beta_deg"] == s.max_abs_beta_deg and row["mean_trajectory_error"] == s.mean_trajectory_error
