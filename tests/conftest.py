@@ -14,6 +14,28 @@ for pkg_dir in sorted((ROOT / "src").iterdir()):
             sys.path.insert(0, path)
 
 
+def _drop_stale_numba_caches():
+    """The unit tests compile the cores from ``src/`` into numba caches beside them
+    (``src/**/__pycache__``). numba checks only the file a cached function is defined in, not the
+    modules it calls into, so after any source change every cache may be stale (a kernel of
+    pipeline.py inlined into the IESP's): drop them all when a source file changed since the last
+    test session (as scripts/setup.sh does for install/ after a build)."""
+    import hashlib
+    files = sorted((ROOT / "src").rglob("*.py"))
+    h = hashlib.sha256()
+    for f in files:
+        h.update(str(f.relative_to(ROOT)).encode() + b"\0" + f.read_bytes())
+    stamp = ROOT / "build" / ".iesp-src-numba-cache"
+    if stamp.exists() and stamp.read_text() == h.hexdigest():
+        return
+    for f in (ROOT / "src").rglob("__pycache__/*.nb[ic]"):
+        f.unlink(missing_ok=True)
+    stamp.parent.mkdir(exist_ok=True)
+    stamp.write_text(h.hexdigest())
+
+
+_drop_stale_numba_caches()
+
 import faulthandler  # noqa: E402
 
 import pytest  # noqa: E402
