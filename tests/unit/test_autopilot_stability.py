@@ -200,3 +200,34 @@ def test_scalar_beside_the_schedule_is_refused_and_without_it_the_scalars_are_us
     del cfg["speed_schedule"]
     cfg["kinematic"]["preview_time"], cfg["fuzzy_pilot"]["integral_gain"] = 0.25, 0.1
     assert speed_schedule(cfg).tolist() == [[0.0, 0.25, 0.35, 1.0, 1.0, 1.0, 0.1]]   # the paper's fixed gains
+
+
+@pytest.mark.parametrize("change, field", [
+    ({"gain": -0.5}, "yaw_observer.gain"),
+    ({"time_constant": 0.0}, "yaw_observer.time_constant"),
+    ({"fade_acceleration": float("nan")}, "yaw_observer.fade_acceleration"),
+    ({"limit": True}, "yaw_observer.limit"),
+])
+def test_bad_yaw_observer_is_refused_naming_the_field(change, field):
+    from iesp_autopilot.pilot import Autopilot, load_config
+    cfg = load_config()
+    cfg["yaw_observer"] = dict(cfg["yaw_observer"], **change)
+    with pytest.raises(ValueError, match=field.replace(".", r"\.")):
+        Autopilot(manoeuvre("step", 95).trajectory(), cfg=cfg)
+
+
+def test_yaw_observer_steers_against_a_steady_yaw_the_steering_does_not_explain():
+    """A car going straight at 20 m/s but yawing right at 0.1 rad/s with the wheels straight: the
+    observer's counter-steer grows to the left (positive), within its limit; without the section none."""
+    from iesp_autopilot.pilot import Autopilot, View, load_config
+    path = Trajectory(0.0, 0.0, 0.0, [manoeuvre("step", 95).trajectory().segments[0]])
+    cfg = load_config()
+    off = load_config()
+    del off["yaw_observer"]
+    steer = {}
+    for name, c in (("on", cfg), ("off", off)):
+        p = Autopilot(path, cfg=c)
+        for k in range(200):     # 1 s; the car kept on the path, only its yaw rate is odd
+            p.step(View(k * 0.005, 20.0 * k * 0.005, 0.0, 0.0, -0.1, 20.0), 0.005)
+        steer[name] = p.delta
+    assert 0.02 < steer["on"] - steer["off"] <= cfg["yaw_observer"]["limit"] + 1e-12, steer

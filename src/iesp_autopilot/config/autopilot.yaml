@@ -47,6 +47,31 @@ speed_schedule:
   output_gain:            [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]                     # 1, g_o (on SteerCorrection)
   integral_gain:          [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]                     # rad/(m s), ki of the trim
 
+# Yaw observer (beyond the paper, issue 17): the driver's estimate of a steady yaw disturbance (the
+# braking yaw moment of a mu-split, a side wind) in road-wheel angle, steered against. d_hat = low-pass
+# (time_constant) of [the steering the seen yaw rate r needs on the learnt handling curve,
+# atan(l r / V) + U(V r), minus the commanded steering lagged by model_lag]; the pilot adds
+# -gain * w * d_hat, w = max(0, 1 - |V^2 kappa| / fade_acceleration). With a right model the loop
+# cancels (d_hat -> the disturbance with time_constant, whatever the path loop does), so it adds the
+# sustained counter-steer that the old driver's strong integral trim gave without the trim's overshoot
+# of the 1 m step. Why each value (measured in-process, scenarios/straight_mu_split_braking.yaml and
+# tests/unit/test_autopilot_stability.py): gain 1 (full compensation; 0.6 still spins the mu-split);
+# time_constant 0.45 s (0.3 s rings at 30 and 250 km/h, 0.6 s catches the yaw too late: 2-3.7 m);
+# model_lag 0.175 s (the 0.1 s reaction delay plus the car's yaw lag); limit 0.1 rad (with the
+# fuzzy pilot's 0.09 rad: the 0.15 rad the mu-split needs at 60 km/h); min_speed 10 m/s (held below:
+# atan(l r / V) is ill-conditioned as V -> 0, and 5 m/s leaves a 0.8 deg/s yaw ripple in the 30 km/h
+# step); fade_acceleration 4 m/s^2 (the handling curve is steep near the grip limit, dU/da = 22 K at
+# 0.71 g: there the inverse model turns yaw-rate noise into steering and the driver cannot tell a burst
+# from his car's limit; off in the 0.71 g bend, so the paper's headline without the IESP still spins).
+# Without this section (or gain 0): no observer, the paper's pilot.
+yaw_observer:
+  gain: 1.0                 # 1, fraction of d_hat steered against (0 = off)
+  time_constant: 0.45       # s, low-pass of the estimate
+  model_lag: 0.175          # s, first-order lag from the command to the seen yaw rate
+  limit: 0.1                # rad, |d_hat| clamp
+  min_speed: 10.0           # m/s, d_hat held below this perceived speed
+  fade_acceleration: 4.0    # m/s^2, the counter-steer fades to 0 at this path lateral acceleration
+
 reaction_delay: 0.1         # s, the pilot acts on what it saw this long ago (rounded to whole periods)
 
 steering:                   # road-wheel angle limits (hand wheel = ratio x these)

@@ -168,8 +168,9 @@ class PedalPlan:
  _WHEELBASE, _T_KIN, _K_US, _T_FUZZY, _MAX_ANGLE, _MAX_RATE, _CLUTCH_SPEED, _KI_LAT, _I_LIM,
  _HOLDER, _SH_SPEED, _SH_KP, _SH_KI, _SH_FROM, _SH_HAS_UNTIL, _SH_UNTIL, _SH_HOLD,  # speed holder
  _N_DELAY, _VIEWS, _HEAD, _T_NOW, _SPEED_NOW, _DT, _N_SCHED,
- _N_KNOTS, _G_OUT, _A_US, _COURSE) = range(38)                    # speed schedule, understeer, heading
-_STATE = 38                    # then the pedal schedule (n_sched rows t, throttle, brake), the speed
+ _N_KNOTS, _G_OUT, _A_US, _COURSE,                                # speed schedule, understeer, heading
+ _OB_GAIN, _OB_TAU, _OB_LAG, _OB_LIM, _OB_VMIN, _OB_AFADE, _OB_DLAG, _OB_DHAT, _OB_W) = range(47)  # yaw observer
+_STATE = 47                    # then the pedal schedule (n_sched rows t, throttle, brake), the speed
 _KNOT = 7                      # schedule (n_knots rows: SCHEDULE_FIELDS), then the views of the reaction
 _VIEW = 6                      # delay: a ring of n_delay + 1 rows t, x, y, yaw, yaw_rate, speed
 
@@ -252,6 +253,32 @@ def _understeer(P, a):
 
 
 @njit(cache=True)
+def _observe(P, yaw_rate, v, a_path, dt):
+    """The yaw observer (beyond the paper): the driver's estimate of a steady yaw disturbance (a
+    mu-split's braking yaw moment, a side wind), in road-wheel angle. The steering the seen yaw rate
+    r would need on the learnt handling curve, atan(l r / V) + U(V r), minus the commanded steering
+    lagged by yaw_observer.model_lag (the reaction delay plus the car's yaw response, first order)
+    is what the car does beyond what it is steered to do; low-passed with yaw_observer.time_constant
+    and clamped to +-yaw_observer.limit, it is d_hat, and the pilot steers -gain d_hat against it
+    (in _act). With a perfect model the loop d_hat -> steering -> d_hat cancels: d_hat converges
+    to the disturbance with time_constant, whatever the path loop does. Held below
+    yaw_observer.min_speed (atan(l r / V) is ill-conditioned when V -> 0). The counter-steer is
+    weighted by w = 1 - |a_path| / yaw_observer.fade_acceleration (>= 0), a_path = V^2 kappa the
+    path's lateral acceleration at the car: the learnt handling curve is steep near the grip limit
+    (dU/da is 22 K at 0.71 g), so there the inverse model turns yaw-rate noise into steering and the
+    driver cannot tell a disturbance from his car's limit; on a straight w = 1. gain 0: off."""
+    if P[_OB_GAIN] == 0.0 or dt <= 0.0:
+        return
+    P[_OB_W] = P[_OB_GAIN] * max(0.0, 1.0 - abs(a_path) / P[_OB_AFADE])
+    P[_OB_DLAG] += min(1.0, dt / P[_OB_LAG]) * (P[_DELTA] - P[_OB_DLAG])
+    if v < P[_OB_VMIN]:
+        return
+    need = math.atan(P[_WHEELBASE] * yaw_rate / v) + _understeer(P, v * yaw_rate)
+    d = P[_OB_DHAT] + min(1.0, dt / P[_OB_TAU]) * (need - P[_OB_DLAG] - P[_OB_DHAT])
+    P[_OB_DHAT] = min(P[_OB_LIM], max(-P[_OB_LIM], d))
+
+
+@njit(cache=True)
 def _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed, dt):
     """Period part 1: remember the view, take the one of reaction_delay ago (the first at start),
     project it on the path (twin ``slot`` of g) and return the fuzzy pilot's inputs (PreviewErr,
@@ -281,6 +308,7 @@ def _perceive(g, slot, P, t, x, y, yaw, yaw_rate, speed, dt):
     e_p = e_y + v * P[_T_FUZZY] * math.sin(e_psi)
     e_r = P[r + 4] - v * kappa
     P[_S], P[_EY], P[_EPSI], P[_EP], P[_ER] = s, e_y, e_psi, e_p, e_r
+    _observe(P, P[r + 4], v, v * v * kappa, dt)
     return sch[2] * e_p, sch[3] * e_r
 
 
@@ -311,7 +339,7 @@ def _act(P, d_fz):
     if dt > 0.0 and ki != 0.0:
         tr = P[_TRIM] - ki * P[_EY] * dt
         P[_TRIM] = min(P[_I_LIM], max(-P[_I_LIM], tr))
-    target = P[_DKIN] + P[_G_OUT] * d_fz + P[_TRIM]
+    target = P[_DKIN] + P[_G_OUT] * d_fz + P[_TRIM] - P[_OB_W] * P[_OB_DHAT]
     delta = P[_DELTA]
     step_max = P[_MAX_RATE] * dt
     d = delta + min(step_max, max(-step_max, target - delta))
@@ -365,6 +393,30 @@ def speed_schedule(cfg) -> np.ndarray:
     return np.array(cols).T.copy()
 
 
+#: the yaw observer's settings (``yaw_observer`` in config/autopilot.yaml): name -> (bounds, unit)
+OBSERVER_FIELDS = {"gain": ((0.0, 2.0), "1"), "time_constant": ((0.005, 10.0), "s"), "model_lag": ((0.005, 2.0), "s"),
+                   "limit": ((0.0, 0.6), "rad"), "min_speed": ((0.5, 50.0), "m/s"),
+                   "fade_acceleration": ((0.1, 50.0), "m/s^2")}
+
+
+def yaw_observer(cfg):
+    """(gain, time_constant, model_lag, limit, min_speed, fade_acceleration) of ``cfg["yaw_observer"]`` (every field
+    required, finite, within OBSERVER_FIELDS' bounds); without the section, gain 0 (the paper's
+    pilot, no observer). ValueError naming the field and the value otherwise."""
+    sec = cfg.get("yaw_observer")
+    if sec is None:
+        return (0.0, 1.0, 1.0, 0.0, 1.0, 1.0)
+    if not isinstance(sec, dict) or set(sec) != set(OBSERVER_FIELDS):
+        raise ValueError(f"yaw_observer = {sec!r}: needs exactly the fields {', '.join(OBSERVER_FIELDS)}")
+    out = []
+    for name, ((lo, hi), unit) in OBSERVER_FIELDS.items():
+        v = sec[name]
+        if not (isinstance(v, (int, float)) and not isinstance(v, bool) and lo <= v <= hi):
+            raise ValueError(f"yaw_observer.{name} = {v!r}: needs a number in [{lo}, {hi}] {unit}")
+        out.append(float(v))
+    return tuple(out)
+
+
 #: bounds of the speed schedule's columns (units: m/s, s, s, 1, 1, 1, rad/(m s))
 SCHEDULE_BOUNDS = {"speed": (0.0, 120.0), "kinematic_preview_time": (0.0, 3.0), "fuzzy_preview_time": (0.0, 5.0),
                    "preview_error_gain": (0.0, 20.0), "yaw_rate_error_gain": (0.0, 20.0), "output_gain": (0.0, 20.0),
@@ -396,6 +448,7 @@ class Autopilot:
         self.max_rate = float(cfg["steering"]["max_rate"])
         self.clutch_speed = float(cfg["clutch"]["press_below_speed"])
         self.i_lim = float(cfg["fuzzy_pilot"].get("integral_limit", 0.0))
+        self.observer = yaw_observer(cfg)
         self.fis = fuzzy.compile_fis(cfg["fuzzy"]["steering"])
         self.reset()
 
@@ -414,6 +467,7 @@ class Autopilot:
         P[_COURSE] = self.course_weight
         P[_MAX_ANGLE], P[_MAX_RATE], P[_CLUTCH_SPEED] = self.max_angle, self.max_rate, self.clutch_speed
         P[_I_LIM] = self.i_lim
+        P[_OB_GAIN], P[_OB_TAU], P[_OB_LAG], P[_OB_LIM], P[_OB_VMIN], P[_OB_AFADE] = self.observer
         if sh is not None:
             P[_HOLDER], P[_SH_SPEED], P[_SH_KP], P[_SH_KI], P[_SH_FROM] = 1.0, sh.speed, sh.kp, sh.ki, sh.from_time
             P[_SH_HAS_UNTIL] = sh.until is not None
