@@ -26,6 +26,10 @@ Steering (road-wheel angle, rad, + = left):
   integral of the GC lateral error, delta_i = -ki int e_y dt (fuzzy_pilot.integral_gain),
   clamped to +-fuzzy_pilot.integral_limit; without it the steady cornering error is the
   understeer angle over the fuzzy gain (about 1 m at 0.71 g on the saloon);
+* yaw observer (``yaw_observer``, beyond the paper): the estimate d_hat of a steady yaw
+  disturbance in road-wheel angle (the seen yaw rate's steering on the learnt handling curve minus
+  the lagged command, low-passed), steered against, faded out on fast bends (see :func:`_observe`):
+  the sustained counter-steer of a mu-split braking without an integrator on the lateral error;
 * the sum is rate limited (steering.max_rate) and angle limited (steering.max_angle);
 * reaction delay: the pilot works on the view of ``reaction_delay`` seconds ago (whole periods);
 * speed schedule (``speed_schedule``, beyond the paper): the kinematic and fuzzy preview times,
