@@ -208,3 +208,8 @@ def test_small_real_calibration_end_to_end(tmp_path):
                      "--out", str(tmp_path / "v")]) == 0
     vrep = (tmp_path / "v" / "report.md").read_text()
     assert "smoke_95kmh_rl_mu0.2_linear" in vrep and "spins calibrated" in vrep
+    # the per-run table: one row per scenario, its three columns the results of none / hand / calibrated
+    res = json.loads((tmp_path / "v" / "results.json").read_text())
+    (row,) = [r for r in vrep.splitlines() if r.startswith("| smoke_95kmh_rl_mu0.2_linear |")]
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[2] == " / ".join(f"{res[c]['smoke_95kmh_rl_mu0.2_linear']['error']:.2f}" for c in res), row

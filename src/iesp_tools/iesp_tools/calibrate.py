@@ -785,7 +785,7 @@ def group_table(items: list, columns: dict) -> list[str]:
     return lines
 
 
-def write_report(cfg: Config, study, ref: dict, out: Path, prov: dict) -> Path:
+def write_report(cfg: Config, study, ref: dict, out: Path, prov: dict, workers: int) -> Path:
     """report.md: the provenance, the convergence plot, the parameter table, the training tables."""
     convergence_plot(study, out / "convergence.png")
     best, default = study.best_trial, _default_trial(study)
@@ -796,7 +796,7 @@ def write_report(cfg: Config, study, ref: dict, out: Path, prov: dict) -> Path:
              f"training `{prov['training']}` (sha256 `{(prov['training_sha256'] or '-')[:12]}`, "
              f"{len(cfg.training)} scenarios), constraints: {', '.join(prov['constraints']) or 'none'}.", "",
              f"Sampler {cfg.model.sampler}, seed {cfg.model.seed}, {len(ts)} complete trials "
-             f"({len(study.trials) - len(ts)} failed / stopped), {cfg.model.workers} worker(s); "
+             f"({len(study.trials) - len(ts)} failed / stopped), {workers} worker(s) in this session; "
              + (f"time per trial: median {statistics.median(walls):.1f} s, total {sum(walls) / 60:.1f} min. "
                 if walls else "")
              + f"Best cost {best.value:.4g} (trial {best.number}); hand calibration "
@@ -881,7 +881,7 @@ def calibrate(config, out: Path | None = None, workers: int | None = None, budge
         (out / "provenance.json").write_text(json.dumps(prov, indent=1))
         yml = out / f"{m.controller}_calibrated.yaml"
         write_calibrated(cfg, best, prov, yml)
-        rep = write_report(cfg, study, ref, out, prov)
+        rep = write_report(cfg, study, ref, out, prov, workers)
         stream.write(f"best cost {best.value:.6g} (trial {best.number}); {yml}, {out / 'provenance.json'}, {rep}\n")
         return EXIT_OK
     finally:
@@ -943,12 +943,18 @@ def evaluate_calibrated(calibrated, campaign, controller: str | None = None, out
     lines += ["", "## Runs", "", "| scenario | spin none / hand / calibrated | max error none / hand / calibrated (m) |",
               "|---|---|---|"]
     for k in keys:
-        lines.append(f"| {k} | {' / '.join('yes' if cols[c][k]['spin'] else 'no' for c in cols)} | "
-                     " / ".join(f"{cols[c][k]['error']:.2f}" for c in cols) + " |")
+        lines.append(run_row(k, cols))
     (out / "report.md").write_text("\n".join(lines) + "\n")
     (out / "results.json").write_text(json.dumps(cols, indent=1))
     stream.write(f"report: {out / 'report.md'}\n")
     return EXIT_OK
+
+
+def run_row(key: str, cols: dict) -> str:
+    """One scenario's row of the evaluation's per-run table: spin and max error for each column."""
+    spins = " / ".join("yes" if cols[c][key]["spin"] else "no" for c in cols)
+    errors = " / ".join(f"{cols[c][key]['error']:.2f}" for c in cols)
+    return f"| {key} | {spins} | {errors} |"
 
 
 def main(argv=None) -> int:
