@@ -59,7 +59,7 @@ def inprocess(env, controller):
     d = json.loads(r.stdout)
     assert d["controller"] == controller
     return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in d.items()
-            if k not in ("scenario", "controller", "wall_time")}
+            if k not in ("scenario", "controller", "truth", "wall_time")}   # the run's labels, not its summary
 
 
 def test_a_plugin_controller_runs_in_process_and_through_the_graph_alike(plugin_env, tmp_path):
