@@ -65,7 +65,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import fcntl
 import hashlib
 import importlib
 import json
@@ -87,8 +86,8 @@ from iesp_common import controllers
 from iesp_common.config import excerpt, read_yaml
 from iesp_common.schema import StrictModel, by_rule, error_text
 
-from .campaign import (CampaignError, _clock, _worker_init, code_fingerprint, load_campaign, scenario_name,
-                       set_path)
+from .campaign import (CampaignError, _clock, _worker_init, code_fingerprint, get_path, load_campaign, lock_dir,
+                       scenario_name, set_path)
 
 #: exit codes: done, stopped (SIGTERM / Ctrl-C), invalid input
 EXIT_OK, EXIT_INVALID, EXIT_STOPPED = 0, 2, 130
@@ -205,19 +204,6 @@ class TrainingItem:
     sha: str
 
 
-def _get(tree, path: str):
-    """The node at a dotted path (list items by index); KeyError naming the first missing part."""
-    node = tree
-    for i, part in enumerate(path.split(".")):
-        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
-            node = node[int(part)]
-        elif isinstance(node, dict) and part in node:
-            node = node[part]
-        else:
-            raise KeyError(".".join(path.split(".")[:i + 1]))
-    return node
-
-
 def _is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
@@ -258,7 +244,7 @@ def _check_parameter(src, i, p: ParameterModel, base) -> float:
     for path in p.paths:
         sign, bare = (-1.0, path[1:]) if path.startswith("-") else (1.0, path)
         try:
-            node = _get(base, bare)
+            node = get_path(base, bare)
         except KeyError as e:
             _fail(src, f"{where}.path", path, f"the controller's calibration has no field {e.args[0]}")
         if p.scale:
@@ -366,7 +352,7 @@ def candidate(cfg: Config, params: dict) -> dict:
         v = params[p.name]
         for path in p.paths:
             if p.scale:
-                set_path(out, path, _scaled(_get(out, path), float(v)))
+                set_path(out, path, _scaled(get_path(out, path), float(v)))
             elif path.startswith("-"):
                 set_path(out, path[1:], -v)
             else:
@@ -829,16 +815,6 @@ def write_report(cfg: Config, study, ref: dict, out: Path, prov: dict, workers: 
 
 # ------------------------------------------------------------------------------------ commands
 
-def _lock(out: Path):
-    out.mkdir(parents=True, exist_ok=True)
-    lock = (out / ".lock").open("w")
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        raise CalibrationError(f"{out}: another iesp-calibrate is running in this directory") from None
-    return lock
-
-
 def calibrate(config, out: Path | None = None, workers: int | None = None, budget: int | None = None,
               stream=sys.stdout) -> int:
     """Run (or resume) the calibration of ``config``; EXIT_OK when the budget is complete, EXIT_STOPPED."""
@@ -847,7 +823,7 @@ def calibrate(config, out: Path | None = None, workers: int | None = None, budge
     out = Path(out) if out is not None else Path("runs/calibration") / cfg.name
     workers = workers or m.workers
     budget = budget or m.budget
-    lock = _lock(out)
+    lock = lock_dir(out, "iesp-calibrate", CalibrationError)
     runner = None
     try:
         study = open_study(out / STUDY_FILE, cfg.name, m.sampler, m.seed, cfg.defaults, config_sha(cfg))
@@ -912,7 +888,7 @@ def evaluate_calibrated(calibrated, campaign, controller: str | None = None, out
         raise CalibrationError(f"{calibrated}: not a calibration of {controller!r}: {e}") from None
     items, sha = _training_set(str(campaign), Path(campaign), controller)
     out = Path(out) if out is not None else calibrated.parent / f"evaluate-{Path(campaign).stem}"
-    lock = _lock(out)
+    lock = lock_dir(out, "iesp-calibrate", CalibrationError)
     runner = Runner(items, workers)
     t0 = time.monotonic()
     try:

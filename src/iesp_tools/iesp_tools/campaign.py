@@ -431,15 +431,11 @@ def _path_axis(src, key, vary, base, where="vary"):
     if not PATH_AXIS.match(key):
         _fail(src, f"{where}.{key}", vary[key], f"unknown key: neither a named axis ({', '.join(VARY_KEYS)}) "
                                              "nor a dotted path of a scenario field (e.g. road.mu)")
-    node, parts = base, key.split(".")
-    for i, part in enumerate(parts):
-        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
-            node = node[int(part)]
-        elif isinstance(node, dict) and not part.isdigit() and part in node:
-            node = node[part]
-        else:
-            _fail(src, f"{where}.{key}", vary[key], f"the base scenario has no field {'.'.join(parts[:i + 1])} "
-                                                 f"(named axes: {', '.join(VARY_KEYS)})")
+    try:
+        get_path(base, key)
+    except KeyError as e:
+        _fail(src, f"{where}.{key}", vary[key], f"the base scenario has no field {e.args[0]} "
+                                             f"(named axes: {', '.join(VARY_KEYS)})")
     for axis, writes in NAMED_WRITES.items():
         hit = [w for w in writes if key == w or key.startswith(w + ".") or w.startswith(key + ".")]
         if axis in vary and hit:
@@ -464,6 +460,20 @@ OPTIONAL_PARAMS = ("burst_time",)
 
 def params_text(p: dict) -> str:
     return ", ".join(f"{k}={p[k]}" for k in (*PARAMS, *path_axes(p)) if not (k in OPTIONAL_PARAMS and p.get(k) is None))
+
+
+def get_path(tree, path: str):
+    """The node at ``path`` (dotted; a part of digits indexes a list, any other part keys a
+    mapping); KeyError naming the first part that is missing."""
+    node, parts = tree, path.split(".")
+    for i, part in enumerate(parts):
+        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        elif isinstance(node, dict) and not part.isdigit() and part in node:
+            node = node[part]
+        else:
+            raise KeyError(".".join(parts[:i + 1]))
+    return node
 
 
 def set_path(d: dict, path: str, value):
@@ -777,6 +787,19 @@ def check_truth_controllers(src: str, names) -> None:
                                 f"true states (no 'supports_truth = True'): it cannot run with --truth")
 
 
+def lock_dir(out: Path, tool: str, error=CampaignError):
+    """Create ``out`` and hold an exclusive lock on it for this process (the open lock file: keep
+    it until done); ``error`` naming the directory if another process of ``tool`` holds it."""
+    out.mkdir(parents=True, exist_ok=True)
+    lock = (out / ".lock").open("w")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        lock.close()
+        raise error(f"{out}: another {tool} is running in this directory") from None
+    return lock
+
+
 def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode: str = "graph",
                  stream=sys.stdout, truth: bool = False) -> int:
     """Expand, validate, write and run a campaign; 0 when every scenario ran, 1 on failures, 130 when stopped.
@@ -794,12 +817,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
                                 f"an external controller cannot run in-process (use --mode graph)")
     if truth:
         check_truth_controllers(meta["source"], (it.params["controller"] for it in items))
-    out.mkdir(parents=True, exist_ok=True)
-    lock = (out / ".lock").open("w")
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        raise CampaignError(f"{out}: another iesp-campaign is running in this directory") from None
+    lock = lock_dir(out, "iesp-campaign", CampaignError)  # noqa: F841 - held (open) until this function returns
     write_scenarios(items, out)
     (out / "campaign.json").write_text(json.dumps({**meta, "mode": label, "scenarios": len(items),
                                                    "git": git_commit()}, indent=1))
