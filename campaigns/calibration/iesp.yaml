@@ -4,6 +4,9 @@
 # are tuned in both. Paths: dotted into the merged calibration (src/iesp_controller/config/iesp.yaml).
 #   scripts/iesp-calibrate campaigns/calibration/iesp.yaml --out runs/calibration/iesp
 controller: iesp
+# the search starts from the hand calibration (the documented files), not from the shipped one (which
+# is this calibration's own output, config/*_calibrated.yaml): so the command reproduces it
+base: [../../src/iesp_controller/config/iesp.yaml]
 training: ../training.yaml
 constraints:
   passive: [../../scenarios/bend100_no_burst.yaml]   # no burst, 0.71 g: the IESP must not act
@@ -44,8 +47,13 @@ parameters:
   - {path: reference.mu_y_max, low: 0.55, high: 0.9}
   - {path: reference.mu_y_max_fault, low: 0.3, high: 0.8}
   - {path: estimator.fault_c_scale, low: 0.2, high: 1.0}
-  - {path: fault_detector.over_read, low: 0.01, high: 0.06}
-budget: 120   # complete trials: about 40 min per calibration on the 2-core machine (README)
+  # fault_detector.over_read is NOT tuned (it was in the first calibration, 2026-12-15): the training
+  # set's deflations all take the paper's 3 s, so how soon a burst is seen costs nothing there and
+  # CMA-ES drifted the threshold to 0.054, which then hid the validation set's 1 s blowouts on the
+  # 75 m bend until the car spun (with the hand value 0.02 the same calibration holds them). It stays
+  # at the value set from the sound car's margin (config/iesp.yaml). Seen on the validation set:
+  # this choice used what the validation set showed (stated in campaigns/results/calibration/README.md).
+budget: 150   # complete trials: about 35-40 min per calibration on the 2-core machine (README)
 sampler: cmaes
 seed: 0
 workers: 2

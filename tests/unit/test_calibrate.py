@@ -127,6 +127,7 @@ def test_sigterm_mid_trial_then_resume_loses_and_repeats_no_trial(tmp_path):
     ({"sampler": "grid"}, "sampler", "'grid'"),
     ({"budget": 5, "colour": 1}, "colour", "1"),
     ({"training": "missing.yaml"}, "training", "'missing.yaml'"),
+    ({"base": ["missing.yaml"]}, "base[0]", "'missing.yaml'"),
 ])
 def test_bad_file_exits_2_naming_file_field_value_and_writes_nothing(tmp_path, capsys, change, field, value):
     p = write(tmp_path, **change)
@@ -135,6 +136,19 @@ def test_bad_file_exits_2_naming_file_field_value_and_writes_nothing(tmp_path, c
     err = capsys.readouterr().err
     assert str(p) in err and f"field '{field}' = {value}" in err, err
     assert not out.exists()
+
+
+def test_the_search_starts_from_its_base_files_not_from_the_shipped_calibration(tmp_path):
+    """``base:`` names the files the search starts from (the hand calibration of the shipped configs,
+    campaigns/calibration/*.yaml): its values are the first trial's, whatever the shipped one holds."""
+    shipped = controllers.calibration("iesp")
+    hand = tmp_path / "hand.yaml"
+    hand.write_text(yaml.safe_dump({"activation": {**shipped["activation"], "beta_err": 0.0123, "psi_dot_err": 0.0456}}))
+    cfg = cal.load_config(write(tmp_path, base=["hand.yaml"]))
+    assert cfg.defaults == {"activation.beta_err": 0.0123, "activation.psi_dot_err": 0.0456}
+    assert cfg.base["reference"] == shipped["reference"]          # blocks the base leaves out: the shipped ones
+    assert cal.load_config(write(tmp_path, name="d.yaml")).defaults == {
+        "activation.beta_err": shipped["activation"]["beta_err"], "activation.psi_dot_err": shipped["activation"]["psi_dot_err"]}
 
 
 def test_candidate_sets_mirrored_and_scaled_paths():
@@ -208,7 +222,7 @@ def test_small_real_calibration_end_to_end(tmp_path):
                      "--out", str(tmp_path / "v")]) == 0
     vrep = (tmp_path / "v" / "report.md").read_text()
     assert "smoke_95kmh_rl_mu0.2_linear" in vrep and "spins calibrated" in vrep
-    # the per-run table: one row per scenario, its three columns the results of none / hand / calibrated
+    # the per-run table: one row per scenario, its three columns the results of none / default / calibrated
     res = json.loads((tmp_path / "v" / "results.json").read_text())
     (row,) = [r for r in vrep.splitlines() if r.startswith("| smoke_95kmh_rl_mu0.2_linear |")]
     cells = [c.strip() for c in row.strip("|").split("|")]

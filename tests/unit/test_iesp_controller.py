@@ -143,3 +143,23 @@ def test_iesp_passive_inside_activation_dead_band():
         cmd, diag = c.step(sensors(v=v, yaw=tgt + 0.5 * a["psi_dot_err"]), DriverInput(road_wheel_angle=steer), 0.005)
     assert abs(diag.e_beta) < a["beta_err"] and abs(diag.e_psi_dot) < a["psi_dot_err"]
     assert cmd == EspCommand()
+
+
+def test_the_shipped_calibration_is_the_calibration_tools_output_over_the_hand_one():
+    """``Iesp()`` / ``LinearEsc()`` and the registry's default are the calibrated files (issue 17:
+    the targets are measured on the shipped calibration), which differ from the hand ones; a
+    calibration without a ``linear_esc`` block takes the shipped gains."""
+    from iesp_common import controllers
+    from iesp_common.config import read_yaml
+    from iesp_controller.iesp import ActivationParams
+    from iesp_controller.linear_esc import LINEAR_CALIBRATED, LinearEsc
+    from iesp_controller.pipeline import IESP_CALIBRATED
+    cal = read_yaml(IESP_CALIBRATED)
+    assert Iesp().cfg == controllers.calibration("iesp") == {**CFG, **cal}
+    assert Iesp().activation == ActivationParams.from_config(cal) != ActivationParams.from_config(CFG)
+    assert Iesp().dm_max == cal["control"]["delta_m_yaw_max"] != CFG["control"]["delta_m_yaw_max"]
+    gains = {k: float(v) for k, v in read_yaml(LINEAR_CALIBRATED)["linear_esc"].items()}
+    hand = {k: float(v) for k, v in load_config(LINEAR_CALIBRATED.with_name("linear_esc.yaml"))["linear_esc"].items()}
+    assert LinearEsc().g == gains != hand
+    assert LinearEsc(CFG).g == gains
+    assert LinearEsc().cfg == controllers.calibration("linear")

@@ -123,6 +123,15 @@ def read_yaml(path, error=ValueError) -> dict:
     return read_yaml_text(text, path, error)
 
 
+def merge_yaml(files, error=ValueError) -> dict:
+    """The mappings of YAML ``files`` merged block by block in order: a top-level block of a later
+    file replaces the same block of an earlier one (a controller's calibration files)."""
+    merged: dict = {}
+    for f in files:
+        merged.update(read_yaml(f, error))
+    return merged
+
+
 def read_yaml_text(text, source, error=ValueError) -> dict:
     """The mapping in YAML ``text`` (from ``source``, which the error names: a file, or a bag's
     embedded document); ``error`` if the text is larger than MAX_YAML_BYTES (UTF-8), is not YAML,

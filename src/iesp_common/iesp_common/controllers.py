@@ -119,13 +119,11 @@ def calibration(name: str, config: dict | None = None) -> dict | None:
     """The calibration the controller ``name`` is built with: its default files merged in order,
     then ``config``'s top-level blocks over them (a block given replaces the default block).
     None when the controller names no defaults and ``config`` is None (it uses its own)."""
-    from .config import read_yaml
+    from .config import merge_yaml
     files = getattr(factory(name), "default_config_files", ())
     if not files and config is None:
         return None
-    merged: dict = {}
-    for f in files:
-        merged.update(read_yaml(f))
+    merged = merge_yaml(files)
     merged.update(config or {})
     return merged
 

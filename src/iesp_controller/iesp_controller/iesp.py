@@ -13,8 +13,8 @@ import numpy as np
 from iesp_common import fuzzy
 from iesp_common.speed import pymin
 
-from .pipeline import (CONTROL, F_CUT_FIS, F_DM_FIS, O_E_BETA, O_E_PSI, O_FAULT, O_LIMIT, P_LAW, ZEROED,
-                       StabilityController, dead_band, post, pre, push_fis_flags)
+from .pipeline import (CONTROL, DEFAULT_CONFIG, F_CUT_FIS, F_DM_FIS, IESP_CALIBRATED, O_E_BETA, O_E_PSI, O_FAULT,
+                       O_LIMIT, P_LAW, ZEROED, StabilityController, dead_band, post, pre, push_fis_flags)
 
 # the law's parameters in P: the activation bands; its fuzzy systems: DeltaMyaw, torque cut
 BETA_ERR, PSI_DOT_ERR, LIMIT, FAULT_SCALE = range(P_LAW, P_LAW + 4)
@@ -78,6 +78,8 @@ class Iesp(StabilityController):
     """The paper's IESP: fuzzy DeltaMyaw (BetaErr, PsidotErr) and Sugeno engine torque cut,
     fed with the errors beyond the activation dead bands (``ActivationParams``)."""
     name = "iesp"
+    #: the shipped calibration: the hand one (documented) with the calibration tool's output over it
+    default_config_files = (DEFAULT_CONFIG, IESP_CALIBRATED)
     _tick = staticmethod(iesp_tick)
 
     def __init__(self, cfg=None):

@@ -4,21 +4,24 @@ dM = -(kp_psi e + ki_psi int(e) + kd_psi de/dt)(e = deadband(e_psi_dot))
      + kp_beta eb + ki_beta int(eb)              (eb = deadband(e_beta))
 with the integrators clamped to +-integrator_limit (N m) and frozen while dM saturates
 (anti-windup); torque cut = clip(cut_gain * Limit, 0, cut_max). Signs as the fuzzy IESP:
-the moment opposes e_psi_dot and follows e_beta. Gains: the calibration's ``linear_esc`` block,
-by default ``config/linear_esc.yaml``. Registered as controller ``linear``.
+the moment opposes e_psi_dot and follows e_beta. Gains: the calibration's ``linear_esc`` block;
+the shipped calibration is ``config/iesp.yaml`` and ``config/linear_esc.yaml`` (the hand gains)
+with ``config/linear_calibrated.yaml`` (the calibration tool's output, every block) over them.
+Registered as controller ``linear``.
 
 The law (:func:`linear_law`) is compiled with numba and fused with the pipeline's stages into one
 kernel per tick (:func:`linear_tick`).
 """
 from numba import njit
 
-from iesp_common.config import config_file, read_yaml
+from iesp_common.config import config_file, merge_yaml
 from iesp_common.speed import pymax, pymin
 
 from .pipeline import (CONTROL, DEFAULT_CONFIG, DM_MAX, O_DT, O_E_BETA, O_E_PSI, O_LIMIT, P_LAW, S_LAW, ZEROED,
                        StabilityController, dead_band, post, pre)
 
 DEFAULT_LINEAR_CONFIG = config_file("iesp_controller", "linear_esc.yaml")
+LINEAR_CALIBRATED = config_file("iesp_controller", "linear_calibrated.yaml")
 #: the gains, in their order in P
 GAINS = ("kp_psi_dot", "ki_psi_dot", "kd_psi_dot", "kp_beta", "ki_beta", "integrator_limit",
          "deadband_psi_dot", "deadband_beta", "cut_gain", "cut_max")
@@ -58,14 +61,14 @@ def linear_tick(P, S, IO, F, FF, FI):
 
 class LinearEsc(StabilityController):
     """``cfg``: the pipeline's calibration (``config/iesp.yaml``'s blocks) plus a ``linear_esc``
-    block of gains; a ``cfg`` without that block takes the gains of ``config/linear_esc.yaml``."""
+    block of gains; a ``cfg`` without that block takes the shipped gains (``default_config_files``)."""
     name = "linear"
-    default_config_files = (DEFAULT_CONFIG, DEFAULT_LINEAR_CONFIG)
+    default_config_files = (DEFAULT_CONFIG, DEFAULT_LINEAR_CONFIG, LINEAR_CALIBRATED)
     _tick = staticmethod(linear_tick)
 
     def __init__(self, cfg=None):
         super().__init__(cfg)
-        g = self.cfg["linear_esc"] if "linear_esc" in self.cfg else read_yaml(DEFAULT_LINEAR_CONFIG)["linear_esc"]
+        g = self.cfg["linear_esc"] if "linear_esc" in self.cfg else merge_yaml(self.default_config_files)["linear_esc"]
         self.g = {k: float(v) for k, v in g.items()}
         self._set_law([self.g[k] for k in GAINS])
         self.reset()

@@ -27,7 +27,7 @@ from numba import njit
 import numpy as np
 
 from iesp_common import fuzzy, loads, speed
-from iesp_common.config import config_file, read_yaml
+from iesp_common.config import config_file, merge_yaml, read_yaml
 from iesp_common.loads import LoadParams
 from iesp_common.signals import EspCommand, EspDiagnostics
 from iesp_common.speed import SpeedEstimator, pymax, pymin
@@ -40,7 +40,11 @@ from .estimator import EstimatorParams, SlipAngleEstimator
 from .fault import FaultParams, TyreFaultDetector, driven_wheels
 from .reference import ReferenceParams
 
+#: the hand calibration of the pipeline and the IESP (documented value by value)
 DEFAULT_CONFIG = config_file("iesp_controller", "iesp.yaml")
+#: the IESP's shipped calibration: ``iesp-calibrate campaigns/calibration/iesp.yaml``'s output
+#: (every block; merged over iesp.yaml by ``Iesp.default_config_files``)
+IESP_CALIBRATED = config_file("iesp_controller", "iesp_calibrated.yaml")
 
 # -- parameter vector P: the stages' blocks, then the pipeline's own values, then the law's
 P_SPEED = 0
@@ -237,15 +241,17 @@ flag_tuple = FLAGS.as_tuple
 
 class StabilityController:
     """Shared pipeline; subclasses implement ``_control``. ``cfg``: the calibration (the blocks
-    of ``config/iesp.yaml``); None reads that file."""
+    of ``config/iesp.yaml``); None: the class's ``default_config_files`` merged (its shipped
+    calibration)."""
     name = "base"
     #: ``step`` takes ``truth=`` (the in-process diagnostic mode; ``iesp_common.controllers.supports_truth``)
     supports_truth = True
-    #: the calibration files of ``cfg=None`` (iesp_common.controllers.calibration merges a user's over them)
+    #: the calibration files of ``cfg=None``, merged block by block in order
+    #: (iesp_common.controllers.calibration merges a user's over them)
     default_config_files = (DEFAULT_CONFIG,)
 
     def __init__(self, cfg=None):
-        cfg = load_config() if cfg is None else cfg
+        cfg = merge_yaml(type(self).default_config_files) if cfg is None else cfg
         self.cfg = cfg
         veh = cfg["vehicle"]
         self.track_front = float(veh["track_front"])

@@ -6,6 +6,8 @@
 A calibration file (see ``campaigns/README.md``, section Calibration)::
 
     controller: iesp                       # a registered controller
+    base: [../src/iesp_controller/config/iesp.yaml]   # ? the files the search starts from (default:
+                                           #   the controller's shipped calibration)
     parameters:                            # dotted paths into the controller's calibration (its YAML
       - {path: activation.psi_dot_err, low: 0.01, high: 0.08}      #   files merged: iesp.yaml, linear_esc.yaml)
       - {path: linear_esc.kp_psi_dot, low: 2000.0, high: 40000.0, log: true}
@@ -24,7 +26,8 @@ A calibration file (see ``campaigns/README.md``, section Calibration)::
 A parameter's ``path`` is one dotted path or a list of them that take the same value (a leading
 ``-``: the negated value, for the mirror breakpoint of a symmetric membership function); list
 items by index. Each path must exist in the controller's calibration and hold a number, within
-[low, high] (the hand calibration is the first trial). ``scale: true``: the value (default 1)
+[low, high] (the start calibration, called the hand calibration in the reports, is the first trial:
+``base``'s files over the controller's shipped calibration, or that alone). ``scale: true``: the value (default 1)
 multiplies every float under each path (a whole membership-function set: the fuzzy input or
 output scaling; the integer point count of a universe is left alone).
 
@@ -167,6 +170,10 @@ class CalibrationModel(StrictModel):
     controller: Annotated[str, Field(strict=True), AfterValidator(by_rule(controllers.name_problem))] = Field(
         description="the registered controller to calibrate")
     parameters: list[ParameterModel] = Field(min_length=1, description="the tuned parameters")
+    base: list[Annotated[str, Field(strict=True, min_length=1)]] = Field(
+        default_factory=list,
+        description="calibration YAML files the search starts from (relative to this file), merged block by "
+                    "block in order over the controller's shipped calibration; empty: the shipped one")
     training: Optional[Annotated[str, Field(strict=True, min_length=1)]] = Field(
         None, description="the training campaign file, relative to this file")
     objective: Optional[Annotated[str, Field(strict=True, pattern=r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")]] = Field(
@@ -275,7 +282,13 @@ def load_config(path) -> Config:
         raise CalibrationError(error_text(src, e)) from None
     if (m.training is None) == (m.objective is None):
         _fail(src, "training", m.training, "give exactly one of training (a campaign file) and objective")
-    base = controllers.calibration(m.controller)
+    start = None
+    for i, f in enumerate(m.base):
+        f_path = path.parent / f
+        if not f_path.is_file():
+            _fail(src, f"base[{i}]", f, f"no such file ({f_path})")
+        start = {**(start or {}), **read_yaml(f_path, CalibrationError)}
+    base = controllers.calibration(m.controller, start)
     if base is None:
         _fail(src, "controller", m.controller, "names no calibration files (default_config_files): nothing to tune")
     names, defaults = set(), {}
@@ -681,6 +694,8 @@ def provenance(cfg: Config, study, best) -> dict:
         "code_sha": code_fingerprint({cfg.model.controller}),
         "config": str(cfg.source.resolve()),
         "config_sha256": hashlib.sha256(cfg.source.read_bytes()).hexdigest(),
+        "base": [{"file": str((cfg.source.parent / f).resolve()),
+                  "sha256": hashlib.sha256((cfg.source.parent / f).read_bytes()).hexdigest()} for f in cfg.model.base],
         "controller": cfg.model.controller,
         "training": None if cfg.model.training is None else str((cfg.source.parent / cfg.model.training).resolve()),
         "training_sha256": cfg.training_sha or None,
@@ -868,8 +883,9 @@ def calibrate(config, out: Path | None = None, workers: int | None = None, budge
 
 def evaluate_calibrated(calibrated, campaign, controller: str | None = None, out: Path | None = None,
                         workers: int = 1, stream=sys.stdout) -> int:
-    """Run a calibrated YAML, the hand calibration and no control on ``campaign`` (e.g. the held-out
-    validation set) and write ``OUT/report.md`` with the same group tables as training."""
+    """Run a calibrated YAML, the controller's shipped (default) calibration and no control on
+    ``campaign`` (e.g. the held-out validation set) and write ``OUT/report.md`` with the same group
+    tables as training."""
     calibrated = Path(calibrated)
     if controller is None:
         prov = calibrated.parent / "provenance.json"
@@ -897,7 +913,7 @@ def evaluate_calibrated(calibrated, campaign, controller: str | None = None, out
             sig.interruptible = True
             try:
                 cols = {}
-                for label, ctl, c in ((NO_CONTROL, NO_CONTROL, None), ("hand", controller, None),
+                for label, ctl, c in ((NO_CONTROL, NO_CONTROL, None), ("default", controller, None),
                                       ("calibrated", controller, ctl_cfg)):
                     stream.write(f"{label}: {len(keys)} scenarios\n")
                     stream.flush()
@@ -912,11 +928,11 @@ def evaluate_calibrated(calibrated, campaign, controller: str | None = None, out
         lock.close()
     lines = [f"# Evaluation of `{calibrated}` on `{campaign}`", "",
              f"{controller}: the calibrated YAML (sha256 `{hashlib.sha256(calibrated.read_bytes()).hexdigest()[:12]}`) "
-             f"against the hand calibration and no control, {len(items)} scenarios (campaign sha256 `{sha[:12]}`), "
+             f"against the controller's default (shipped) calibration and no control, {len(items)} scenarios (campaign sha256 `{sha[:12]}`), "
              f"code `{code_fingerprint({controller})[:12]}`, {time.strftime('%Y-%m-%dT%H:%M:%S%z')}, "
              f"{(time.monotonic() - t0) / 60:.1f} min with {workers} worker(s).", ""]
     lines += group_table(items, cols)
-    lines += ["", "## Runs", "", "| scenario | spin none / hand / calibrated | max error none / hand / calibrated (m) |",
+    lines += ["", "## Runs", "", "| scenario | spin none / default / calibrated | max error none / default / calibrated (m) |",
               "|---|---|---|"]
     for k in keys:
         lines.append(run_row(k, cols))

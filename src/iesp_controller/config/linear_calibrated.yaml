@@ -1,0 +1,108 @@
+# The shipped calibration of the 'linear' controller (issue 17): the output of
+#   scripts/iesp-calibrate campaigns/calibration/linear.yaml --out runs/calibration/linear
+# copied unchanged below these six lines (its provenance header follows; runs/ is not kept: the
+# report, provenance.json and convergence plot are in campaigns/results/calibration/linear/). Every block;
+# merged over the hand files by the controller's default_config_files. The values are documented in
+# the hand files (iesp.yaml, linear_esc.yaml) and in ../README.md, Parameters.
+# linear calibration written by iesp-calibrate (iesp_tools 0.1.0) on 2026-12-15T10:13:08+0000
+# code 996f8385ee851717f76256209843f8622bf4975aa96173c7c89ca48c8b94e049
+# config /work/main/campaigns/calibration/linear.yaml (sha256 2fa9a56b9a6a50a5bdd02778ddef927a4d21a0ef1123cb330dcc4de00796693b)
+# training /work/main/campaigns/training.yaml (sha256 a81484c74ac606056b59bd84962c0aec976eb8c859f077162b3c161f94c2cc6c; 36 scenarios)
+# constraints (passive): bend100_no_burst
+# cost: mean_i c_i + w_constraint * violations; c_i = w_spin spin + w_departure departure + w_departure_m min(max_departure, departure_cap) + w_error min(e / max(e_none, error_floor), ratio_cap) + w_speed max(0, v_end_none - v_end) / v0
+# weights: {"spin": 100.0, "departure": 10.0, "departure_m": 2.0, "departure_cap": 10.0, "error": 1.0, "error_floor": 0.1, "ratio_cap": 10.0, "speed": 0.5, "constraint": 1000.0, "invalid": 1000000.0}
+# sampler cmaes, seed 0, 150 trials; best cost 1.16022 (trial 140), hand calibration 1006.86
+# tuned: linear_esc.kp_psi_dot = 21627.7, linear_esc.ki_psi_dot = 54017.6, linear_esc.kd_psi_dot = 1159, linear_esc.kp_beta = 163563, linear_esc.ki_beta = 30985.9, linear_esc.deadband_psi_dot = 0.0247322, linear_esc.deadband_beta = 0.0118626, linear_esc.integrator_limit = 2332.76, linear_esc.cut_gain = 592.322, control.delta_m_yaw_max = 7257.28, reference.mu_y_max = 0.880886, reference.mu_y_max_fault = 0.745351, estimator.fault_c_scale = 0.819092
+# load: controller config_file (graph) or controllers.calibration('linear', this)
+vehicle: {mass: 1500.0, lf: 1.084, lr: 1.625, track_front: 1.552, track_rear: 1.551, h_g: 0.55, wheel_radius: 0.31, k_roll_ratio: 1.705,
+  cornering_stiffness_rear: 108000.0}
+reference: {k_us: 0.0012, k_ps: 0.0055, mu_y_max: 0.8808859673664694, v_min: 3.0, mu_y_max_fault: 0.7453509650422382}
+estimator: {tau_linear: 0.7, tau_nonlinear: 3.0, ay_linear: 6.0, disagreement: 0.05, beta_max: 1.0, accel_tolerance: 0.5,
+  accel_select: 0.5, roll_gain: 0.095, fault_c_scale: 0.8190916463163838, wheel_outlier: 0.3}
+control: {dt_nominal: 0.005, delta_m_yaw_max: 7257.282881826772}
+activation: {beta_err: 0.01, psi_dot_err: 0.04, limit: 0.1, fault_scale: 0.0}
+fuzzy:
+  delta_m_yaw:
+    type: mamdani
+    inputs:
+      BetaErr:
+        universe: [-0.2, 0.2, 401]
+        terms:
+          NB: [trap, -0.2, -0.2, -0.08, -0.03]
+          NS: [tri, -0.08, -0.03, 0.0]
+          Z: [tri, -0.03, 0.0, 0.03]
+          PS: [tri, 0.0, 0.03, 0.08]
+          PB: [trap, 0.03, 0.08, 0.2, 0.2]
+      PsidotErr:
+        universe: [-1.0, 1.0, 401]
+        terms:
+          NB: [trap, -1.0, -1.0, -0.25, -0.08]
+          NS: [tri, -0.25, -0.08, 0.0]
+          Z: [tri, -0.08, 0.0, 0.08]
+          PS: [tri, 0.0, 0.08, 0.25]
+          PB: [trap, 0.08, 0.25, 1.0, 1.0]
+    output:
+      name: DeltaMyaw
+      universe: [-5000.0, 5000.0, 1001]
+      defuzzify: centroid
+      safe_value: 0.0
+      terms:
+        N4: [tri, -6250.0, -5000.0, -3750.0]
+        N3: [tri, -5000.0, -3750.0, -2500.0]
+        N2: [tri, -3750.0, -2500.0, -1250.0]
+        N1: [tri, -2500.0, -1250.0, 0.0]
+        Z: [tri, -1250.0, 0.0, 1250.0]
+        P1: [tri, 0.0, 1250.0, 2500.0]
+        P2: [tri, 1250.0, 2500.0, 3750.0]
+        P3: [tri, 2500.0, 3750.0, 5000.0]
+        P4: [tri, 3750.0, 5000.0, 6250.0]
+    rules:
+    - [NB, NB, N2]
+    - [NB, NS, N3]
+    - [NB, Z, N4]
+    - [NB, PS, N4]
+    - [NB, PB, N4]
+    - [NS, NB, N1]
+    - [NS, NS, N1]
+    - [NS, Z, N2]
+    - [NS, PS, N3]
+    - [NS, PB, N4]
+    - [Z, NB, P3]
+    - [Z, NS, P1]
+    - [Z, Z, Z]
+    - [Z, PS, N1]
+    - [Z, PB, N3]
+    - [PS, NB, P4]
+    - [PS, NS, P3]
+    - [PS, Z, P2]
+    - [PS, PS, P1]
+    - [PS, PB, P1]
+    - [PB, NB, P4]
+    - [PB, NS, P4]
+    - [PB, Z, P4]
+    - [PB, PS, P3]
+    - [PB, PB, P2]
+  engine_torque_cut:
+    type: sugeno
+    inputs:
+      Limit:
+        universe: [-0.5, 0.5, 201]
+        terms:
+          N: [trap, -0.5, -0.5, 0.0, 0.05]
+          S: [tri, 0.0, 0.05, 0.12]
+          M: [tri, 0.05, 0.12, 0.2]
+          B: [trap, 0.12, 0.2, 0.5, 0.5]
+    output:
+      name: EngineTorqueCut
+      safe_value: 0.0
+      constants: {Z: 0.0, S: 30.0, M: 60.0, B: 95.0}
+    rules:
+    - [N, Z]
+    - [S, S]
+    - [M, M]
+    - [B, B]
+fault_detector: {over_read: 0.02, over_read_driven: 0.12, over_read_max: 0.25, under_read: 0.3, tau: 0.2, confirm: 0.1, ax_max: 2.5,
+  v_min: 5.0, v_clear: 0.5, brake_gate: 250.0}
+linear_esc: {kp_psi_dot: 21627.669097862374, ki_psi_dot: 54017.554968898396, kd_psi_dot: 1159.0009837466598, kp_beta: 163562.8158706712,
+  ki_beta: 30985.880011182697, deadband_psi_dot: 0.024732198241131452, deadband_beta: 0.011862612240236601, integrator_limit: 2332.7578250916213,
+  cut_gain: 592.321884620595, cut_max: 95.0}
