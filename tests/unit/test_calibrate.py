@@ -2,6 +2,7 @@
 SIGTERM resumes with no trial lost or repeated, a bad file is refused (exit 2, naming file,
 field and value, nothing written), and a small real calibration runs end to end."""
 import json
+import math
 import os
 import signal
 import subprocess
@@ -14,10 +15,14 @@ import yaml
 
 from calib_objectives import OPTIMUM, quadratic
 from iesp_common import controllers
+from iesp_common.config import read_yaml
 from iesp_tools import calibrate as cal
 
 ROOT = Path(__file__).resolve().parents[2]
+HAND = ROOT / "src" / "iesp_controller" / "config"      # the hand calibrations (iesp.yaml, linear_esc.yaml)
 TESTS = ROOT / "tests"
+#: a bound just above the shipped calibration's activation.beta_err (the search's start without base:)
+START_OUT = math.ceil(controllers.calibration("iesp")["activation"]["beta_err"] * 1000 + 1) / 1000
 BOUNDS = [{"path": "activation.beta_err", "low": 0.0, "high": 0.04},
           {"path": "activation.psi_dot_err", "low": 0.01, "high": 0.1}]
 
@@ -121,7 +126,8 @@ def test_sigterm_mid_trial_then_resume_loses_and_repeats_no_trial(tmp_path):
     ({"parameters": [{"path": "fuzzy.delta_m_yaw.inputs.BetaErr.terms.NB.0", "low": 0.0, "high": 1.0}]},
      "parameters[0].path", "'fuzzy.delta_m_yaw.inputs.BetaErr.terms.NB.0'"),          # 'trap': no number
     ({"parameters": [{"path": "activation.beta_err", "low": 0.02, "high": 0.01}]}, "parameters[0].high", "0.01"),
-    ({"parameters": [{"path": "activation.beta_err", "low": 0.02, "high": 0.04}]}, "parameters[0].low", "0.02"),
+    ({"parameters": [{"path": "activation.beta_err", "low": START_OUT, "high": START_OUT + 0.01}]}, "parameters[0].low",
+     repr(START_OUT)),                                   # the start value below [low, high]
     ({"parameters": [{"path": "activation.beta_err", "low": 0.0, "high": 0.04, "log": True}]}, "parameters[0].low", "0.0"),
     ({"budget": 0}, "budget", "0"),
     ({"sampler": "grid"}, "sampler", "'grid'"),
@@ -157,7 +163,7 @@ def test_candidate_sets_mirrored_and_scaled_paths():
         "parameters": [{"path": ["fuzzy.delta_m_yaw.inputs.BetaErr.terms.PS.1",
                                  "-fuzzy.delta_m_yaw.inputs.BetaErr.terms.NS.2"], "low": 0.01, "high": 0.06},
                        {"path": "fuzzy.delta_m_yaw.output", "scale": True, "low": 0.5, "high": 2.0}]}),
-        Path("x.yaml"), controllers.calibration("iesp"), {}, "x")
+        Path("x.yaml"), controllers.calibration("iesp", read_yaml(HAND / "iesp.yaml")), {}, "x")
     out = cal.candidate(cfg, {"fuzzy.delta_m_yaw.inputs.BetaErr.terms.PS.1": 0.05, "*fuzzy.delta_m_yaw.output": 2.0})
     t = out["fuzzy"]["delta_m_yaw"]["inputs"]["BetaErr"]["terms"]
     assert t["PS"][1] == 0.05 and t["NS"][2] == -0.05
@@ -196,6 +202,7 @@ def test_small_real_calibration_end_to_end(tmp_path):
     cfgf = tmp_path / "cal.yaml"
     cfgf.write_text(yaml.safe_dump({
         "controller": "linear", "training": "train.yaml", "constraints": {"passive": ["passive.yaml"]},
+        "base": [str(HAND / "iesp.yaml"), str(HAND / "linear_esc.yaml")],      # from the hand gains
         "parameters": [{"path": "linear_esc.kp_beta", "low": 5000.0, "high": 100000.0, "log": True},
                        {"path": "linear_esc.kp_psi_dot", "low": 2000.0, "high": 30000.0}],
         "budget": 4, "sampler": "tpe", "seed": 1, "workers": 2}))

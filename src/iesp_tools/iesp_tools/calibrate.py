@@ -265,7 +265,7 @@ def _check_parameter(src, i, p: ParameterModel, base) -> float:
     if any(abs(v - values[0]) > 1e-12 * max(1.0, abs(values[0])) for v in values):
         _fail(src, f"{where}.path", p.path, f"the paths hold different values (after sign): {values}")
     if not p.low <= values[0] <= p.high:
-        _fail(src, f"{where}.low", p.low, f"the hand calibration's value {values[0]:g} must lie in [low, high] "
+        _fail(src, f"{where}.low", p.low, f"the start calibration's value {values[0]:g} must lie in [low, high] "
                                           f"= [{p.low:g}, {p.high:g}] (it is the first trial)")
     return int(values[0]) if p.int else float(values[0])
 
