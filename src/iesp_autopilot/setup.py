@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "autopilot = iesp_autopilot.autopilot_node:main",
+            "steering_robot = iesp_autopilot.steering_robot_node:main",
         ],
     },
 )

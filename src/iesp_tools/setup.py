@@ -25,6 +25,7 @@ setup(
             "iesp-bag = iesp_tools.bag_cli:main",
             "iesp-campaign = iesp_tools.campaign:main",
             "iesp-calibrate = iesp_tools.calibrate:main",
+            "iesp-maneuver = iesp_tools.maneuver:main",
         ],
     },
 )

@@ -74,6 +74,38 @@ class SpeedHolderParameters(StrictModel):
     from_time: number(limits.RUN_TIME, "start of the window") = Field(0.0, alias="pedals.speed_holder.from_time")
 
 
+def declare_pedals(node, p: AutopilotParameters, cfg) -> PedalPlan:
+    """The pedal plan of a driver node's parameters (``p``; the speed holder's declared on ``node``
+    when enabled, its defaults from the autopilot YAML ``cfg``): the autopilot's and the steering
+    robot's."""
+    points = [tuple(p.schedule[i:i + 3]) for i in range(0, len(p.schedule), 3)]
+    holder = None
+    if p.speed_holder:
+        dflt = cfg["speed_holder"]
+        h = declare_parameters(node, SpeedHolderParameters, {
+            "pedals.speed_holder.kp": float(dflt["kp"]), "pedals.speed_holder.ki": float(dflt["ki"]),
+            "pedals.speed_holder.throttle_initial": float(dflt["throttle_initial"])})
+        holder = SpeedHolder(speed=h.speed, kp=h.kp, ki=h.ki, throttle_initial=h.throttle_initial,
+                             from_time=h.from_time, until=None if h.until < 0.0 else h.until, after=h.after)
+    try:
+        return PedalPlan(points, holder)
+    except ValueError as e:
+        raise ValueError(f"parameter 'pedals.schedule': {e}") from None
+
+
+def sample_time(stamp, T) -> float:
+    """s, the sample's time k T of its stamp, exactly as the in-process mode computes it."""
+    return round(nanoseconds(stamp) / round(T * 1e9)) * T
+
+
+def publish_command(node, stamp, drv):
+    """Publish a core's DriverInput as the ``DriverCommand`` stamped ``stamp`` (every driver node's output)."""
+    out = DriverCommand(road_wheel_angle=drv.road_wheel_angle, throttle=drv.throttle,
+                        brake_pedal=drv.brake_pedal, clutch=drv.clutch)
+    out.header.stamp = stamp
+    node.publish(node.pub, out)
+
+
 class AutopilotNode(LockstepEcu):
     def __init__(self):
         super().__init__("autopilot", {"truth": (VehicleState, "/vehicle/ground_truth")}, {"/driver/command": 1})
@@ -93,19 +125,7 @@ class AutopilotNode(LockstepEcu):
         self.get_logger().info(f"autopilot, config {path}, waiting for /scenario/trajectory")
 
     def _pedals(self, p: AutopilotParameters) -> PedalPlan:
-        points = [tuple(p.schedule[i:i + 3]) for i in range(0, len(p.schedule), 3)]
-        holder = None
-        if p.speed_holder:
-            dflt = self.cfg["speed_holder"]
-            h = declare_parameters(self, SpeedHolderParameters, {
-                "pedals.speed_holder.kp": float(dflt["kp"]), "pedals.speed_holder.ki": float(dflt["ki"]),
-                "pedals.speed_holder.throttle_initial": float(dflt["throttle_initial"])})
-            holder = SpeedHolder(speed=h.speed, kp=h.kp, ki=h.ki, throttle_initial=h.throttle_initial,
-                                 from_time=h.from_time, until=None if h.until < 0.0 else h.until, after=h.after)
-        try:
-            return PedalPlan(points, holder)
-        except ValueError as e:
-            raise ValueError(f"parameter 'pedals.schedule': {e}") from None
+        return declare_pedals(self, p, self.cfg)
 
     def _on_trajectory(self, msg):
         if self.pilot is not None:
@@ -128,12 +148,9 @@ class AutopilotNode(LockstepEcu):
             return
         gt = msgs["truth"]
         T = self.control_period
-        t = round(nanoseconds(stamp) / round(T * 1e9)) * T   # k T, exactly as the in-process mode computes it
+        t = sample_time(stamp, T)
         drv = self.pilot.step(View(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed), T)
-        out = DriverCommand(road_wheel_angle=drv.road_wheel_angle, throttle=drv.throttle,
-                            brake_pedal=drv.brake_pedal, clutch=drv.clutch)
-        out.header.stamp = stamp
-        self.publish(self.pub, out)
+        publish_command(self, stamp, drv)
 
 
 def main(args=None):

@@ -335,6 +335,15 @@ def _pedal_positions(P, t, speed, dt):
 
 
 @njit(cache=True)
+def pedals_and_clutch(P, t, speed, dt, clutch_speed):
+    """(throttle, brake_pedal, clutch) of a pedal state (:func:`pedal_state`) at time t and speed
+    (m/s): :func:`_pedal_positions`, the clutch pressed below ``clutch_speed``. The steering
+    robot's pedals, the same code as the autopilot's."""
+    thr, brk = _pedal_positions(P, t, speed, dt)
+    return thr, brk, 1.0 if speed < clutch_speed else 0.0
+
+
+@njit(cache=True)
 def _act(P, d_fz):
     """Period part 2, after the fuzzy pilot's d_fz (times the scheduled output gain): lateral trim,
     steering rate and angle limits, pedals, clutch. Returns (road_wheel_angle, throttle, brake_pedal, clutch)."""
@@ -349,8 +358,7 @@ def _act(P, d_fz):
     d = delta + min(step_max, max(-step_max, target - delta))
     d = min(P[_MAX_ANGLE], max(-P[_MAX_ANGLE], d))
     P[_DELTA] = d
-    thr, brk = _pedal_positions(P, t, speed, dt)
-    clutch = 1.0 if speed < P[_CLUTCH_SPEED] else 0.0
+    thr, brk, clutch = pedals_and_clutch(P, t, speed, dt, P[_CLUTCH_SPEED])
     return d, thr, brk, clutch
 
 
@@ -427,6 +435,26 @@ SCHEDULE_BOUNDS = {"speed": (0.0, 120.0), "kinematic_preview_time": (0.0, 3.0), 
                    "integral_gain": (0.0, 5.0)}
 
 
+def pedal_state(pedals: PedalPlan, tail=None) -> np.ndarray:
+    """A fresh state array holding ``pedals`` (its schedule and speed holder, as
+    :func:`_pedal_positions` reads them) and then ``tail`` (more float64 values, e.g. the pilot's
+    speed schedule): the one layout of a driver's pedal state, used by the autopilot and by the
+    steering robot (``steering_robot.SteeringRobot``)."""
+    sh, sch = pedals.speed_holder, pedals._table
+    tail = np.zeros(0) if tail is None else np.asarray(tail, dtype=float)
+    P = np.zeros(_STATE + sch.size + tail.size)
+    P[_N_SCHED] = len(sch)
+    P[_STATE:_STATE + sch.size] = sch.ravel()
+    P[_STATE + sch.size:] = tail
+    if sh is not None:
+        P[_HOLDER], P[_SH_SPEED], P[_SH_KP], P[_SH_KI], P[_SH_FROM] = 1.0, sh.speed, sh.kp, sh.ki, sh.from_time
+        P[_SH_HAS_UNTIL] = sh.until is not None
+        P[_SH_UNTIL] = sh.until if sh.until is not None else 0.0
+        P[_SH_HOLD] = sh.after == "hold"
+        P[_INTEGRAL] = P[_LAST_THR] = sh.throttle_initial
+    return P
+
+
 class Autopilot:
     """Kinematic + fuzzy pilot following ``trajectory`` (an ``iesp_autopilot.trajectory.Trajectory``).
 
@@ -460,24 +488,14 @@ class Autopilot:
         self.trajectory.reset_projection()
         self._n_delay = None           # set by the first step's dt
         self._fz = (0.0, 0)             # the fuzzy pilot's last (output, flags)
-        sh = self.pedals.speed_holder
-        sch = self.pedals._table
         knots = self.speed_schedule
-        P = np.zeros(_STATE + sch.size + knots.size)
-        P[_N_SCHED], P[_N_KNOTS] = len(sch), len(knots)
-        P[_STATE:_STATE + sch.size] = sch.ravel()
-        P[_STATE + sch.size:] = knots.ravel()
+        P = pedal_state(self.pedals, knots.ravel())
+        P[_N_KNOTS] = len(knots)
         P[_WHEELBASE], P[_K_US], P[_A_US] = self.wheelbase, self.k_us, self.a_us
         P[_COURSE] = self.course_weight
         P[_MAX_ANGLE], P[_MAX_RATE], P[_CLUTCH_SPEED] = self.max_angle, self.max_rate, self.clutch_speed
         P[_I_LIM] = self.i_lim
         P[_OB_GAIN], P[_OB_TAU], P[_OB_LAG], P[_OB_LIM], P[_OB_VMIN], P[_OB_AFADE] = self.observer
-        if sh is not None:
-            P[_HOLDER], P[_SH_SPEED], P[_SH_KP], P[_SH_KI], P[_SH_FROM] = 1.0, sh.speed, sh.kp, sh.ki, sh.from_time
-            P[_SH_HAS_UNTIL] = sh.until is not None
-            P[_SH_UNTIL] = sh.until if sh.until is not None else 0.0
-            P[_SH_HOLD] = sh.after == "hold"
-            P[_INTEGRAL] = P[_LAST_THR] = sh.throttle_initial
         self._state = P
 
     @property

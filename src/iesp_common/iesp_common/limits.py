@@ -96,6 +96,12 @@ RUN_TIME = Range(0.0, 1e6, "s")
 FRACTION = Range(0.0, 1.0)
 #: a gain of the driver's speed holder (kp, ki)
 SPEED_HOLDER_GAIN = Range(0.0, 100.0)
+#: overall steering ratio, steering-wheel angle / road-wheel angle (a car file's steering.ratio,
+#: the plant node's steering_ratio)
+STEERING_RATIO = Range(1.0, 40.0)
+#: [rad] the largest road-wheel angle the plant takes (beyond any car's steering lock); a larger
+#: command is refused by the plant node, and a steering robot's profile that would need one by the schema
+MAX_ROAD_WHEEL_ANGLE = 0.8
 
 
 def is_whole_multiple(a: float, b: float, tol: float = 1e-9) -> bool:

@@ -55,6 +55,22 @@ Schema (``?`` = optional, with its default)::
       deflation_duration: 3.0               # ? s, [0, 600]
       mu_long_burst: 0.05                   # [0.01, 1.5]
       mu_trasv_burst: 0.05                  # [0.01, 1.5]
+    driver:                                 # ? null = the autopilot (follows the trajectory, pedals above)
+      kind: steering_robot                  # autopilot | steering_robot (open loop, the regulatory tests' robot)
+      steering_ratio: null                  # ? steering-wheel / road-wheel angle, default the car file's steering.ratio
+      pedals: coast                         # ? coast (speed holder at initial_speed to the start of steer, then
+                                            #   released: FMVSS 126) | plan (the pedals section above)
+      profile:                              # steering-wheel angle, degrees at the hand wheel, + = to the left
+        kind: sine_with_dwell               # sine_with_dwell | slowly_increasing | step | table
+        start: 1.0                          # ? s, start of steer (not for table)
+        amplitude_deg: 100.0                # deg, (0, 720]: the sine's A, the ramps' final angle (not for table)
+        frequency: 0.7                      # ? Hz, sine only, (0, 20]
+        dwell: 0.5                          # ? s, sine only: at the second peak, [0, 60]
+        rate_deg_s: 13.5                    # ? deg/s, ramps only (default 13.5 slowly_increasing, 500 step)
+        direction: left                     # ? left | right: the first steer (not for table)
+        points_deg: [[t, angle_deg], ...]   # table only: piecewise linear, times non-decreasing, held beyond
+                                            # the profile must end within end.duration and stay within the
+                                            #   plant's road-wheel angle (0.8 rad) through the ratio
     controller: iesp                        # a registered controller (iesp | linear | none | plug-ins) or <package>/<executable>
     end:
       duration: 20.0                        # s, (0, 3600]
@@ -66,6 +82,7 @@ Schema (``?`` = optional, with its default)::
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -83,6 +100,7 @@ from iesp_common.schema import StrictModel, by_rule, check_files_main, error_tex
 from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_autopilot.pilot import PedalPlan, SpeedHolder, load_config as load_autopilot_config
+from iesp_autopilot.steering_robot import DIRECTIONS, PROFILES, SteeringProfile
 from iesp_autopilot.trajectory import Segment, Trajectory, lateral_shift
 
 from iesp_vehicle_sim import events as plant_events
@@ -118,6 +136,9 @@ class ScenarioError(ValueError):
 
 #: [m] the default lane width: a motorway lane (3.5 m in most of Europe, 3.65 m = 12 ft in the US)
 DEFAULT_LANE_WIDTH = 3.5
+#: driver.kind: the path-following autopilot (the default) or the open-loop steering robot
+AUTOPILOT, STEERING_ROBOT = "autopilot", "steering_robot"
+DRIVERS = (AUTOPILOT, STEERING_ROBOT)
 
 
 @dataclass
@@ -141,6 +162,9 @@ class Scenario:
     control_period: float
     tyre_model: str = DEFAULT_TYRE_MODEL   # inflated-tyre model (tyre.TYRE_MODELS)
     lane_width: float = DEFAULT_LANE_WIDTH   # m, road.lane_width
+    driver: str = AUTOPILOT                  # driver.kind: autopilot | steering_robot
+    steering_profile: Optional[SteeringProfile] = None   # the steering robot's profile (SI: s, rad)
+    steering_ratio: Optional[float] = None   # the steering robot's: the car file's or driver.steering_ratio
 
     def trajectory(self) -> Trajectory:
         """A fresh Trajectory (projection state is per user)."""
@@ -437,6 +461,103 @@ EventModel = Annotated[Union[tuple(_event_model(h) for h in plant_events.EVENT_T
 BurstModel = _event_model(plant_events.EVENT_TYPES["burst"], tagged=False)
 
 
+#: [deg] a steering robot's steering-wheel angle (amplitude; the regulation's unit at the user's edge)
+STEERING_WHEEL_ANGLE = Range(0.0, 720.0, "deg", lo_open=True)
+#: [deg] a point of a steering robot's table
+TABLE_ANGLE = Range(-720.0, 720.0, "deg")
+#: [deg/s] a steering robot's ramp rate (slowly increasing steer 13.5; step steer hundreds)
+STEERING_RATE = Range(0.0, 5000.0, "deg/s", lo_open=True)
+#: [Hz] the sine with dwell's frequency (FMVSS 126: 0.7)
+STEERING_FREQUENCY = Range(0.0, 20.0, "Hz", lo_open=True)
+#: [s] the sine with dwell's dwell (FMVSS 126: 0.5)
+DWELL = Range(0.0, 60.0, "s")
+#: which profile fields each kind takes (the others are refused) and needs (no default)
+PROFILE_FIELDS = {"sine_with_dwell": ({"start", "amplitude_deg", "frequency", "dwell", "direction"}, {"amplitude_deg"}),
+                  "slowly_increasing": ({"start", "amplitude_deg", "rate_deg_s", "direction"}, {"amplitude_deg"}),
+                  "step": ({"start", "amplitude_deg", "rate_deg_s", "direction"}, {"amplitude_deg"}),
+                  "table": ({"points_deg"}, {"points_deg"})}
+#: [deg/s] the default ramp rates: FMVSS 126 S7.6's slowly increasing steer; a step steer within
+#: ISO 7401's 200-1000 deg/s
+DEFAULT_RATE_DEG_S = {"slowly_increasing": 13.5, "step": 500.0}
+
+
+
+def _table_point(v):
+    if not (isinstance(v, (list, tuple)) and len(v) == 2):
+        raise problem("must be [t, angle_deg]", v)
+    return v
+
+
+TablePoint = Annotated[tuple[number(TIME, "time"), number(TABLE_ANGLE, "steering-wheel angle")],
+                       BeforeValidator(_table_point)]
+
+
+class Profile(StrictModel):
+    """A steering robot's steering-wheel angle profile (degrees at the hand wheel, + = to the
+    left): sine_with_dwell (FMVSS 126), slowly_increasing (a ramp held at amplitude_deg), step
+    (a fast ramp), table (piecewise linear)."""
+    kind: Literal[PROFILES] = Field(description="sine_with_dwell | slowly_increasing | step | table")
+    start: number(TIME, "start of steer (sine, ramps)") = 1.0
+    amplitude_deg: optional_number(STEERING_WHEEL_ANGLE, "steering-wheel amplitude: the sine's A, the ramps' "
+                                   "final angle") = None
+    frequency: optional_number(STEERING_FREQUENCY, "the sine's frequency (null: 0.7 Hz)") = None
+    dwell: optional_number(DWELL, "the dwell at the sine's second peak (null: 0.5 s)") = None
+    rate_deg_s: optional_number(STEERING_RATE, "the ramp's rate (null: 13.5 deg/s slowly increasing, "
+                                "500 deg/s step)") = None
+    direction: Literal[tuple(DIRECTIONS)] = Field("left", description="first steer to the left (counter-clockwise) "
+                                                  "or to the right")
+    points_deg: Optional[list[TablePoint]] = Field(None, description="table: [[t, angle_deg], ...], times "
+                                                   "non-decreasing, held beyond the ends")
+
+    @model_validator(mode="after")
+    def _fields_of_kind(self):
+        takes, needs = PROFILE_FIELDS[self.kind]
+        for name in self.model_fields_set - takes - {"kind"}:
+            raise problem(f"not a field of a {self.kind} profile (its fields: {', '.join(sorted(takes))})",
+                          getattr(self, name), name)
+        for name in sorted(needs):
+            if getattr(self, name) is None:
+                raise problem(f"missing: a {self.kind} profile needs it", None, name)
+        pts = self.points_deg or []
+        if self.kind == "table" and not pts:
+            raise problem("must be a non-empty list", pts, "points_deg")
+        for i, (a, b) in enumerate(zip(pts, pts[1:]), start=1):
+            if b[0] < a[0]:
+                raise problem(f"times must be non-decreasing (previous {a[0]:g})", b[0], "points_deg", i, 0)
+        return self
+
+    def profile(self) -> SteeringProfile:
+        """The core's profile (SI: rad, rad/s)."""
+        rate = self.rate_deg_s if self.rate_deg_s is not None else DEFAULT_RATE_DEG_S.get(self.kind, 0.0)
+        return SteeringProfile(self.kind, start=self.start if self.kind != "table" else (self.points_deg or [[0.0]])[0][0],
+                               amplitude=math.radians(self.amplitude_deg or 0.0), direction=DIRECTIONS[self.direction],
+                               frequency=0.7 if self.frequency is None else self.frequency,
+                               dwell=0.5 if self.dwell is None else self.dwell, rate=math.radians(rate),
+                               points=tuple((t, math.radians(a)) for t, a in self.points_deg or ()))
+
+
+class Driver(StrictModel):
+    """Who drives: the path-following autopilot (the default) or the open-loop steering robot."""
+    kind: Literal[DRIVERS] = Field(description="autopilot (follows the trajectory) | steering_robot (turns the "
+                                   "steering wheel along a profile, open loop)")
+    profile: Optional[Profile] = Field(None, description="steering_robot: the steering-wheel angle profile")
+    steering_ratio: optional_number(limits.STEERING_RATIO, "steering_robot: steering-wheel / road-wheel angle "
+                                    "(null: the car file's steering.ratio)") = None
+    pedals: Literal["coast", "plan"] = Field(
+        "coast", description="steering_robot: 'coast' (a speed holder at initial_speed up to the start of steer, "
+        "then the throttle released, as FMVSS 126) or 'plan' (the scenario's pedals section)")
+
+    @model_validator(mode="after")
+    def _fields_of_kind(self):
+        if self.kind == AUTOPILOT:
+            for name in sorted(self.model_fields_set - {"kind"}):
+                raise problem("not a field of the autopilot driver (it follows the trajectory with the pedals "
+                              "section)", getattr(self, name), name)
+        elif self.profile is None:
+            raise problem("missing: the steering robot needs a profile", None, "profile")
+        return self
+
+
 class End(StrictModel):
     """When the run ends."""
     duration: number(DURATION, "simulated time of the run, a whole number of control periods")
@@ -466,6 +587,7 @@ class ScenarioModel(StrictModel):
                                      "patch, a side-wind gust), each from a time or a position on; in any order")
     burst: Optional[BurstModel] = Field(None, description="the tyre burst, shorthand of one event of type burst "
                                         "before the events (null: none)")
+    driver: Optional[Driver] = Field(None, description="who drives (null: the autopilot, following the trajectory)")
     controller: Annotated[str, Field(strict=True), AfterValidator(by_rule(controller_problem))] = Field(
         description="a registered controller (iesp, linear, none, or a plug-in's name) or an external node "
                     "'<package>/<executable>'")
@@ -492,6 +614,8 @@ class ScenarioModel(StrictModel):
         if car is None:
             from iesp_vehicle_sim.params import load_vehicle_params
             car = load_vehicle_params(self.car.params_file)
+        if self.driver is not None and self.driver.kind == STEERING_ROBOT:
+            self._check_robot(car)
         if not self.road.lane_width > 2.0 * car.half_width:
             raise problem(f"must exceed the car's width over the tyres, {2.0 * car.half_width:g} m",
                           self.road.lane_width, "road", "lane_width")
@@ -502,6 +626,37 @@ class ScenarioModel(StrictModel):
             field = "wheel" if e.field == "wheels" and hasattr(ev, "wheel") else e.field
             raise problem(e.why, e.value, *loc, field) from None
         return self
+
+
+    def _check_robot(self, car):
+        """The steering robot's profile within the run, its ratio known, its road-wheel angle
+        within the plant's, its pedals said once."""
+        d, prof = self.driver, self.driver.profile
+        ratio = self.steering_ratio(car)
+        if ratio is None:
+            raise problem(f"missing: the car file {car.source} has no steering.ratio: give the steering ratio here",
+                          None, "driver", "steering_ratio")
+        core = prof.profile()
+        if core.end > self.end.duration:
+            field = {"sine_with_dwell": "dwell" if prof.dwell is not None else "start", "table": "points_deg"}.get(
+                prof.kind, "amplitude_deg")
+            value = getattr(prof, field)
+            raise problem(f"the steer ends at {core.end:g} s, beyond end.duration = {self.end.duration:g} s",
+                          value[-1][0] if field == "points_deg" else value, "driver", "profile",
+                          *((field, len(value) - 1, 0) if field == "points_deg" else (field,)))
+        peak = max([abs(a) for _, a in prof.points_deg or ()] + [prof.amplitude_deg or 0.0])
+        if math.radians(peak) / ratio > limits.MAX_ROAD_WHEEL_ANGLE:
+            raise problem(f"{peak:g} deg at the steering wheel is {peak / ratio:.1f} deg at the road wheels with the "
+                          f"steering ratio {ratio:g}, beyond the plant's "
+                          f"{math.degrees(limits.MAX_ROAD_WHEEL_ANGLE):.1f} deg",
+                          peak, "driver", "profile", "points_deg" if prof.kind == "table" else "amplitude_deg")
+        if d.pedals == "coast" and self.pedals is not None:
+            raise problem("the steering robot coasts (driver.pedals: coast): give driver.pedals: plan to drive "
+                          "this pedal plan", self.pedals.model_dump(by_alias=True), "pedals")
+
+    def steering_ratio(self, car):
+        """The steering robot's ratio: driver.steering_ratio, else the car file's (None: neither)."""
+        return self.driver.steering_ratio if self.driver.steering_ratio is not None else car.steering_ratio
 
 
 def schema() -> dict:
@@ -549,14 +704,31 @@ def parse_scenario(data, source="<dict>", base_dir=None) -> Scenario:
                              else sh.throttle_initial,
                              from_time=sh.from_, until=sh.until, after=sh.after)
     events = ((m.burst.spec(),) if m.burst is not None else ()) + tuple(e.spec() for e in m.events)
+    pedals = PedalPlan([tuple(p) for p in ped.schedule or []], holder)
+    driver, profile, ratio = AUTOPILOT, None, None
+    if m.driver is not None and m.driver.kind == STEERING_ROBOT:
+        from iesp_vehicle_sim.params import load_vehicle_params
+        driver, profile = STEERING_ROBOT, m.driver.profile.profile()
+        ratio = m.steering_ratio(load_vehicle_params(m.car.params_file))
+        if m.driver.pedals == "coast":
+            pedals = coasting(m.initial_speed, profile.start)
     return Scenario(name=m.name or _default_name(source), description=m.description, source=str(source),
                     car_params_file=m.car.params_file, max_engine_torque=m.car.max_engine_torque,
                     road_condition=m.road.condition, road_mu=m.road.mu, trajectory_spec=tspec,
-                    initial_speed=m.initial_speed, pedals=PedalPlan([tuple(p) for p in ped.schedule or []], holder),
+                    initial_speed=m.initial_speed, pedals=pedals,
                     events=events, controller=m.controller, duration=m.end.duration,
                     stop_below_speed=m.end.stop_below_speed, seed=m.seed, integration_step=m.integration_step,
                     control_period=m.control_period, tyre_model=m.car.tyre_model,
-                    lane_width=m.road.lane_width)
+                    lane_width=m.road.lane_width, driver=driver, steering_profile=profile, steering_ratio=ratio)
+
+
+def coasting(speed: float, start: float) -> PedalPlan:
+    """The steering robot's "coasting" pedals (FMVSS 126 S7.9.2: the manoeuvre entered at speed,
+    throttle released): the autopilot's speed holder (its kp, ki, throttle_initial of
+    autopilot.yaml) holds ``speed`` (m/s) until ``start`` (s), then both pedals are released."""
+    d = load_autopilot_config()["speed_holder"]
+    return PedalPlan((), SpeedHolder(speed=speed, kp=d["kp"], ki=d["ki"], throttle_initial=d["throttle_initial"],
+                                     from_time=0.0, until=start, after="schedule"))
 
 
 def load_scenario(path) -> Scenario:

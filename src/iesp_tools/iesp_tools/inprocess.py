@@ -38,12 +38,12 @@ from iesp_common.signals import Sensors as EcuSensors, Truth
 
 from iesp_scenario.metrics import Summary
 from iesp_vehicle_sim.model import Inputs, Vehicle
-from iesp_scenario.scenario import Scenario, ScenarioError, external_node, load_scenario
+from iesp_scenario.scenario import STEERING_ROBOT, Scenario, ScenarioError, external_node, load_scenario
 from iesp_vehicle_sim.sensors import SensorModel, SensorNoise
 
 HISTORY_FIELDS = ("t", "x", "y", "yaw", "beta", "yaw_rate", "speed", "s", "trajectory_error", "medium_error",
                   "yaw_rate_error", "steering", "throttle", "brake_pedal", "brake_torque", "torque_cut",
-                  "delta_m_yaw", "beta_est", "inflation")
+                  "delta_m_yaw", "beta_est", "inflation", "ay")
 
 
 @dataclass
@@ -60,8 +60,9 @@ class Result:
 
 
 def make_ecus(scenario, controller=None, pilot_cfg=None, controller_cfg=None, abs_cfg=None):
-    """(autopilot, controller, abs) cores for a scenario (controller name and config overrides optional:
-    None = the packages' default YAML files)."""
+    """(driver, controller, abs) cores for a scenario (controller name and config overrides optional:
+    None = the packages' default YAML files); the driver is the scenario's: the autopilot or the
+    steering robot (``driver.kind``; ``pilot_cfg``: autopilot.yaml for either)."""
     from iesp_abs.abs import Abs
     from iesp_autopilot.pilot import Autopilot
     from iesp_common import controllers
@@ -75,7 +76,11 @@ def make_ecus(scenario, controller=None, pilot_cfg=None, controller_cfg=None, ab
         esp = controllers.make_controller(kind, controllers.calibration(kind) if controller_cfg is None else controller_cfg)
     except controllers.ControllerError as e:
         raise ScenarioError(f"{scenario.source}: field 'controller' = {kind!r}: {e}") from None
-    pilot = Autopilot(scenario.trajectory(), cfg=pilot_cfg, pedals=scenario.pedals)
+    if scenario.driver == STEERING_ROBOT:
+        from iesp_autopilot.steering_robot import SteeringRobot
+        pilot = SteeringRobot(scenario.steering_profile, scenario.steering_ratio, scenario.pedals, cfg=pilot_cfg)
+    else:
+        pilot = Autopilot(scenario.trajectory(), cfg=pilot_cfg, pedals=scenario.pedals)
     return pilot, esp, Abs(abs_cfg)
 
 
@@ -99,7 +104,8 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
     pilot, esp, abs_ = make_ecus(scenario, controller, pilot_cfg, controller_cfg, abs_cfg)
     if truth:
         check_truth(esp, controller or scenario.controller, scenario.source)
-    metrics = scenario.run_metrics(pilot.trajectory.twin(), params)  # shares the pilot's memo of projections
+    # shares the pilot's memo of projections (the steering robot has no path: the metrics' own)
+    metrics = scenario.run_metrics(pilot.trajectory.twin() if hasattr(pilot, "trajectory") else None, params)
     view = _View()   # the driver's view, refilled every period (the pilot keeps values, not the object)
     # positional construction (half the cost of keywords), its field order checked once
     sensors_of = _positional(EcuSensors, "yaw_rate", "ax", "ay", "wheel_speeds", "road_wheel_angle")
@@ -123,7 +129,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
             rows.append((t, gt.x, gt.y, gt.yaw, m.beta, gt.yaw_rate, gt.speed, m.s, m.trajectory_error,
                          m.medium_error, m.yaw_rate_error, driver.road_wheel_angle, act.throttle,
                          driver.brake_pedal, tuple(act.brake_torque), cmd.engine_torque_cut, cmd.delta_m_yaw,
-                         diag.beta_est, tuple(veh.inflation)))
+                         diag.beta_est, tuple(veh.inflation), sensors.ay))
         if scenario.finished(k, gt.speed):
             break
         veh.step(inputs_of(driver.road_wheel_angle, act.throttle, driver.clutch, tuple(act.brake_torque)), T)

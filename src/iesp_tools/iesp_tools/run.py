@@ -27,7 +27,8 @@ from iesp_common import graph
 from iesp_common.launch import DomainLease, Graph, LaunchError, describe, graph_env, parse_node
 
 from iesp_scenario.metrics import Summary
-from iesp_scenario.scenario import Scenario, ScenarioError, controller_problem, external_node, load_scenario
+from iesp_scenario.scenario import (STEERING_ROBOT, Scenario, ScenarioError, controller_problem, external_node,
+                                    load_scenario)
 
 
 def controller_node(name: str) -> tuple[str, str]:
@@ -58,7 +59,7 @@ def node_parameters(sc: Scenario, summary_file: Path, mode: str = "lockstep") ->
             # the lockstep start: every reader of the plant's topics must be matched first
             "expected_subscribers": graph.expected_subscribers("plant", graph.PLANT_GATED_TOPICS)}},
         "autopilot": {"ros__parameters": {
-            **pedal_parameters(sc.pedals),
+            **pedal_parameters(sc.pedals), **robot_parameters(sc),
             "expected_subscribers": graph.expected_subscribers("autopilot")}},
         "abs": {"ros__parameters": {"expected_subscribers": graph.expected_subscribers("abs")}},
         "recorder": {"ros__parameters": {"bag_path": str(summary_file.parent / "bag"),
@@ -72,11 +73,25 @@ def node_parameters(sc: Scenario, summary_file: Path, mode: str = "lockstep") ->
     return params
 
 
+def robot_parameters(sc: Scenario) -> dict:
+    """The steering robot's node parameters (``iesp_autopilot.steering_robot_node``) of a scenario
+    driven by it; {} for the autopilot."""
+    if sc.driver != STEERING_ROBOT:
+        return {}
+    return {"robot.profile": sc.steering_profile.kind, "robot.values": sc.steering_profile.values(),
+            "robot.steering_ratio": float(sc.steering_ratio)}
+
+
+def driver_executable(sc: Scenario) -> str:
+    """The driver's executable of iesp_autopilot (its node is named ``autopilot`` either way)."""
+    return "steering_robot" if sc.driver == STEERING_ROBOT else "autopilot"
+
+
 def graph_nodes(sc: Scenario, params_file: Path) -> list[str]:
     ctl_pkg, ctl_exe = controller_node(sc.controller)
     args = f"--ros-args --params-file {params_file}"
-    return [f"iesp_tools recorder {args}", f"iesp_scenario scenario {args}", f"iesp_vehicle_sim plant {args}", f"iesp_autopilot autopilot {args}",
-            f"{ctl_pkg} {ctl_exe} {args}", f"iesp_abs abs {args}"]
+    return [f"iesp_tools recorder {args}", f"iesp_scenario scenario {args}", f"iesp_vehicle_sim plant {args}",
+            f"iesp_autopilot {driver_executable(sc)} {args}", f"{ctl_pkg} {ctl_exe} {args}", f"iesp_abs abs {args}"]
 
 
 def run(scenario_path: str, out: Path, controller: str | None = None, timeout: float | None = None,

@@ -149,3 +149,10 @@ burst:
   radius_drop: 0.05         # m
   rolling_resistance_factor: 30.0  # -; [Pang]: deflated rolling resistance about 30 x
   deflation_duration: 3.0   # s; the paper's complete deflation in 3 s (real blowouts can be < 0.1 s, anchors.md)
+
+steering:
+  # Overall steering ratio (steering-wheel angle / road-wheel angle): [G] (steering systems) gives 15-20:1 for
+  # passenger cars (15:1 sporty, 20:1 heavy); 16.0 as the plant node's /vehicle/steering conversion
+  # (config/plant.yaml steering_ratio). The steering robot's profiles are steering-wheel angles:
+  # FMVSS 126 amplitudes of 270 deg are 16.9 deg at the road wheels with it.
+  ratio: 16.0               # -

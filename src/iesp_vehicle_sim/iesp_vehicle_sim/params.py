@@ -18,6 +18,7 @@ from typing import Literal, Optional
 
 from pydantic import Field, ValidationError, model_validator
 
+from iesp_common import limits
 from iesp_common.config import read_yaml
 from iesp_common.limits import Range
 from iesp_common.schema import StrictModel, check_files_main, error_text, number, problem
@@ -119,6 +120,9 @@ class VehicleParams:
     roads: dict = field(hash=False, compare=True)
     # optional tyre.pacejka block (None: absent; needed only by tyre model 'pacejka')
     pacejka: Optional[PacejkaCoefficients] = None
+    # optional steering.ratio: steering-wheel angle / road-wheel angle (None: absent; needed only by
+    # the steering robot, whose profiles are steering-wheel angles)
+    steering_ratio: Optional[float] = None
 
     @property
     def wheelbase(self):
@@ -313,6 +317,11 @@ class BurstParams(StrictModel):
     deflation_duration: number(NON_NEGATIVE, "time to the fully deflated tyre", "s")
 
 
+class SteeringGear(StrictModel):
+    """The steering gear."""
+    ratio: number(limits.STEERING_RATIO, "overall steering ratio: steering-wheel angle / road-wheel angle", "1")
+
+
 class CarFile(StrictModel):
     """An IESP car parameter file (SI units; angles in degrees where the key ends in _deg)."""
     name: Optional[str] = Field(None, strict=True, description="the car's name (default: the file's stem)")
@@ -323,6 +332,8 @@ class CarFile(StrictModel):
     powertrain: Powertrain
     brakes: Brakes
     burst: BurstParams
+    steering: Optional[SteeringGear] = Field(None, description="the steering gear (null: absent; the steering "
+                                             "robot needs its ratio)")
 
     def params(self, source: Path) -> VehicleParams:
         b, s, w, t, pt, br, bu = self.body, self.suspension, self.wheel, self.tyre, self.powertrain, self.brakes, \
@@ -348,7 +359,8 @@ class CarFile(StrictModel):
             deflated_radius_drop=bu.radius_drop, deflated_rolling_resistance_factor=bu.rolling_resistance_factor,
             deflation_duration=bu.deflation_duration,
             roads={road: getattr(t.roads, road).curves() for road in ROAD_CONDITIONS},
-            pacejka=None if t.pacejka is None else PacejkaCoefficients(**t.pacejka.model_dump()))
+            pacejka=None if t.pacejka is None else PacejkaCoefficients(**t.pacejka.model_dump()),
+            steering_ratio=None if self.steering is None else self.steering.ratio)
 
 
 def schema() -> dict:

@@ -33,9 +33,9 @@ from .sensors import SensorModel, SensorNoise
 from .tyre import DEFAULT_TYRE_MODEL, TYRE_MODELS, tyre_model_problem
 
 SENSOR_TOPICS = PLANT_GATED_TOPICS   # the start gate counts their subscribers (iesp_common.graph)
-MAX_ROAD_WHEEL_ANGLE = 0.8  # rad: beyond any car's steering lock; a larger command is refused
+MAX_ROAD_WHEEL_ANGLE = limits.MAX_ROAD_WHEEL_ANGLE  # rad: beyond any car's steering lock; a larger command is refused
 # the plant's own parameters (those a scenario sets too are in iesp_common.limits)
-STEERING_RATIO = limits.Range(1.0, 40.0)
+STEERING_RATIO = limits.STEERING_RATIO
 COMMAND_TIMEOUT = limits.Range(1e-3, 600.0, "s")
 FAILSAFE_RELEASE_AFTER = limits.Range(0.0, 60.0, "s")
 MAX_SIM_TIME = limits.Range(0.0, 1e6, "s")
