@@ -110,6 +110,13 @@ def test_front_burst_iesp_avoids_the_spin_and_halves_the_error(tmp_path_factory)
     assert on["max_trajectory_error"] <= 0.5 * off["max_trajectory_error"], (on, off)
 
 
+def test_the_steering_robot_drives_the_graph_as_in_process(tmp_path_factory):
+    """The shipped sine with dwell (driver: steering_robot): the robot's node in the driver's place,
+    graph == in-process to the last bit (graph_run); the car was steered (not the path's straight)."""
+    s = graph_run(tmp_path_factory, "sine_with_dwell_80kmh_iesp.yaml")
+    assert not s["spin"] and s["max_trajectory_error"] > 1.0, s
+
+
 @pytest.mark.parametrize("controller", ["linear", "none"])
 def test_the_same_scenario_runs_with_another_controller(tmp_path_factory, controller):
     s = graph_run(tmp_path_factory, "paper_bend100_rr_burst_iesp.yaml", controller)

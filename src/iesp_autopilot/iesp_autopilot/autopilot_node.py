@@ -93,13 +93,13 @@ def declare_pedals(node, p: AutopilotParameters, cfg) -> PedalPlan:
         raise ValueError(f"parameter 'pedals.schedule': {e}") from None
 
 
-def sample_time(stamp, T) -> float:
-    """s, the sample's time k T of its stamp, exactly as the in-process mode computes it."""
-    return round(nanoseconds(stamp) / round(T * 1e9)) * T
-
-
-def publish_command(node, stamp, drv):
-    """Publish a core's DriverInput as the ``DriverCommand`` stamped ``stamp`` (every driver node's output)."""
+def answer(node, driver, stamp, gt):
+    """One period of a driver node: its core ``driver`` (the autopilot or the steering robot) steps on
+    the ground truth ``gt`` at the sample's time k T (exactly as the in-process mode computes it),
+    and its DriverInput goes out as the ``DriverCommand`` stamped ``stamp`` on ``node.pub``."""
+    T = node.control_period
+    t = round(nanoseconds(stamp) / round(T * 1e9)) * T
+    drv = driver.step(View(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed), T)
     out = DriverCommand(road_wheel_angle=drv.road_wheel_angle, throttle=drv.throttle,
                         brake_pedal=drv.brake_pedal, clutch=drv.clutch)
     out.header.stamp = stamp
@@ -146,11 +146,7 @@ class AutopilotNode(LockstepEcu):
         if self.pilot is None:
             self._waiting.append((stamp, msgs))
             return
-        gt = msgs["truth"]
-        T = self.control_period
-        t = sample_time(stamp, T)
-        drv = self.pilot.step(View(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed), T)
-        publish_command(self, stamp, drv)
+        answer(self, self.pilot, stamp, msgs["truth"])
 
 
 def main(args=None):

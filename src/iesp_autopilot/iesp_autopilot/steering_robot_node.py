@@ -27,8 +27,7 @@ from iesp_common.ros import CHAIN_QOS, LockstepEcu, declare_parameters, spin_nod
 from iesp_common.schema import number
 from iesp_msgs.msg import DriverCommand, VehicleState
 
-from .autopilot_node import AutopilotParameters, declare_pedals, publish_command, sample_time
-from .pilot import View
+from .autopilot_node import AutopilotParameters, answer, declare_pedals
 from .steering_robot import PROFILES, SteeringRobot, profile_from
 
 
@@ -58,11 +57,7 @@ class SteeringRobotNode(LockstepEcu):
         self.get_logger().info(f"steering robot, profile {p.profile} {p.values}, ratio {p.steering_ratio:g}")
 
     def on_sample(self, stamp, msgs):
-        gt = msgs["truth"]
-        T = self.control_period
-        t = sample_time(stamp, T)
-        drv = self.robot.step(View(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed), T)
-        publish_command(self, stamp, drv)
+        answer(self, self.robot, stamp, msgs["truth"])
 
 
 def main(args=None):

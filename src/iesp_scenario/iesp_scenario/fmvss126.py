@@ -178,18 +178,24 @@ def lateral_displacement(t, ay, bos: float, duration: float = DISPLACEMENT_TIME)
     """m, the double integral of the lateral acceleration ``ay`` (m/s^2, filtered and zeroed)
     from ``bos`` to ``bos + duration``, starting at rest (the CG's lateral displacement from its
     straight path, the regulation's measure), integrated exactly for the acceleration linear
-    between samples (both ends interpolated): per step h, v += h (a0 + a1) / 2 and
-    y += h v0 + h^2 (2 a0 + a1) / 6."""
+    between samples, both ends interpolated (:func:`double_integral`)."""
     t, ay = np.asarray(t, dtype=float), np.asarray(ay, dtype=float)
     end = bos + duration
     if not (t[0] <= bos and end <= t[-1]):
         raise ScoringError(f"[{bos:g}, {end:g}] s is outside the run ({t[0]:g} to {t[-1]:g} s)")
     inner = (t > bos) & (t < end)
     tt = np.concatenate(([bos], t[inner], [end]))
-    aa = np.interp(tt, t, ay)
-    h = np.diff(tt)
-    v = np.concatenate(([0.0], np.cumsum(0.5 * (aa[1:] + aa[:-1]) * h)))
-    return float(np.sum(h * v[:-1] + h * h * (2.0 * aa[:-1] + aa[1:]) / 6.0))
+    return float(double_integral(tt, np.interp(tt, t, ay))[-1])
+
+
+def double_integral(t, a) -> np.ndarray:
+    """m, the displacement at each of the instants ``t`` (s, increasing) of a body at rest at t[0]
+    whose acceleration is ``a`` (m/s^2) linear between them (exact): per step h,
+    v += h (a0 + a1) / 2, y += h v0 + h^2 (2 a0 + a1) / 6."""
+    t, a = np.asarray(t, dtype=float), np.asarray(a, dtype=float)
+    h = np.diff(t)
+    v = np.concatenate(([0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * h)))
+    return np.concatenate(([0.0], np.cumsum(h * v[:-1] + h * h * (2.0 * a[:-1] + a[1:]) / 6.0)))
 
 
 def steering_at(swa, ay, acceleration: float = A_ACCELERATION, window=REGRESSION_WINDOW) -> float:

@@ -37,7 +37,7 @@ import numpy as np
 import yaml
 
 from iesp_scenario import fmvss126 as reg
-from iesp_scenario.scenario import ScenarioError, load_scenario
+from iesp_scenario.scenario import ScenarioError, load_scenario, parse_scenario
 
 from .campaign import Progress, _worker_init, git_commit
 
@@ -45,6 +45,8 @@ from .campaign import Progress, _worker_init, git_commit
 ENTRY_SPEED = 80.0 / 3.6
 #: [s] the start of steer of every manoeuvre (the speed holder has the car at speed before it)
 STEER_START = 1.0
+#: [s] the regulation's zeroing range ends here, clear of the phaseless filters' reach before the steer
+ZERO_BEFORE = STEER_START - 0.2
 #: [s] simulated after the sine's completion: COS + 1.75 s and the filters' edge
 SWD_TAIL = 2.25
 #: [deg] the slowly increasing steer's final angle: past 0.5 g on any car the scenarios' plant takes
@@ -110,11 +112,11 @@ def step_scenario(car, controller, amplitude_deg, direction) -> dict:
 
 
 def write(out: Path, data: dict) -> Path:
-    """Write and validate one scenario file (ScenarioError naming it, before any run)."""
+    """Validate, then write one scenario file (a ScenarioError naming it, and nothing written)."""
     path = out / "scenarios" / f"{data['name']}.yaml"
+    parse_scenario(data, source=str(path), base_dir=path.parent)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(data, sort_keys=False))
-    load_scenario(path)
     return path
 
 
@@ -180,7 +182,7 @@ def score(task: dict, s: dict) -> dict:
     t, d = s["t"], 1.0 if task["direction"] == "left" else -1.0
     entry = {"entry_speed_kmh": float(np.interp(STEER_START, t, s["speed"]) * 3.6)}
     if task["kind"] == "sis":
-        swa, _, ay = reg.filtered_signals(t, s["swa"], s["yaw_rate"], s["ay"], STEER_START)
+        swa, _, ay = reg.filtered_signals(t, s["swa"], s["yaw_rate"], s["ay"], ZERO_BEFORE)
         return {**entry, "A_deg": math.degrees(reg.steering_at(swa, ay)),
                 "slope_deg_per_ms2": math.degrees(reg.steering_at(swa, ay, 1.0) - reg.steering_at(swa, ay, 0.0))}
     if task["kind"] == "step":
@@ -188,13 +190,15 @@ def score(task: dict, s: dict) -> dict:
                                                                   reg.MOTION_FILTER_HZ), t[-1] - STEP_STEADY)
         return {**entry, **r.as_dict(), "trace_t": t[::4].tolist(), "trace_r": (d * s["yaw_rate"][::4]).tolist()}
     sc = reg.score_sine_with_dwell(t, s["swa"], s["yaw_rate"], s["ay"], d, math.radians(task["amplitude_deg"]),
-                                   math.radians(task["A_deg"]), STEER_START)
-    swa_f, r_f, ay_f = reg.filtered_signals(t, s["swa"], s["yaw_rate"], s["ay"], STEER_START)
-    tt = t[t >= sc.bos]
-    disp = [d * reg.lateral_displacement(t, ay_f, sc.bos, float(x - sc.bos)) for x in tt[::10]]
+                                   math.radians(task["A_deg"]), ZERO_BEFORE)
+    swa_f, r_f, ay_f = reg.filtered_signals(t, s["swa"], s["yaw_rate"], s["ay"], ZERO_BEFORE)
+    tt = np.concatenate(([sc.bos], t[t > sc.bos]))
+    disp = d * reg.double_integral(tt, np.interp(tt, t, ay_f))
     truth = d * (float(np.interp(sc.bos + reg.DISPLACEMENT_TIME, t, s["y"])) - float(np.interp(sc.bos, t, s["y"])))
-    return {**entry, **sc.as_dict(), "displacement_truth": truth, "trace_t": t[::4].tolist(),
-            "trace_r": (d * r_f[::4]).tolist(), "trace_disp_t": (tt[::10] - sc.bos).tolist(), "trace_disp": disp}
+    scores = {k: v for k, v in sc.as_dict().items() if k not in ("amplitude", "direction")}   # the task's own
+    return {**entry, **scores, "displacement_truth": truth, "trace_t": t[::4].tolist(),
+            "trace_r": (d * r_f[::4]).tolist(), "trace_disp_t": (tt[::4] - sc.bos).tolist(),
+            "trace_disp": disp[::4].tolist()}
 
 
 def run_all(tasks: list, workers: int, stream=sys.stdout) -> list:
@@ -362,12 +366,13 @@ def fmvss126_figures(result: dict, out: Path) -> list:
                 col = cmap(amps.index(r["amplitude_deg"]) / max(1, len(amps) - 1))
                 ax[0, j].plot(r["trace_t"], np.degrees(r["trace_r"]), color=col, lw=0.8)
                 ax[1, j].plot(r["trace_disp_t"], r["trace_disp"], color=col, lw=0.8)
-            ax[0, j].set_title(f"{c}, first steer {d}: yaw rate (6 Hz), + = first steer's direction")
+            ax[0, j].set_title(f"{c}, first steer {d}: yaw rate (6 Hz)", fontsize=9)
             ax[0, j].set_xlabel("t [s]")
-            ax[0, j].set_ylabel("yaw rate [deg/s]")
+            ax[0, j].set_ylabel("yaw rate [deg/s], + = first steer's way")
             ax[1, j].axvline(reg.DISPLACEMENT_TIME, color="k", ls="--", lw=0.8)
             ax[1, j].axhline(reg.DISPLACEMENT_MIN, color="r", ls="--", lw=0.8)
-            ax[1, j].set_title("lateral displacement from BOS (double integral of a_y)")
+            ax[1, j].set_title("lateral displacement from BOS (double integral of a_y)", fontsize=9)
+            ax[1, j].set_xlim(0.0, 2.0)
             ax[1, j].set_xlabel("t - BOS [s]")
             ax[1, j].set_ylabel("displacement [m]")
             for a in ax[:, j]:
@@ -478,7 +483,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None, stream=sys.stdout) -> int:
     a = build_parser().parse_args(argv)
-    car = a.car
+    car = str(Path(a.car).resolve()) if Path(a.car).is_file() else a.car   # else: a file of iesp_vehicle_sim/config
     out = a.out or Path("runs/maneuvers") / f"{a.command}-{Path(car).stem}"
     try:
         if a.workers < 1:
