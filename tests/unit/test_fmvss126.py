@@ -149,3 +149,13 @@ def test_step_response_time_and_overshoot_of_a_second_order_yaw_rate():
     mirrored = reg.step_response(t, -swa, -r, steady_from=4.5)
     assert mirrored.response_time == pytest.approx(got.response_time) and mirrored.overshoot == pytest.approx(
         got.overshoot)
+
+
+def test_the_roll_correction_removes_the_gravity_a_rolled_accelerometer_reads():
+    """A body rolled by phi at rest reads ay = g sin(phi), az = g cos(phi): corrected, 0; turning
+    at a = 5 m/s^2 rolled by phi: ay = a cos + g sin, az = -a sin + g cos -> a again."""
+    phi, a = math.radians(4.0), 5.0
+    assert reg.roll_corrected(reg.G * math.sin(phi), reg.G * math.cos(phi), phi) == pytest.approx(0.0, abs=1e-12)
+    ay, az = a * math.cos(phi) + reg.G * math.sin(phi), -a * math.sin(phi) + reg.G * math.cos(phi)
+    assert reg.roll_corrected(ay, az, phi) == pytest.approx(a, rel=1e-12)
+    assert reg.roll_corrected(ay, az, 0.0) != pytest.approx(a, rel=1e-3)     # uncorrected, 14 % off here

@@ -171,6 +171,7 @@ def test_every_shipped_car_file_gives_the_same_params_as_the_hand_written_loader
         p = load_vehicle_params(SALOON.parent / name)
         got = dataclasses.asdict(p)
         assert got.pop("source") == SALOON.parent / name
+        assert got.pop("steering_ratio") == 16.0     # steering.ratio, added after the reference (issue 18)
         want = dict(reference[name])
         want.pop("source")
         assert got == want   # exact floats (JSON round-trips them)

@@ -14,7 +14,8 @@ shared/reference/anchors.md, "Regulatory ESC test"):
 * filters: steering-wheel angle 10 Hz, yaw rate and lateral acceleration 6 Hz, "12-pole phaseless
   Butterworth": a 6th-order Butterworth low-pass run forward and backward (:func:`phaseless_lowpass`,
   as scipy's ``filtfilt``: odd extension at both ends, steady-state initial conditions);
-* zeroing: each signal less its mean over a range before the steer (:func:`zeroed`);
+* zeroing: each signal less its mean over a range before the steer (:func:`zeroed`); the lateral
+  acceleration corrected for the body's roll first (:func:`roll_corrected`);
 * beginning of steer (BOS): the first instant the filtered, zeroed steering-wheel angle reaches
   5 deg in the direction of the first steer (:func:`beginning_of_steer`);
 * completion of steer (COS): the instant it returns to zero after the dwell's peak
@@ -102,6 +103,15 @@ def zeroed(t, x, t_end: float) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     before = np.asarray(t) < t_end
     return x - x[before].mean() if before.any() else x.copy()
+
+
+def roll_corrected(ay, az, roll) -> np.ndarray:
+    """m/s^2, the lateral acceleration of the CG in the horizontal plane from the accelerometer's
+    body-frame ``ay`` and ``az`` (specific forces) and the roll angle ``roll`` (rad, ISO 8855):
+    ay cos(roll) - az sin(roll) (the regulation's roll correction of the measured channel: a rolled
+    body at rest reads ay = g sin(roll), corrected 0)."""
+    roll = np.asarray(roll, dtype=float)
+    return np.asarray(ay, dtype=float) * np.cos(roll) - np.asarray(az, dtype=float) * np.sin(roll)
 
 
 def sample_rate(t) -> float:

@@ -43,7 +43,7 @@ from iesp_vehicle_sim.sensors import SensorModel, SensorNoise
 
 HISTORY_FIELDS = ("t", "x", "y", "yaw", "beta", "yaw_rate", "speed", "s", "trajectory_error", "medium_error",
                   "yaw_rate_error", "steering", "throttle", "brake_pedal", "brake_torque", "torque_cut",
-                  "delta_m_yaw", "beta_est", "inflation", "ay")
+                  "delta_m_yaw", "beta_est", "inflation", "ay", "az", "roll")
 
 
 @dataclass
@@ -129,7 +129,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
             rows.append((t, gt.x, gt.y, gt.yaw, m.beta, gt.yaw_rate, gt.speed, m.s, m.trajectory_error,
                          m.medium_error, m.yaw_rate_error, driver.road_wheel_angle, act.throttle,
                          driver.brake_pedal, tuple(act.brake_torque), cmd.engine_torque_cut, cmd.delta_m_yaw,
-                         diag.beta_est, tuple(veh.inflation), sensors.ay))
+                         diag.beta_est, tuple(veh.inflation), sensors.ay, s_raw.az, veh.phi))
         if scenario.finished(k, gt.speed):
             break
         veh.step(inputs_of(driver.road_wheel_angle, act.throttle, driver.clutch, tuple(act.brake_torque)), T)

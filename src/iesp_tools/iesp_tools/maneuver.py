@@ -124,12 +124,13 @@ def write(out: Path, data: dict) -> Path:
 
 def signals_inprocess(path: str) -> dict:
     """The channels of one in-process run: t, steering-wheel angle (the robot's command times the
-    ratio), yaw rate, lateral acceleration (the IMU's), y, speed."""
+    ratio), yaw rate, lateral acceleration (the IMU's, corrected for the roll angle as the
+    regulation corrects it), y, speed."""
     from .inprocess import run_scenario
     sc = load_scenario(path)
     h = run_scenario(sc, record=True).history
-    return {"t": h["t"], "swa": h["steering"] * sc.steering_ratio, "yaw_rate": h["yaw_rate"], "ay": h["ay"],
-            "y": h["y"], "speed": h["speed"]}
+    return {"t": h["t"], "swa": h["steering"] * sc.steering_ratio, "yaw_rate": h["yaw_rate"],
+            "ay": reg.roll_corrected(h["ay"], h["az"], h["roll"]), "y": h["y"], "speed": h["speed"]}
 
 
 def signals_graph(path: str, runs_dir: str) -> dict:
@@ -144,7 +145,7 @@ def signals_graph(path: str, runs_dir: str) -> dict:
     bag = open_bag(rec["bag"])
     period = round(sc.control_period * 1e9)
     n = sc.n_periods + 1
-    cols = {k: np.full(n, np.nan) for k in ("swa", "yaw_rate", "ay", "y", "speed")}
+    cols = {k: np.full(n, np.nan) for k in ("swa", "yaw_rate", "ay", "az", "roll", "y", "speed")}
     for m in bag.messages(["/vehicle/ground_truth", "/vehicle/imu", "/driver/command"]):
         msg = m.decode()
         k = round(stamp_ns_msg(msg.header.stamp) / period)
@@ -152,14 +153,16 @@ def signals_graph(path: str, runs_dir: str) -> dict:
             continue
         if m.topic == "/vehicle/ground_truth":
             cols["yaw_rate"][k], cols["y"][k], cols["speed"][k] = msg.yaw_rate, msg.pose.position.y, msg.speed
+            cols["roll"][k] = msg.roll
         elif m.topic == "/vehicle/imu":
-            cols["ay"][k] = msg.linear_acceleration.y
+            cols["ay"][k], cols["az"][k] = msg.linear_acceleration.y, msg.linear_acceleration.z
         else:
             cols["swa"][k] = msg.road_wheel_angle * sc.steering_ratio
     missing = [k for k, v in cols.items() if np.isnan(v).any()]
     if missing:
         raise RuntimeError(f"{rec['bag']}: samples missing in {', '.join(missing)}")
-    return {"t": np.arange(n) * sc.control_period, **cols}
+    return {"t": np.arange(n) * sc.control_period, "ay": reg.roll_corrected(cols.pop("ay"), cols.pop("az"),
+                                                                            cols.pop("roll")), **cols}
 
 
 def run_case(task: dict) -> dict:
