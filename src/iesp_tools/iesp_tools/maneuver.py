@@ -257,7 +257,7 @@ def fmvss126(car, controllers, out: Path, mode="inprocess", workers=2, stream=sy
               "A": {c: {k: v for k, v in sis[c].items() if k != "runs"} | {"runs": [_brief(r) for r in sis[c]["runs"]]}
                     for c in controllers},
               "runs": res}
-    (out / "results.json").write_text(json.dumps(result, indent=1))
+    write_results(out, result)
     figures = fmvss126_figures(result, out)
     (out / "report.md").write_text(fmvss126_report(result, figures))
     return result
@@ -275,7 +275,7 @@ def step_steer(car, controllers, out: Path, mode="inprocess", workers=2, amplitu
     res = run_all(tasks, workers, stream)
     result = {"car": str(car), "mode": mode, "git": git_commit(),
               "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "controllers": list(controllers), "runs": res}
-    (out / "results.json").write_text(json.dumps(result, indent=1))
+    write_results(out, result)
     fig = step_figure(result, out)
     (out / "report.md").write_text(step_report(result, fig))
     return result
@@ -283,6 +283,11 @@ def step_steer(car, controllers, out: Path, mode="inprocess", workers=2, amplitu
 
 def _brief(r: dict) -> dict:
     return {k: v for k, v in r.items() if not k.startswith("trace")}
+
+
+def write_results(out: Path, result: dict):
+    """``out/results.json``: every run's scores (SI; the traces, only for the figures, left out)."""
+    (out / "results.json").write_text(json.dumps({**result, "runs": [_brief(r) for r in result["runs"]]}, indent=1))
 
 
 # ------------------------------------------------------------------------------ reports
