@@ -29,6 +29,13 @@ body:
   inertia_yaw: 2710.0       # kg m^2; 1500 * (1.280 * 2.709/2.579)^2 (check: m lf lr = 2642, [G] Iz ~ m a b)
   drag_area: 0.64           # m^2; Cd A = 0.29 * 2.2 m^2 [VW]
   air_density: 1.225        # kg/m^3; ISA sea level
+  # Body outline (the ISO 3888 lane changes' cone check, b = width): [VW] saloon 2009-2010 length
+  # 4.765 m, width 1.820 m without mirrors (the b of ISO 3888, which counts the body, not the mirrors).
+  width: 1.820              # m; [VW]
+  length: 4.765             # m; [VW]
+  # Front overhang (front bumper ahead of the front axle): engineering estimate, 45 % of the
+  # 2.056 m of overhangs (4.765 - 2.709), a transverse-engine FWD saloon's short nose; rear 1.131 m.
+  front_overhang: 0.925     # m
 
 suspension:
   # Wheel rates chosen to keep the [A] BMW 320i ride frequency (24.4 kN/m on a 301 kg front corner and

@@ -20,7 +20,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from iesp_common.config import read_yaml
 from iesp_common.limits import Range
-from iesp_common.schema import StrictModel, check_files_main, error_text, number, problem
+from iesp_common.schema import StrictModel, check_files_main, error_text, number, optional_number, problem
 
 from .tyre import MagicCurve
 
@@ -119,6 +119,10 @@ class VehicleParams:
     roads: dict = field(hash=False, compare=True)
     # optional tyre.pacejka block (None: absent; needed only by tyre model 'pacejka')
     pacejka: Optional[PacejkaCoefficients] = None
+    # optional body outline (None: absent; needed only by the ISO 3888 lane changes' cone check)
+    body_width: Optional[float] = None       # m, b of ISO 3888 (without mirrors)
+    body_length: Optional[float] = None      # m, bumper to bumper
+    front_overhang: Optional[float] = None   # m, front bumper ahead of the front axle
 
     @property
     def wheelbase(self):
@@ -131,6 +135,18 @@ class VehicleParams:
         lane-departure reference of Euro NCAP's lane support tests; the body's own width is not in
         the car file)."""
         return 0.5 * (max(self.track_front, self.track_rear) + self.tyre_width)
+
+    def body_outline(self):
+        """(front, rear, half width) [m] of the body rectangle from the GC (front bumper lf +
+        front_overhang ahead, rear bumper body_length - that behind, half of body_width to each
+        side); a ValueError naming the car file and the missing field when the file has none."""
+        for name, key in (("body_width", "body.width"), ("body_length", "body.length"),
+                          ("front_overhang", "body.front_overhang")):
+            if getattr(self, name) is None:
+                raise ValueError(f"{self.source}: field '{key}' = None: missing; the body outline "
+                                 f"(body.width, body.length, body.front_overhang, m) is needed here")
+        front = self.lf + self.front_overhang
+        return front, self.body_length - front, 0.5 * self.body_width
 
     def roll_stiffness(self):
         """(K_rollF, K_rollR) in N m/rad: spring + anti-roll bar in series with the tyre (eq. 7).
@@ -160,6 +176,8 @@ SHAPE = Range(0.0, 2.0, lo_open=True, hi_open=True)
 CURVATURE_FACTOR = Range(-math.inf, 1.0)
 NEGATIVE = Range(-math.inf, 0.0, hi_open=True)
 FINITE = Range(-math.inf, math.inf)
+POSITIVE_M = Range(0.0, math.inf, "m", lo_open=True)
+NON_NEGATIVE_M = Range(0.0, math.inf, "m")
 #: |wheelbase - (lf + lr)| allowed [m]
 WHEELBASE_TOLERANCE = 1e-3
 
@@ -178,6 +196,10 @@ class Body(StrictModel):
     track_rear: number(POSITIVE, "rear track width", "m")
     drag_area: number(NON_NEGATIVE, "drag coefficient times frontal area, Cd A", "m^2")
     air_density: number(NON_NEGATIVE, "air density", "kg/m^3")
+    width: optional_number(POSITIVE_M, "body width without mirrors (b of ISO 3888); only the ISO 3888 lane "
+                           "changes need the body outline (width, length, front_overhang)") = None
+    length: optional_number(POSITIVE_M, "body length, bumper to bumper, more than wheelbase + front_overhang") = None
+    front_overhang: optional_number(NON_NEGATIVE_M, "front bumper ahead of the front axle") = None
 
     @model_validator(mode="after")
     def _geometry(self):
@@ -186,6 +208,14 @@ class Body(StrictModel):
         if self.cg_height >= min(self.track_front, self.track_rear):
             raise problem("must be below the track width (static stability factor t/2h > 0.5)", self.cg_height,
                           "cg_height")
+        outline = (self.width, self.length, self.front_overhang)
+        if any(v is not None for v in outline) and any(v is None for v in outline):
+            name = ("width", "length", "front_overhang")[outline.index(None)]
+            raise problem("missing: give the body outline whole (width, length, front_overhang) or none of it",
+                          None, name)
+        if self.length is not None and not self.length > self.wheelbase + self.front_overhang:
+            raise problem(f"must exceed wheelbase + front_overhang = {self.wheelbase + self.front_overhang:g} m",
+                          self.length, "length")
         return self
 
 
@@ -348,7 +378,8 @@ class CarFile(StrictModel):
             deflated_radius_drop=bu.radius_drop, deflated_rolling_resistance_factor=bu.rolling_resistance_factor,
             deflation_duration=bu.deflation_duration,
             roads={road: getattr(t.roads, road).curves() for road in ROAD_CONDITIONS},
-            pacejka=None if t.pacejka is None else PacejkaCoefficients(**t.pacejka.model_dump()))
+            pacejka=None if t.pacejka is None else PacejkaCoefficients(**t.pacejka.model_dump()),
+            body_width=b.width, body_length=b.length, front_overhang=b.front_overhang)
 
 
 def schema() -> dict:
