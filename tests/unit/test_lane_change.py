@@ -236,3 +236,27 @@ def test_real_runs_a_low_speed_passes_a_high_one_fails():
     assert slow.passed and slow.touch is None and slow.reached_exit
     fast = tool.evaluate(c, car, outline, "none", 120.0, (0.0, 0.0))
     assert not fast.passed and fast.touch is not None
+
+
+# ------------------------------------------------------------------------- the command
+
+def test_add_commands_gives_both_subcommands_to_a_parent_parser():
+    import argparse
+    ap = argparse.ArgumentParser(prog="iesp-maneuver")
+    tool.add_commands(ap.add_subparsers(dest="command", required=True))
+    a = ap.parse_args(["iso3888-2", "--controller", "none", "--controller", "iesp", "--workers", "2"])
+    assert (a.command, a.controller, a.workers, a.car) == ("iso3888-2", ["none", "iesp"], 2, "saloon.yaml")
+    assert callable(a.func)
+    assert ap.parse_args(["iso3888-1"]).command == "iso3888-1"
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--car", "no_such_car.yaml"], "no_such_car.yaml: no such car file"),
+    (["--controller", "no_such_controller"], "no_such_controller"),
+    (["--workers", "0"], "--workers = 0"),
+])
+def test_bad_input_exits_2_naming_it_and_writes_nothing(tmp_path, capsys, args, words):
+    out = tmp_path / "out"
+    assert tool.main(["iso3888-1", "--out", str(out)] + args) == 2
+    assert words in capsys.readouterr().err
+    assert not out.exists()
