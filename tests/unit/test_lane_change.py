@@ -152,12 +152,18 @@ def test_search_finds_a_known_threshold_to_1_kmh_in_the_fewest_runs(threshold):
     best, seen = tool.highest_pass(passes, start=60, step=10, lo=10, hi=200)
     assert best == threshold
     assert len(calls) == len(set(calls)) == len(seen)          # no speed run twice
-    # the coarse bracket: from 60 in 10 km/h steps to the first speed on the other side
-    coarse = 1 + (abs((threshold // 10) - 6) if threshold >= 60 else math.ceil((60 - threshold) / 10))
-    # then a bisection of a 10 km/h bracket: at most ceil(log2 10) = 4 runs
-    assert len(calls) <= coarse + 4 + 1
-    if threshold % 10:                                          # a bracket of 10: at least 3 runs of bisection
-        assert len(calls) >= 3
+    # the coarse bracket, from 60 in 10 km/h steps: up through every pass to the first fail (none
+    # above 200), or down through every fail to the first pass
+    if threshold >= 60:
+        coarse = (threshold // 10 - 6 + 1) + (1 if threshold // 10 * 10 + 10 <= 200 else 0)
+    else:
+        coarse = (60 - threshold // 10 * 10) // 10 + 1
+    assert sorted(calls[:coarse]) == sorted({60 + 10 * k for k in range(-5, 15)} & set(calls[:coarse]))
+    # then the bisection of the 10 km/h bracket: ceil(log2 10) = 4 runs at most, 3 at least
+    if threshold < 200:
+        assert 3 <= len(calls) - coarse <= 4
+    else:
+        assert len(calls) == coarse
 
 
 def test_search_bounds():
