@@ -171,7 +171,9 @@ def test_every_shipped_car_file_gives_the_same_params_as_the_hand_written_loader
         p = load_vehicle_params(SALOON.parent / name)
         got = dataclasses.asdict(p)
         assert got.pop("source") == SALOON.parent / name
-        assert got.pop("steering_ratio") == 16.0     # steering.ratio, added after the reference (issue 18)
+        # the optional sections added after the reference (issue 18): steering.ratio, the body outline
+        added = {k: got.pop(k) for k in ("steering_ratio", "body_width", "body_length", "front_overhang")}
+        assert added == {"steering_ratio": 16.0, "body_width": 1.82, "body_length": 4.765, "front_overhang": 0.925}
         want = dict(reference[name])
         want.pop("source")
         assert got == want   # exact floats (JSON round-trips them)
