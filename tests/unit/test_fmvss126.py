@@ -1,5 +1,5 @@
-"""The FMVSS 126 scoring and the step-steer metrics against synthetic signals with known answers,
-and the phaseless filter against scipy's filtfilt of the same design."""
+"""The FMVSS 126 scoring against synthetic signals with known answers (the step-steer metrics:
+test_step_steer.py), and the phaseless filter against scipy's filtfilt of the same design."""
 import math
 
 import numpy as np
@@ -130,27 +130,6 @@ def test_score_of_a_stable_and_of_an_unstable_synthetic_run():
     assert not s.pass_1000 and not s.pass_1750 and s.pass_displacement is None
 
 
-def test_step_response_time_and_overshoot_of_a_second_order_yaw_rate():
-    """Yaw rate of a second-order system (wn 8 rad/s, zeta 0.5) to a steer step at 1 s: overshoot
-    exp(-pi zeta / sqrt(1 - zeta^2)) = 16.3 %, and the 90 % instant from the closed form."""
-    wn, zeta, r_ss = 8.0, 0.5, 0.3
-    t = np.arange(0.0, 6.0, 1e-3)
-    swa = np.where(t >= 1.0, math.radians(40.0), 0.0)
-    tau = np.maximum(t - 1.0, 0.0)
-    wd = wn * math.sqrt(1 - zeta ** 2)
-    phi = math.acos(zeta)
-    r = r_ss * (1 - np.exp(-zeta * wn * tau) * np.sin(wd * tau + phi) / math.sqrt(1 - zeta ** 2))
-    got = reg.step_response(t, swa, r, steady_from=4.5)
-    assert got.overshoot == pytest.approx(math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2)), abs=1e-4)
-    assert got.steady_yaw_rate == pytest.approx(r_ss, rel=1e-5)
-    t90 = t[np.argmax(r >= 0.9 * r_ss)] - 1.0
-    assert got.response_time == pytest.approx(t90, abs=1e-3)
-    assert got.peak_time == pytest.approx(math.pi / wd, abs=1e-3)
-    mirrored = reg.step_response(t, -swa, -r, steady_from=4.5)
-    assert mirrored.response_time == pytest.approx(got.response_time) and mirrored.overshoot == pytest.approx(
-        got.overshoot)
-
-
 def test_the_roll_correction_removes_the_gravity_a_rolled_accelerometer_reads():
     """A body rolled by phi at rest reads ay = g sin(phi), az = g cos(phi): corrected, 0; turning
     at a = 5 m/s^2 rolled by phi: ay = a cos + g sin, az = -a sin + g cos -> a again."""
@@ -159,3 +138,14 @@ def test_the_roll_correction_removes_the_gravity_a_rolled_accelerometer_reads():
     ay, az = a * math.cos(phi) + reg.G * math.sin(phi), -a * math.sin(phi) + reg.G * math.cos(phi)
     assert reg.roll_corrected(ay, az, phi) == pytest.approx(a, rel=1e-12)
     assert reg.roll_corrected(ay, az, 0.0) != pytest.approx(a, rel=1e-3)     # uncorrected, 14 % off here
+
+
+def test_crossing_interpolates_and_starts_at_after():
+    """The first reaching of a level, linear between samples; ``after`` starts the search there (and
+    a signal already at the level at ``after`` crosses at that sample); never reached: refused."""
+    t, x = [0.0, 1.0, 2.0, 3.0, 4.0], [0.0, 1.0, 3.0, 0.0, 4.0]
+    assert reg.crossing(t, x, 2.0) == pytest.approx(1.5)
+    assert reg.crossing(t, x, 2.0, after=2.5) == pytest.approx(3.5)
+    assert reg.crossing(t, x, 2.0, after=2.0) == 2.0
+    with pytest.raises(reg.ScoringError, match="never reaches 5"):
+        reg.crossing(t, x, 5.0)

@@ -246,23 +246,41 @@ def test_real_runs_a_low_speed_passes_a_high_one_fails():
 
 # ------------------------------------------------------------------------- the command
 
-def test_add_commands_gives_both_subcommands_to_a_parent_parser():
-    import argparse
-    ap = argparse.ArgumentParser(prog="iesp-maneuver")
-    tool.add_commands(ap.add_subparsers(dest="command", required=True))
+def test_the_manoeuvre_command_has_both_lane_changes():
+    """``iesp-maneuver iso3888-1`` / ``iso3888-2``: the options every subcommand has, one output
+    directory for both standards by default."""
+    from iesp_tools import maneuver
+    ap = maneuver.build_parser()
     a = ap.parse_args(["iso3888-2", "--controller", "none", "--controller", "iesp", "--workers", "2"])
-    assert (a.command, a.controller, a.workers, a.car) == ("iso3888-2", ["none", "iesp"], 2, "saloon.yaml")
+    assert (a.command, a.controller, a.workers, a.car, a.out_name) == ("iso3888-2", ["none", "iesp"], 2,
+                                                                        "saloon.yaml", "lane-change")
     assert callable(a.func)
-    assert ap.parse_args(["iso3888-1"]).command == "iso3888-1"
+    assert ap.parse_args(["iso3888-1"]).out_name == "lane-change"
 
 
 @pytest.mark.parametrize("args,words", [
     (["--car", "no_such_car.yaml"], "no_such_car.yaml: no such car file"),
     (["--controller", "no_such_controller"], "no_such_controller"),
-    (["--workers", "0"], "--workers = 0"),
+    (["--workers", "0"], "--workers 0"),
 ])
 def test_bad_input_exits_2_naming_it_and_writes_nothing(tmp_path, capsys, args, words):
+    from iesp_tools import maneuver
     out = tmp_path / "out"
-    assert tool.main(["iso3888-1", "--out", str(out)] + args) == 2
+    assert maneuver.main(["iso3888-1", "--out", str(out)] + args) == 2
     assert words in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_car_without_a_body_outline_is_refused_by_all_before_anything_runs(tmp_path, capsys):
+    import yaml
+    from iesp_common.config import config_file
+    from iesp_tools import maneuver
+    data = yaml.safe_load(open(config_file("iesp_vehicle_sim", "saloon.yaml")))
+    for k in ("width", "length", "front_overhang"):
+        del data["body"][k]
+    car = tmp_path / "car.yaml"
+    car.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    assert maneuver.main(["all", "--car", str(car), "--out", str(out)]) == 2
+    assert "body.width" in capsys.readouterr().err
     assert not out.exists()

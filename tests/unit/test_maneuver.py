@@ -51,3 +51,47 @@ def test_bad_input_is_refused_before_anything_runs(tmp_path, capsys):
     assert maneuver.main(["fmvss126", "--car", "nope.yaml", "--out", str(tmp_path / "o")]) == 2
     assert "car.params_file" in capsys.readouterr().err and not (tmp_path / "o" / "report.md").exists()
     assert maneuver.main(["step-steer", "--workers", "0", "--out", str(tmp_path / "o")]) == 2
+
+
+def _step_run(c, direction, response, peak, overshoot):
+    return {"controller": c, "direction": direction, "amplitude_deg": 28.0, "status": "ok",
+            "steady_yaw_rate": math.radians(10.8), "response_time": response, "peak_response_time": peak,
+            "overshoot": overshoot, "gain": 0.39}
+
+
+def test_the_combined_report_has_the_fmvss_verdicts_the_step_figures_and_the_lane_change_speeds():
+    """``iesp-maneuver all``'s report: one FMVSS 126 row per controller with its verdict, the step
+    steer's figures of every run (a response without a peak shown as '-'), and per controller the
+    highest pass speed of each lane change and its bursts passed."""
+    from pathlib import Path
+
+    from iesp_scenario import lane_change as lc
+    from iesp_tools import lane_change
+    fm = {"car": "/x/saloon.yaml", "date": "d", "git": "g", "mode": "inprocess", "controllers": ["a", "b"],
+          "A": {"a": {"A_deg": 20.9}, "b": {"A_deg": 21.0}},
+          "runs": [_run("a", 100.0, 0.1, 0.05, 2.0), _run("b", 100.0, 0.5, 0.3, 2.0)]}
+    st = {"runs": [_step_run("a", "left", 0.187, 0.31, 0.042), _step_run("b", "right", 0.215, None, 0.0)]}
+
+    def burst(c, passed, spin):
+        return lane_change.Run(56.0, c, "RL", (0.0, 0.0), passed, None, True, 0.1, spin, 1.0)
+
+    procs = [lane_change.Procedure(lc.course(std, 1.82), "saloon.yaml",
+                                   [{"controller": "a", "best": best_a}, {"controller": "b", "best": None}],
+                                   56.0, [burst("a", True, False), burst("b", False, True)], (3.0, 1.8, 0.91))
+             for std, best_a in (("iso3888-1", 106), ("iso3888-2", 61))]
+    text = maneuver.combined_report(Path("out"), fm, st, procs)
+    fmvss = [ln for ln in text.splitlines() if ln.startswith("| a | 20.9") or ln.startswith("| b | 21.0")]
+    assert len(fmvss) == 2 and fmvss[0].endswith("| PASS |") and fmvss[1].endswith("| **FAIL** |")
+    step = [ln for ln in text.splitlines() if "| 28.0 |" in ln]
+    assert "| 0.187 | 0.310 | 4.2% |" in step[0] and "| 0.215 | - | 0.0% |" in step[1]
+    lane = [ln for ln in text.splitlines() if ln.startswith(("| a | 106", "| b | < 10"))]
+    assert lane[0] == "| a | 106 | 1 / 1 | 61 | 1 / 1 |"
+    assert lane[1] == "| b | < 10 (fails at 10) | 0 / 1, 1 spin | < 10 (fails at 10) | 0 / 1, 1 spin |"
+    assert "fmvss126-saloon/fmvss126_criteria.png" in text and "step-steer-saloon/step_steer.png" in text
+    assert "lane-change-saloon/lane_change.md" in text
+
+
+def test_every_subcommand_is_on_the_one_command():
+    ap = maneuver.build_parser()
+    for cmd in ("fmvss126", "step-steer", "iso3888-1", "iso3888-2", "all"):
+        assert ap.parse_args([cmd]).command == cmd

@@ -1,5 +1,4 @@
-"""FMVSS No. 126 (UN GTR 8, UN R140, ISO 19365) scoring and the step-steer response, as pure
-functions of sampled signals.
+"""FMVSS No. 126 (UN GTR 8, UN R140, ISO 19365) scoring, as pure functions of sampled signals.
 
 Everything here takes numpy arrays sampled at the times ``t`` (s; uniform step) and returns numbers:
 no simulation, no ROS, so the scoring is tested on synthetic signals whose answers are known
@@ -31,9 +30,8 @@ shared/reference/anchors.md, "Regulatory ESC test"):
 * the series: 1.5A, 2A, ... in steps of 0.5A up to the greater of 6.5A and 270 deg, at most
   300 deg (:func:`series_amplitudes`).
 
-Step steer (ISO 7401): the yaw-rate response time (from the instant the steering-wheel angle reaches
-50 % of its step to the yaw rate's first reaching 90 % of its steady state) and the overshoot (peak
-over steady state, less 1) (:func:`step_response`).
+The step steer's metrics (ISO 7401) are ``iesp_scenario.step_steer``, which uses this module's
+:func:`crossing` and :class:`ScoringError`.
 """
 from __future__ import annotations
 
@@ -68,9 +66,6 @@ REGRESSION_WINDOW = (0.1 * G, 0.375 * G)
 SERIES_LAST_A = 6.5
 SERIES_FLOOR = math.radians(270.0)
 SERIES_CAP = math.radians(300.0)
-#: the step steer's response level (a fraction of the steady state) and the steer's reference
-STEP_RESPONSE_LEVEL = 0.9
-STEP_STEER_LEVEL = 0.5
 
 
 class ScoringError(ValueError):
@@ -289,40 +284,3 @@ def score_sine_with_dwell(t, swa, yaw_rate, ay, direction: float, amplitude: flo
                               pass_1750=r2 <= RATIO_LIMITS[1],
                               pass_displacement=(disp >= DISPLACEMENT_MIN) if judged else None)
 
-
-# ------------------------------------------------------------------------------ step steer
-
-@dataclass(frozen=True)
-class StepResponse:
-    """The yaw-rate response to a step steer (ISO 7401), SI."""
-    steer_time: float              # s, the steering-wheel angle at 50 % of its step
-    response_time: float           # s, from steer_time to the yaw rate's first 90 % of steady state
-    peak_time: float               # s, from steer_time to the yaw rate's peak
-    steady_yaw_rate: float         # rad/s, mean over the steady window
-    peak_yaw_rate: float           # rad/s
-    overshoot: float               # peak / steady - 1 (0 when the peak is the steady state)
-
-    def as_dict(self) -> dict:
-        return asdict(self)
-
-
-def step_response(t, swa, yaw_rate, steady_from: float) -> StepResponse:
-    """The yaw-rate response to a step of the steering-wheel angle ``swa`` (rad, either sign):
-    the steady state is the mean yaw rate from ``steady_from`` (s) to the end, the steer's instant
-    the first time |swa| reaches half its final value, the response time the first time the yaw
-    rate (in the steer's direction) reaches 90 % of the steady state after it."""
-    t, swa, r = np.asarray(t, dtype=float), np.asarray(swa, dtype=float), np.asarray(yaw_rate, dtype=float)
-    sign = 1.0 if swa[-1] >= 0.0 else -1.0
-    steady_sel = t >= steady_from
-    if not steady_sel.any():
-        raise ScoringError(f"no samples after steady_from = {steady_from:g} s")
-    steady = float(sign * r[steady_sel].mean())
-    if not steady > 0.0:
-        raise ScoringError("no steady yaw rate in the steer's direction")
-    t50 = crossing(t, sign * swa, STEP_STEER_LEVEL * sign * swa[-1])
-    t90 = crossing(t, sign * r, STEP_RESPONSE_LEVEL * steady, after=t50)
-    after = t >= t50
-    i = int(np.argmax(sign * r[after]))
-    peak = float(sign * r[after][i])
-    return StepResponse(steer_time=t50, response_time=t90 - t50, peak_time=float(t[after][i]) - t50,
-                        steady_yaw_rate=steady, peak_yaw_rate=peak, overshoot=max(0.0, peak / steady - 1.0))

@@ -720,6 +720,13 @@ def run_one(task: dict) -> dict:
     return row
 
 
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """The campaign's pool of ``workers`` run processes: spawned (fresh interpreters, no state of
+    this one), each ignoring Ctrl-C and stopping when this process dies (:func:`_worker_init`). The
+    manoeuvre commands (``maneuver``, ``lane_change``) run through the same set-up."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init)
+
+
 def _worker_init():
     # Ctrl-C reaches the whole process group: the campaign process decides and stops the workers
     # (SIGTERM; a graph run then stops its nodes cleanly). run() installs its own handlers.
@@ -836,8 +843,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
     prog = Progress(len(items), len(skip), stream)
     stop = []
     old = {s: signal.signal(s, lambda signum, _f: stop.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
-    new_pool = lambda: ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init)
-    pool = new_pool()
+    pool = worker_pool(workers)
     running = {}
     try:
         queue = iter(todo)
@@ -852,7 +858,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
                     fut = pool.submit(run_one, task)
                 except BrokenProcessPool:     # a worker died (e.g. killed by the OOM killer): a new pool
                     pool.shutdown(wait=False, cancel_futures=True)
-                    pool = new_pool()
+                    pool = worker_pool(workers)
                     fut = pool.submit(run_one, task)
                 running[fut] = it
                 db.execute("INSERT INTO events VALUES (?, ?, 'start', ?, NULL)", (it.name, session, time.time()))

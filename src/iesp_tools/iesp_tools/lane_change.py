@@ -1,10 +1,11 @@
 """ISO 3888-1 / ISO 3888-2 double lane changes through the autopilot: the highest entry speed
 without a cone touched, per controller, and the same lane change with a tyre burst at its entry.
 
-    python -m iesp_tools.lane_change iso3888-1 [--controller NAME ...] [--car FILE] [--out DIR] [--workers N]
-    python -m iesp_tools.lane_change iso3888-2 ...
+    iesp-maneuver iso3888-1 [--controller NAME ...] [--car FILE] [--out DIR] [--workers N]
+    iesp-maneuver iso3888-2 ...
 
-(``add_commands(subparsers)`` adds the same two subcommands to the manoeuvre command.)
+(``add_commands(subparsers, common)`` adds the two subcommands to the manoeuvre command,
+``iesp_tools.maneuver``, whose ``all`` runs them after FMVSS 126 and the step steer.)
 
 The course (cone lanes for the car's width b = ``body.width``, the body-outline check) is
 ``iesp_scenario.lane_change``. Here:
@@ -41,19 +42,18 @@ The course (cone lanes for the car's width b = ``body.width``, the body-outline 
 """
 from __future__ import annotations
 
-import argparse
 import math
-import sys
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
 from iesp_common.wheels import WHEEL_NAMES
 from iesp_scenario import lane_change as lc
-from iesp_scenario.scenario import ScenarioError, parse_scenario
+from iesp_scenario.scenario import parse_scenario
+
+from .campaign import worker_pool
+from .maneuver import DEFAULT_CAR, DEFAULT_CONTROLLERS, ROAD, ManeuverError, write_text_atomic
 
 #: s of run-up before the entry gate at the entry speed (at least RUN_UP_MIN m)
 RUN_UP_TIME = 2.0
@@ -72,8 +72,6 @@ BURST_DEFLATION = 0.1
 BURST_MU = 0.05
 #: the run's end: s after the rear has passed the exit at the entry speed (the -2 car coasts slower)
 END_MARGIN = 2.0
-DEFAULT_CONTROLLERS = ("iesp", "linear", "none")
-DEFAULT_CAR = "saloon.yaml"
 #: a figure's traces keep every n-th sample
 PLOT_DECIMATION = 4
 
@@ -82,7 +80,7 @@ PLOT_DECIMATION = 4
 _DEFAULT_OUTLINE = (3.0, 1.8, 0.9)
 
 
-class LaneChangeError(ValueError):
+class LaneChangeError(ManeuverError):
     """Bad input of the lane-change procedure (file, field, value)."""
 
 
@@ -138,7 +136,7 @@ def scenario_data(c: lc.Course, car_file, controller: str, speed_kmh: float, lin
     data = {"name": f"{c.standard}_{speed_kmh:g}kmh_b{line[0]:g}_e{line[1]:g}_{(burst_wheel or 'noburst').lower()}_"
                     f"{controller}",
             "description": f"{c.title} at {speed_kmh:g} km/h" + (f", {burst_wheel} burst at the entry" if burst_wheel else ""),
-            "car": {"params_file": str(car_file)}, "road": {"condition": "dry", "mu": 0.9},
+            "car": {"params_file": str(car_file)}, "road": dict(ROAD),
             "trajectory": {"start": {"x": 0.0, "y": round(path_start(c, line[0]), 6), "yaw": 0.0},
                            "segments": path_segments(c, run_up, line)},
             "initial_speed": v, "pedals": pedals, "controller": controller,
@@ -316,15 +314,12 @@ class Procedure:
     searches: list          # _search_task results, in controller order
     burst_speed: float | None
     burst_runs: list        # Run, controllers x wheels
+    outline: tuple          # the car's body outline (front, rear, half width) [m], for the figure
 
 
 def run_procedure(standard: str, controllers=DEFAULT_CONTROLLERS, car=DEFAULT_CAR, workers: int = 1) -> Procedure:
-    """The speed searches of every controller, then the burst runs at the burst speed."""
-    from iesp_common import controllers as registry
-    for name in controllers:
-        why = registry.name_problem(name)
-        if why:
-            raise LaneChangeError(f"--controller {name!r}: {why}")
+    """The speed searches of every controller, then the burst runs at the burst speed (the
+    controllers' names are checked by the command, ``maneuver.main``, and by the scenario files)."""
     car_file, params, outline = load_car(car)
     c = lc.course(standard, params.body_width)
     base = {"standard": standard, "b": params.body_width, "car_file": str(car_file), "outline": outline}
@@ -337,7 +332,7 @@ def run_procedure(standard: str, controllers=DEFAULT_CONTROLLERS, car=DEFAULT_CA
         burst_speed = None if ref is None else max(MIN_KMH, ref - BURST_MARGIN_KMH)
         bursts = [] if burst_speed is None else [r for rs in pool.map(
             _burst_task, [dict(base, controller=n, speed=burst_speed) for n in controllers]) for r in rs]
-    return Procedure(c, str(car_file), searches, burst_speed, bursts)
+    return Procedure(c, str(car_file), searches, burst_speed, bursts, outline)
 
 
 class _Serial:
@@ -354,9 +349,8 @@ class _Serial:
 
 
 def _pool(workers: int):
-    if workers <= 1:
-        return _Serial()
-    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+    """The campaign's worker set-up (``campaign.worker_pool``), or this process for one worker."""
+    return _Serial() if workers <= 1 else worker_pool(workers)
 
 
 # ---------------------------------------------------------------------------------- report
@@ -465,7 +459,7 @@ def plot_procedure(p: Procedure, path, outline):
     plt.close(fig)
 
 
-def write_report(p: Procedure, out: Path, outline) -> Path:
+def write_report(p: Procedure, out: Path) -> Path:
     """``out/<standard>.md`` and its figure ``out/<standard>_paths.png``, then ``out/lane_change.md``
     (a title and the sections of both standards present in ``out``). Written to temporary files
     first and renamed: nothing half-written."""
@@ -473,71 +467,66 @@ def write_report(p: Procedure, out: Path, outline) -> Path:
     std = p.course.standard
     fig = out / f"{std}_paths.png"
     tmp_fig = out / f".{std}_paths.tmp.png"
-    plot_procedure(p, tmp_fig, outline)
+    plot_procedure(p, tmp_fig, p.outline)
     section = report_section(p, fig.name)
-    _write_atomic(out / f"{std}.md", section)
+    write_text_atomic(out / f"{std}.md", section)
     tmp_fig.replace(fig)
     parts = ["# ISO 3888 double lane changes", "",
-             "Written by `python -m iesp_tools.lane_change` (the manoeuvre command's `iso3888-1` / `iso3888-2`); "
+             "Written by `iesp-maneuver iso3888-1` / `iso3888-2` (or `all`); "
              "see `src/iesp_tools/README.md`, \"Lane changes\", for the path, the entry and the pass criterion.", ""]
     for s in lc.STANDARDS:
         f = out / f"{s}.md"
         if f.is_file():
             parts.append(f.read_text())
     report = out / "lane_change.md"
-    _write_atomic(report, "\n".join(parts))
+    write_text_atomic(report, "\n".join(parts))
     return report
 
 
-def _write_atomic(path: Path, text: str):
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+def speed_table(procedures: list) -> list:
+    """Markdown table lines: per controller, the highest pass speed of each procedure and its burst
+    runs passed (of the four wheels), for the combined report of ``iesp-maneuver all``."""
+    names = [s["controller"] for s in procedures[0].searches] if procedures else []
+    head = ["controller"]
+    for p in procedures:
+        head += [f"{p.course.title}: highest pass [km/h]",
+                 f"burst at the entry at {p.burst_speed:g} km/h: passed" if p.burst_speed is not None else
+                 "burst at the entry: not run (no pass speed)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for n in names:
+        row = [n]
+        for p in procedures:
+            best = next(s["best"] for s in p.searches if s["controller"] == n)
+            bursts = [r for r in p.burst_runs if r.controller == n]
+            spins = sum(r.spin for r in bursts)
+            row += [_speed(best), f"{sum(r.passed for r in bursts)} / {len(bursts)}" + (f", {spins} spin"
+                                                                                         if spins else "")
+                    if bursts else "-"]
+        lines.append("| " + " | ".join(row) + " |")
+    return lines
 
 
 # ---------------------------------------------------------------------------------- CLI
 
 def _command(standard):
-    def run(a) -> int:
-        if a.workers < 1:
-            print(f"error: --workers = {a.workers}: must be >= 1", file=sys.stderr)
-            return 2
-        try:
-            p = run_procedure(standard, tuple(a.controller or DEFAULT_CONTROLLERS), a.car, a.workers)
-            _, _, outline = load_car(a.car)
-            report = write_report(p, Path(a.out), outline)
-        except (LaneChangeError, ScenarioError) as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
+    def run(a, out, car, stream) -> int:
+        p = run_procedure(standard, tuple(a.controller or DEFAULT_CONTROLLERS), car, a.workers)
+        report = write_report(p, Path(out))
         for s in p.searches:
-            print(f"{standard} {s['controller']}: highest pass {_speed(s['best'])} km/h "
-                  f"({len(s['evaluations'])} speeds, {s['n_runs']} runs)")
-        print(f"report: {report}")
+            stream.write(f"{standard} {s['controller']}: highest pass {_speed(s['best'])} km/h "
+                         f"({len(s['evaluations'])} speeds, {s['n_runs']} runs)\n")
+        stream.write(f"report: {report}\n")
         return 0
     return run
 
 
-def add_commands(subparsers):
-    """Add ``iso3888-1`` and ``iso3888-2`` to an argparse subparsers object (the manoeuvre command's)."""
+def add_commands(subparsers, common):
+    """Add ``iso3888-1`` and ``iso3888-2`` to the manoeuvre command's argparse ``subparsers``,
+    ``common(parser)`` adding the options every subcommand has (``maneuver._common``); both write to
+    one directory (default ``runs/maneuvers/lane-change-<car>``), whose ``lane_change.md`` has both."""
     for std in lc.STANDARDS:
         sp = subparsers.add_parser(std, help=f"{lc.TITLES[std]}: highest entry speed without a cone touched, "
-                                   "per controller, and a tyre burst at the entry",
+                                   "per controller, and a tyre burst at the entry (in-process)",
                                    description=__doc__.split("\n\n")[0])
-        sp.add_argument("--controller", action="append", metavar="NAME",
-                        help=f"a registered controller (repeatable; default: {', '.join(DEFAULT_CONTROLLERS)})")
-        sp.add_argument("--car", default=DEFAULT_CAR, help="car parameter file with a body outline (default: "
-                        f"{DEFAULT_CAR} of iesp_vehicle_sim/config)")
-        sp.add_argument("--out", default="maneuvers", help="output directory (default: maneuvers)")
-        sp.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
-        sp.set_defaults(func=_command(std))
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m iesp_tools.lane_change", description=__doc__.split("\n\n")[0])
-    add_commands(ap.add_subparsers(dest="command", required=True))
-    a = ap.parse_args(argv)
-    return a.func(a)
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+        common(sp)
+        sp.set_defaults(func=_command(std), out_name="lane-change")

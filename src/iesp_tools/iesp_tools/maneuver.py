@@ -12,15 +12,26 @@
 * ``iesp-maneuver step-steer [...]``: the ISO 7401 step steer at 80 km/h to the steering-wheel
   angle of 4 m/s^2 on the slowly increasing steer's line (or ``--amplitude-deg``), 500 deg/s,
   throttle held from the start of steer, left and right: the yaw-rate response time (50 % steer to
-  90 % of the steady yaw rate), peak response time and overshoot per controller.
+  90 % of the steady yaw rate), peak response time, overshoot and gain per controller, scored by
+  ``iesp_scenario.step_steer``.
+* ``iesp-maneuver iso3888-1`` / ``iso3888-2 [--controller NAME ...] [--car FILE] [--out DIR]
+  [--workers N]``: the ISO 3888 double lane changes through the autopilot (``iesp_tools.lane_change``,
+  in-process): the highest entry speed without a cone touched per controller, and a tyre burst at
+  the entry.
+* ``iesp-maneuver all [...]``: the four above into ``DIR/fmvss126-<car>/``, ``DIR/step-steer-<car>/``
+  (the step steer on the A of the FMVSS 126 run, no second slowly increasing steer) and
+  ``DIR/lane-change-<car>/``, then ``DIR/report.md``: the FMVSS 126 verdicts, the step-steer figures
+  and the lane-change maximum speeds per controller in one report (each procedure's own report
+  beside it).
 
-Each command writes its scenario files (``DIR/scenarios/*.yaml``, valid scenario files: any one
+The FMVSS 126 and step-steer commands write its scenario files (``DIR/scenarios/*.yaml``, valid scenario files: any one
 reruns alone with ``python -m iesp_tools.inprocess``), ``DIR/results.json``, ``DIR/report.md``
 and the figures (``DIR/*.png``). Runs go in parallel through the campaign runner's worker
 machinery (``campaign.run_one``'s process pool set-up and ``campaign.Progress``), in-process by
 default (``--mode graph``: every run through the node graph, its bag read back: the same numbers).
 Degrees of steering-wheel angle and km/h at this user-facing edge (the regulation's units); SI
-inside. Exit code 0 when every run ran (whatever the verdicts), 1 when a run failed, 2 for bad input.
+inside. Exit code 0 when every run ran (whatever the verdicts), 1 when a run failed, 2 for bad input
+(nothing written).
 """
 from __future__ import annotations
 
@@ -29,17 +40,16 @@ import json
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 import yaml
 
 from iesp_scenario import fmvss126 as reg
+from iesp_scenario import step_steer as iso7401
 from iesp_scenario.scenario import ScenarioError, load_scenario, parse_scenario
 
-from .campaign import Progress, _worker_init, git_commit
+from .campaign import Progress, git_commit, worker_pool
 
 #: [m/s] the regulation's entry speed, 80 km/h
 ENTRY_SPEED = 80.0 / 3.6
@@ -62,10 +72,21 @@ ROAD = {"condition": "dry", "mu": 0.9}
 #: the path the metrics measure against (the robot does not follow it)
 STRAIGHT = {"segments": [{"kind": "straight", "length": 2000.0}]}
 DEFAULT_CONTROLLERS = ("iesp", "linear", "none")
+DEFAULT_CAR = "saloon.yaml"
 
 
 class ManeuverError(ValueError):
-    """Bad input of the command (a car file, a controller, an option)."""
+    """Bad input of the command (a car file, a controller, an option); the lane changes' errors
+    (``lane_change.LaneChangeError``) are ManeuverErrors too."""
+
+
+def write_text_atomic(path: Path, text: str):
+    """Write ``text`` to ``path`` through a temporary file renamed over it: a reader never sees a
+    half-written report."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
 
 
 # ------------------------------------------------------------------------------ scenarios
@@ -189,8 +210,8 @@ def score(task: dict, s: dict) -> dict:
         return {**entry, "A_deg": math.degrees(reg.steering_at(swa, ay)),
                 "slope_deg_per_ms2": math.degrees(reg.steering_at(swa, ay, 1.0) - reg.steering_at(swa, ay, 0.0))}
     if task["kind"] == "step":
-        r = reg.step_response(t, s["swa"], reg.phaseless_lowpass(s["yaw_rate"], reg.sample_rate(t),
-                                                                  reg.MOTION_FILTER_HZ), t[-1] - STEP_STEADY)
+        r_f = reg.phaseless_lowpass(s["yaw_rate"], reg.sample_rate(t), reg.MOTION_FILTER_HZ)
+        r = iso7401.step_response(t, s["swa"], r_f, steady_window=STEP_STEADY)
         return {**entry, **r.as_dict(), "trace_t": t[::4].tolist(), "trace_r": (d * s["yaw_rate"][::4]).tolist()}
     sc = reg.score_sine_with_dwell(t, s["swa"], s["yaw_rate"], s["ay"], d, math.radians(task["amplitude_deg"]),
                                    math.radians(task["A_deg"]), ZERO_BEFORE)
@@ -209,7 +230,7 @@ def run_all(tasks: list, workers: int, stream=sys.stdout) -> list:
     lines on ``stream``; the results in the tasks' order."""
     prog = Progress(len(tasks), 0, stream)
     results = [None] * len(tasks)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init) as pool:
+    with worker_pool(workers) as pool:
         futs = {pool.submit(run_case, task): i for i, task in enumerate(tasks)}
         for fut in futs:   # in order; the pool runs them as workers free up
             i = futs[fut]
@@ -259,14 +280,17 @@ def fmvss126(car, controllers, out: Path, mode="inprocess", workers=2, stream=sy
               "runs": res}
     write_results(out, result)
     figures = fmvss126_figures(result, out)
-    (out / "report.md").write_text(fmvss126_report(result, figures))
+    write_text_atomic(out / "report.md", fmvss126_report(result, figures))
     return result
 
 
 def step_steer(car, controllers, out: Path, mode="inprocess", workers=2, amplitude_deg=None,
-               stream=sys.stdout) -> dict:
-    """The step steer per controller, both directions; writes results.json, report.md, a figure."""
-    sis = find_A(car, controllers, out, mode, workers, stream) if amplitude_deg is None else {}
+               stream=sys.stdout, sis=None) -> dict:
+    """The step steer per controller, both directions; writes results.json, report.md, a figure.
+    The step's angle: ``amplitude_deg``, else 4 m/s^2 on the slowly increasing steer's line, from
+    ``sis`` (an FMVSS 126 result's ``A``: per controller A_deg and slope) or run here."""
+    if amplitude_deg is None and sis is None:
+        sis = find_A(car, controllers, out, mode, workers, stream)
     tasks = []
     for c in controllers:
         amp = amplitude_deg if amplitude_deg is not None else \
@@ -277,7 +301,7 @@ def step_steer(car, controllers, out: Path, mode="inprocess", workers=2, amplitu
               "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "controllers": list(controllers), "runs": res}
     write_results(out, result)
     fig = step_figure(result, out)
-    (out / "report.md").write_text(step_report(result, fig))
+    write_text_atomic(out / "report.md", step_report(result, fig))
     return result
 
 
@@ -287,7 +311,8 @@ def _brief(r: dict) -> dict:
 
 def write_results(out: Path, result: dict):
     """``out/results.json``: every run's scores (SI; the traces, only for the figures, left out)."""
-    (out / "results.json").write_text(json.dumps({**result, "runs": [_brief(r) for r in result["runs"]]}, indent=1))
+    write_text_atomic(out / "results.json", json.dumps({**result, "runs": [_brief(r) for r in result["runs"]]},
+                                                       indent=1))
 
 
 # ------------------------------------------------------------------------------ reports
@@ -314,8 +339,22 @@ def _pf(flag) -> str:
     return "-" if flag is None else ("PASS" if flag else "**FAIL**")
 
 
-def fmvss126_report(result: dict, figures: list) -> str:
+def verdict_table(result: dict) -> list:
+    """The FMVSS 126 verdict per controller as markdown table lines (:func:`verdicts`)."""
     v = verdicts(result)
+    lines = ["| controller | A [deg] | worst yaw ratio at 1.000 s | worst at 1.750 s | smallest displacement at >= 5A "
+             "[m] | runs failing (1.000 s / 1.750 s / displacement) | verdict |", "|---|---|---|---|---|---|---|"]
+    for c in result["controllers"]:
+        x = v[c]
+        lines.append(f"| {c} | {result['A'][c]['A_deg']:.1f} | {x['worst_1000']:.1%} | {x['worst_1750']:.1%} | "
+                     f"{x['min_displacement']:.2f} | {x['fail_1000']} / {x['fail_1750']} / {x['fail_displacement']} "
+                     f"of {x['runs']} ({x['judged']} judged on displacement)"
+                     + (f", {x['failed_runs']} runs did not complete" if x["failed_runs"] else "")
+                     + f" | {'PASS' if x['passed'] else '**FAIL**'} |")
+    return lines
+
+
+def fmvss126_report(result: dict, figures: list) -> str:
     lim1, lim2 = reg.RATIO_LIMITS
     lines = [f"# FMVSS 126 sine with dwell: {Path(result['car']).name}", "",
              f"`iesp-maneuver fmvss126`, {result['date']}, code {result['git']}, mode {result['mode']}. "
@@ -328,16 +367,7 @@ def fmvss126_report(result: dict, figures: list) -> str:
              f">= 5A; the double integral of the 6 Hz-filtered lateral acceleration, as the regulation; the "
              f"ground truth's beside it). Filters: 12-pole phaseless Butterworth, 10 Hz steering, 6 Hz yaw rate "
              f"and lateral acceleration.", "",
-             "## Verdict", "",
-             "| controller | A [deg] | worst yaw ratio at 1.000 s | worst at 1.750 s | smallest displacement at >= 5A [m] "
-             "| runs failing (1.000 s / 1.750 s / displacement) | verdict |", "|---|---|---|---|---|---|---|"]
-    for c in result["controllers"]:
-        x = v[c]
-        lines.append(f"| {c} | {result['A'][c]['A_deg']:.1f} | {x['worst_1000']:.1%} | {x['worst_1750']:.1%} | "
-                     f"{x['min_displacement']:.2f} | {x['fail_1000']} / {x['fail_1750']} / {x['fail_displacement']} "
-                     f"of {x['runs']} ({x['judged']} judged on displacement)"
-                     + (f", {x['failed_runs']} runs did not complete" if x["failed_runs"] else "")
-                     + f" | {'PASS' if x['passed'] else '**FAIL**'} |")
+             "## Verdict", ""] + verdict_table(result)
     for c in result["controllers"]:
         a = result["A"][c]
         lines += ["", f"## {c}", "",
@@ -420,18 +450,26 @@ def step_report(result: dict, figure: str) -> str:
              f"Steering robot at 80 km/h, a step of the steering-wheel angle at {STEP_RATE_DEG_S:g} deg/s to the angle "
              f"of {STEP_ACCELERATION:g} m/s^2 on the slowly increasing steer's regression line, throttle held from the "
              f"start of steer. Response time: from 50 % of the steer to 90 % of the steady yaw rate (the mean of "
-             f"the last {STEP_STEADY:g} s; yaw rate 6 Hz phaseless); overshoot: peak / steady - 1.", "",
-             "| controller | direction | amplitude [deg] | steady yaw rate [deg/s] | response time [s] | "
-             "peak response time [s] | overshoot |", "|---|---|---|---|---|---|---|"]
+             f"the last {STEP_STEADY:g} s; yaw rate 6 Hz phaseless); peak response time: from 50 % of the steer "
+             f"to the yaw rate's peak ('-': no peak above the steady value); overshoot: peak / steady - 1; "
+             f"gain: steady yaw rate / steady steering-wheel angle (`iesp_scenario.step_steer`).", ""]
+    return "\n".join(lines + step_table(result) + ["", f"![{figure}]({figure})"]) + "\n"
+
+
+def step_table(result: dict) -> list:
+    """The step-steer figures per controller and direction as markdown table lines."""
+    lines = ["| controller | direction | amplitude [deg] | steady yaw rate [deg/s] | response time [s] | "
+             "peak response time [s] | overshoot | gain [1/s] |", "|---|---|---|---|---|---|---|---|"]
     for r in result["runs"]:
         if r["status"] != "ok":
             lines.append(f"| {r['controller']} | {r['direction']} | {r['amplitude_deg']:.1f} | run failed: "
-                         f"{r['error']} |||")
+                         f"{r['error']} |||||")
             continue
+        peak = "-" if r["peak_response_time"] is None else f"{r['peak_response_time']:.3f}"
         lines.append(f"| {r['controller']} | {r['direction']} | {r['amplitude_deg']:.1f} | "
-                     f"{math.degrees(r['steady_yaw_rate']):.2f} | {r['response_time']:.3f} | {r['peak_time']:.3f} | "
-                     f"{r['overshoot']:.1%} |")
-    return "\n".join(lines + ["", f"![{figure}]({figure})"]) + "\n"
+                     f"{math.degrees(r['steady_yaw_rate']):.2f} | {r['response_time']:.3f} | {peak} | "
+                     f"{r['overshoot']:.1%} | {r['gain']:.3f} |")
+    return lines
 
 
 def step_figure(result: dict, out: Path) -> str:
@@ -453,46 +491,118 @@ def step_figure(result: dict, out: Path) -> str:
     return "step_steer.png"
 
 
+# ------------------------------------------------------------------------------ all of them
+
+def all_maneuvers(car, controllers, out: Path, mode="inprocess", workers=2, stream=sys.stdout) -> dict:
+    """FMVSS 126, the step steer (on FMVSS 126's A) and both ISO 3888 lane changes, each in its
+    directory below ``out`` (``<procedure>-<car>``, with its own report), then ``out/report.md``
+    with the figures of all four per controller (:func:`combined_report`)."""
+    from . import lane_change
+    lane_change.load_car(car)        # a car without a body outline is refused before anything runs
+    stem = Path(car).stem
+    fm = fmvss126(car, controllers, out / f"fmvss126-{stem}", mode, workers, stream)
+    st = step_steer(car, controllers, out / f"step-steer-{stem}", mode, workers, stream=stream, sis=fm["A"])
+    procedures = []
+    for std in lane_change.STANDARDS:
+        stream.write(f"{std}: speed searches and bursts (in-process)\n")
+        p = lane_change.run_procedure(std, controllers, car, workers)
+        lane_change.write_report(p, out / f"lane-change-{stem}")
+        procedures.append(p)
+    write_text_atomic(out / "report.md", combined_report(out, fm, st, procedures))
+    return {"fmvss126": fm, "step_steer": st, "lane_change": procedures}
+
+
+def combined_report(out: Path, fm: dict, st: dict, procedures: list) -> str:
+    """The one report of ``iesp-maneuver all``: the FMVSS 126 verdicts, the step-steer figures and
+    the lane-change maximum speeds per controller, with links to each procedure's report."""
+    from . import lane_change
+    stem = Path(fm["car"]).stem
+    fdir, sdir, ldir = f"fmvss126-{stem}", f"step-steer-{stem}", f"lane-change-{stem}"
+    lines = [f"# Standard manoeuvres: {Path(fm['car']).name}", "",
+             f"`iesp-maneuver all`, {fm['date']}, code {fm['git']}; FMVSS 126 and step steer mode {fm['mode']}, "
+             f"the lane changes in-process. Each procedure's own report has the definitions and every run.", "",
+             f"## FMVSS 126 sine with dwell ([report]({fdir}/report.md))", ""] + verdict_table(fm) + [
+             "", f"![FMVSS 126 criteria]({fdir}/fmvss126_criteria.png)", "",
+             f"## Step steer, ISO 7401 ([report]({sdir}/report.md))", ""] + step_table(st) + [
+             "", f"![step steer]({sdir}/step_steer.png)", "",
+             f"## ISO 3888 double lane changes ([report]({ldir}/lane_change.md))", ""] + \
+        lane_change.speed_table(procedures)
+    return "\n".join(lines) + "\n"
+
+
 # ------------------------------------------------------------------------------ CLI
 
 def _common(p):
+    """The options every subcommand has (the lane changes' too: ``lane_change.add_commands``)."""
     p.add_argument("--controller", action="append", metavar="NAME",
-                   help="a registered controller (repeat for several; default: iesp, linear, none)")
-    p.add_argument("--car", default="saloon.yaml", help="car parameter file (default: the shipped saloon.yaml)")
-    p.add_argument("--out", type=Path, help="output directory (default: runs/maneuvers/<command>-<car>)")
+                   help=f"a registered controller (repeat for several; default: {', '.join(DEFAULT_CONTROLLERS)})")
+    p.add_argument("--car", default=DEFAULT_CAR, help=f"car parameter file (default: the shipped {DEFAULT_CAR})")
+    p.add_argument("--out", type=Path, help="output directory (default: runs/maneuvers/<procedure>-<car>; "
+                   "all: runs/maneuvers)")
     p.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+
+
+def _mode(p):
     p.add_argument("--mode", choices=("inprocess", "graph"), default="inprocess",
                    help="in-process (default) or every run through the node graph")
 
 
-def _run_fmvss126(a, out, car, stream):
-    return fmvss126(car, a.controller or DEFAULT_CONTROLLERS, out, a.mode, a.workers, stream)
+def _failed_runs(result: dict) -> int:
+    return 1 if any(r["status"] != "ok" for r in result["runs"]) else 0
 
 
-def _run_step(a, out, car, stream):
-    return step_steer(car, a.controller or DEFAULT_CONTROLLERS, out, a.mode, a.workers, a.amplitude_deg, stream)
+def _print_verdicts(result: dict, stream):
+    for c, v in verdicts(result).items():
+        stream.write(f"  {c}: {'PASS' if v['passed'] else 'FAIL'} (worst ratios {v['worst_1000']:.1%} / "
+                     f"{v['worst_1750']:.1%}, smallest displacement {v['min_displacement']:.2f} m)\n")
+
+
+def _run_fmvss126(a, out, car, stream) -> int:
+    result = fmvss126(car, a.controller or DEFAULT_CONTROLLERS, out, a.mode, a.workers, stream)
+    stream.write(f"report: {out / 'report.md'}\n")
+    _print_verdicts(result, stream)
+    return _failed_runs(result)
+
+
+def _run_step(a, out, car, stream) -> int:
+    result = step_steer(car, a.controller or DEFAULT_CONTROLLERS, out, a.mode, a.workers, a.amplitude_deg, stream)
+    stream.write(f"report: {out / 'report.md'}\n")
+    return _failed_runs(result)
+
+
+def _run_all(a, out, car, stream) -> int:
+    res = all_maneuvers(car, tuple(a.controller or DEFAULT_CONTROLLERS), out, a.mode, a.workers, stream)
+    stream.write(f"report: {out / 'report.md'}\n")
+    _print_verdicts(res["fmvss126"], stream)
+    return max(_failed_runs(res["fmvss126"]), _failed_runs(res["step_steer"]))
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import lane_change
     ap = argparse.ArgumentParser(prog="iesp-maneuver", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("fmvss126", help="the FMVSS 126 sine-with-dwell procedure and its scoring")
     _common(p)
-    p.set_defaults(func=_run_fmvss126)
+    _mode(p)
+    p.set_defaults(func=_run_fmvss126, out_name="fmvss126")
     p = sub.add_parser("step-steer", help="ISO 7401 step steer: yaw-rate response time and overshoot")
     _common(p)
+    _mode(p)
     p.add_argument("--amplitude-deg", type=float, help="steering-wheel step [deg] (default: 4 m/s^2 on the "
                    "slowly increasing steer's line)")
-    p.set_defaults(func=_run_step)
-    # ISO 3888 double lane changes (iesp_tools.lane_change, branch h18b) register their
-    # subcommands here at the merge:  lane_change.add_commands(sub)
+    p.set_defaults(func=_run_step, out_name="step-steer")
+    lane_change.add_commands(sub, _common)      # iso3888-1, iso3888-2
+    p = sub.add_parser("all", help="FMVSS 126, step steer and both ISO 3888 lane changes, and one report of all")
+    _common(p)
+    _mode(p)
+    p.set_defaults(func=_run_all, out_name=None)
     return ap
 
 
 def main(argv=None, stream=sys.stdout) -> int:
     a = build_parser().parse_args(argv)
     car = str(Path(a.car).resolve()) if Path(a.car).is_file() else a.car   # else: a file of iesp_vehicle_sim/config
-    out = a.out or Path("runs/maneuvers") / f"{a.command}-{Path(car).stem}"
+    out = a.out or (Path("runs/maneuvers") / (f"{a.out_name}-{Path(car).stem}" if a.out_name else ""))
     try:
         if a.workers < 1:
             raise ManeuverError(f"--workers {a.workers}: must be at least 1")
@@ -501,20 +611,13 @@ def main(argv=None, stream=sys.stdout) -> int:
             why = controllers.name_problem(c)
             if why:
                 raise ManeuverError(f"--controller {c!r}: {why}")
-        out.mkdir(parents=True, exist_ok=True)
-        result = a.func(a, out, car, stream)
+        return a.func(a, out, car, stream)
     except (ManeuverError, ScenarioError) as e:
         print(f"iesp-maneuver: {e}", file=sys.stderr)
         return 2
     except RuntimeError as e:
         print(f"iesp-maneuver: {e}", file=sys.stderr)
         return 1
-    stream.write(f"report: {out / 'report.md'}\n")
-    if a.command == "fmvss126":
-        for c, v in verdicts(result).items():
-            stream.write(f"  {c}: {'PASS' if v['passed'] else 'FAIL'} (worst ratios {v['worst_1000']:.1%} / "
-                         f"{v['worst_1750']:.1%}, smallest displacement {v['min_displacement']:.2f} m)\n")
-    return 1 if any(r["status"] != "ok" for r in result["runs"]) else 0
 
 
 if __name__ == "__main__":
