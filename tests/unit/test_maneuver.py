@@ -95,3 +95,38 @@ def test_every_subcommand_is_on_the_one_command():
     ap = maneuver.build_parser()
     for cmd in ("fmvss126", "step-steer", "iso3888-1", "iso3888-2", "all"):
         assert ap.parse_args([cmd]).command == cmd
+
+
+def test_all_runs_the_four_procedures_into_their_directories_and_writes_one_report(tmp_path, monkeypatch):
+    """The wiring of ``all`` with the procedures stubbed (each is tested on its own): FMVSS 126,
+    then the step steer on FMVSS 126's A (no second slowly increasing steer), then both lane
+    changes into one directory, and report.md last."""
+    from iesp_tools import lane_change
+    calls = []
+    fm = {"car": "saloon.yaml", "date": "d", "git": "g", "mode": "inprocess", "controllers": ["none"],
+          "A": {"none": {"A_deg": 20.9, "slope": 1.0}}, "runs": [_run("none", 100.0, 0.1, 0.05, 2.0)]}
+    st = {"runs": [_step_run("none", "left", 0.2, None, 0.0)]}
+
+    def fake_fmvss126(car, controllers, out, mode, workers, stream):
+        calls.append(("fmvss126", out.name))
+        return fm
+
+    def fake_step(car, controllers, out, mode, workers, amplitude_deg=None, stream=None, sis=None):
+        calls.append(("step", out.name, sis))
+        return st
+
+    def fake_procedure(std, controllers, car, workers):
+        calls.append((std,))
+        from iesp_scenario import lane_change as lc
+        return lane_change.Procedure(lc.course(std, 1.82), car, [{"controller": "none", "best": 90}], None, [],
+                                     (3.0, 1.8, 0.91))
+
+    monkeypatch.setattr(maneuver, "fmvss126", fake_fmvss126)
+    monkeypatch.setattr(maneuver, "step_steer", fake_step)
+    monkeypatch.setattr(lane_change, "run_procedure", fake_procedure)
+    monkeypatch.setattr(lane_change, "write_report", lambda p, out: calls.append(("write", out.name)))
+    assert maneuver.main(["all", "--controller", "none", "--out", str(tmp_path)]) == 0
+    assert calls == [("fmvss126", "fmvss126-saloon"), ("step", "step-steer-saloon", fm["A"]), ("iso3888-1",),
+                     ("write", "lane-change-saloon"), ("iso3888-2",), ("write", "lane-change-saloon")]
+    text = (tmp_path / "report.md").read_text()
+    assert "| none | 90 | - | 90 | - |" in text

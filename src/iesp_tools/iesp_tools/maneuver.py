@@ -503,7 +503,7 @@ def all_maneuvers(car, controllers, out: Path, mode="inprocess", workers=2, stre
     fm = fmvss126(car, controllers, out / f"fmvss126-{stem}", mode, workers, stream)
     st = step_steer(car, controllers, out / f"step-steer-{stem}", mode, workers, stream=stream, sis=fm["A"])
     procedures = []
-    for std in lane_change.STANDARDS:
+    for std in lane_change.lc.STANDARDS:
         stream.write(f"{std}: speed searches and bursts (in-process)\n")
         p = lane_change.run_procedure(std, controllers, car, workers)
         lane_change.write_report(p, out / f"lane-change-{stem}")
