@@ -53,7 +53,7 @@ from iesp_scenario import lane_change as lc
 from iesp_scenario.scenario import parse_scenario
 
 from .campaign import worker_pool
-from .maneuver import DEFAULT_CAR, DEFAULT_CONTROLLERS, ROAD, ManeuverError, write_text_atomic
+from .maneuver import DEFAULT_CAR, DEFAULT_CONTROLLERS, ManeuverError, scenario_base, write_text_atomic
 
 #: s of run-up before the entry gate at the entry speed (at least RUN_UP_MIN m)
 RUN_UP_TIME = 2.0
@@ -132,15 +132,12 @@ def scenario_data(c: lc.Course, car_file, controller: str, speed_kmh: float, lin
                   "schedule": [[0.0, 0.0, 0.0]]}
     else:                              # the speed held through the course
         pedals = {"speed_holder": {"speed": v}}
-    duration = math.ceil(((run_up + c.length + rear) / v + END_MARGIN) / 0.1) * 0.1
-    data = {"name": f"{c.standard}_{speed_kmh:g}kmh_b{line[0]:g}_e{line[1]:g}_{(burst_wheel or 'noburst').lower()}_"
-                    f"{controller}",
-            "description": f"{c.title} at {speed_kmh:g} km/h" + (f", {burst_wheel} burst at the entry" if burst_wheel else ""),
-            "car": {"params_file": str(car_file)}, "road": dict(ROAD),
-            "trajectory": {"start": {"x": 0.0, "y": round(path_start(c, line[0]), 6), "yaw": 0.0},
-                           "segments": path_segments(c, run_up, line)},
-            "initial_speed": v, "pedals": pedals, "controller": controller,
-            "end": {"duration": round(duration, 1)}}
+    data = scenario_base(
+        f"{c.standard}_{speed_kmh:g}kmh_b{line[0]:g}_e{line[1]:g}_{(burst_wheel or 'noburst').lower()}_{controller}",
+        f"{c.title} at {speed_kmh:g} km/h" + (f", {burst_wheel} burst at the entry" if burst_wheel else ""),
+        car_file, controller, {"start": {"x": 0.0, "y": round(path_start(c, line[0]), 6), "yaw": 0.0},
+                               "segments": path_segments(c, run_up, line)},
+        v, (run_up + c.length + rear) / v + END_MARGIN, pedals)
     if burst_wheel is not None:
         data["burst"] = {"wheel": burst_wheel, "position": round(run_up, 6), "deflation_duration": BURST_DEFLATION,
                          "mu_long_burst": BURST_MU, "mu_trasv_burst": BURST_MU}

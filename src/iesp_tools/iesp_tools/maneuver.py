@@ -91,20 +91,31 @@ def write_text_atomic(path: Path, text: str):
 
 # ------------------------------------------------------------------------------ scenarios
 
-def _duration(d: float, T: float = 0.005) -> float:
-    """``d`` rounded up to a whole number of 50 ms (a whole number of control periods)."""
-    return math.ceil(d / 0.05 - 1e-9) * 0.05
+def run_duration(d: float) -> float:
+    """s, ``d`` rounded up to a whole number of 50 ms (a whole number of control periods)."""
+    return round(math.ceil(d / 0.05 - 1e-9) * 0.05, 6)
+
+
+def scenario_base(name: str, description: str, car, controller: str, trajectory: dict, initial_speed: float,
+                  duration: float, pedals=None) -> dict:
+    """The scenario mapping every manoeuvre builds on (the steering robot's here, the lane changes'
+    in ``lane_change.scenario_data``): the car file, the road (ROAD), the path, the entry speed
+    [m/s], the controller, the run's end (``duration`` s rounded up by :func:`run_duration`) and
+    the pedals section when given."""
+    d = {"name": name, "description": description, "car": {"params_file": str(car)}, "road": dict(ROAD),
+         "trajectory": trajectory, "initial_speed": initial_speed, "controller": controller,
+         "end": {"duration": run_duration(duration)}}
+    if pedals:
+        d["pedals"] = pedals
+    return d
 
 
 def scenario(name: str, car: str, controller: str, profile: dict, duration: float, pedals=None) -> dict:
     """A scenario mapping driven by the steering robot: 80 km/h on the straight, ``profile`` (the
     schema's driver.profile, degrees), coasting unless ``pedals`` (the schema's pedals section)."""
-    d = {"name": name, "description": f"{name}: steering robot, {profile['kind']}", "car": {"params_file": car},
-         "road": dict(ROAD), "trajectory": STRAIGHT, "initial_speed": ENTRY_SPEED,
-         "driver": {"kind": "steering_robot", "pedals": "plan" if pedals else "coast", "profile": profile},
-         "controller": controller, "end": {"duration": _duration(duration)}}
-    if pedals:
-        d["pedals"] = pedals
+    d = scenario_base(name, f"{name}: steering robot, {profile['kind']}", car, controller, STRAIGHT, ENTRY_SPEED,
+                      duration, pedals)
+    d["driver"] = {"kind": "steering_robot", "pedals": "plan" if pedals else "coast", "profile": profile}
     return d
 
 
