@@ -74,6 +74,38 @@ class SpeedHolderParameters(StrictModel):
     from_time: number(limits.RUN_TIME, "start of the window") = Field(0.0, alias="pedals.speed_holder.from_time")
 
 
+def declare_pedals(node, p: AutopilotParameters, cfg) -> PedalPlan:
+    """The pedal plan of a driver node's parameters (``p``; the speed holder's declared on ``node``
+    when enabled, its defaults from the autopilot YAML ``cfg``): the autopilot's and the steering
+    robot's."""
+    points = [tuple(p.schedule[i:i + 3]) for i in range(0, len(p.schedule), 3)]
+    holder = None
+    if p.speed_holder:
+        dflt = cfg["speed_holder"]
+        h = declare_parameters(node, SpeedHolderParameters, {
+            "pedals.speed_holder.kp": float(dflt["kp"]), "pedals.speed_holder.ki": float(dflt["ki"]),
+            "pedals.speed_holder.throttle_initial": float(dflt["throttle_initial"])})
+        holder = SpeedHolder(speed=h.speed, kp=h.kp, ki=h.ki, throttle_initial=h.throttle_initial,
+                             from_time=h.from_time, until=None if h.until < 0.0 else h.until, after=h.after)
+    try:
+        return PedalPlan(points, holder)
+    except ValueError as e:
+        raise ValueError(f"parameter 'pedals.schedule': {e}") from None
+
+
+def answer(node, driver, stamp, gt):
+    """One period of a driver node: its core ``driver`` (the autopilot or the steering robot) steps on
+    the ground truth ``gt`` at the sample's time k T (exactly as the in-process mode computes it),
+    and its DriverInput goes out as the ``DriverCommand`` stamped ``stamp`` on ``node.pub``."""
+    T = node.control_period
+    t = round(nanoseconds(stamp) / round(T * 1e9)) * T
+    drv = driver.step(View(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed), T)
+    out = DriverCommand(road_wheel_angle=drv.road_wheel_angle, throttle=drv.throttle,
+                        brake_pedal=drv.brake_pedal, clutch=drv.clutch)
+    out.header.stamp = stamp
+    node.publish(node.pub, out)
+
+
 class AutopilotNode(LockstepEcu):
     def __init__(self):
         super().__init__("autopilot", {"truth": (VehicleState, "/vehicle/ground_truth")}, {"/driver/command": 1})
@@ -93,19 +125,7 @@ class AutopilotNode(LockstepEcu):
         self.get_logger().info(f"autopilot, config {path}, waiting for /scenario/trajectory")
 
     def _pedals(self, p: AutopilotParameters) -> PedalPlan:
-        points = [tuple(p.schedule[i:i + 3]) for i in range(0, len(p.schedule), 3)]
-        holder = None
-        if p.speed_holder:
-            dflt = self.cfg["speed_holder"]
-            h = declare_parameters(self, SpeedHolderParameters, {
-                "pedals.speed_holder.kp": float(dflt["kp"]), "pedals.speed_holder.ki": float(dflt["ki"]),
-                "pedals.speed_holder.throttle_initial": float(dflt["throttle_initial"])})
-            holder = SpeedHolder(speed=h.speed, kp=h.kp, ki=h.ki, throttle_initial=h.throttle_initial,
-                                 from_time=h.from_time, until=None if h.until < 0.0 else h.until, after=h.after)
-        try:
-            return PedalPlan(points, holder)
-        except ValueError as e:
-            raise ValueError(f"parameter 'pedals.schedule': {e}") from None
+        return declare_pedals(self, p, self.cfg)
 
     def _on_trajectory(self, msg):
         if self.pilot is not None:
@@ -126,14 +146,7 @@ class AutopilotNode(LockstepEcu):
         if self.pilot is None:
             self._waiting.append((stamp, msgs))
             return
-        gt = msgs["truth"]
-        T = self.control_period
-        t = round(nanoseconds(stamp) / round(T * 1e9)) * T   # k T, exactly as the in-process mode computes it
-        drv = self.pilot.step(View(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed), T)
-        out = DriverCommand(road_wheel_angle=drv.road_wheel_angle, throttle=drv.throttle,
-                            brake_pedal=drv.brake_pedal, clutch=drv.clutch)
-        out.header.stamp = stamp
-        self.publish(self.pub, out)
+        answer(self, self.pilot, stamp, msgs["truth"])
 
 
 def main(args=None):
