@@ -310,6 +310,20 @@ def test_each_claim_fails_alone_on_the_result_that_breaks_it(name, change, claim
     assert len(failed) == 1 or claim == "front burst: IESP at least halves"
 
 
+def test_front_pairs_match_on_the_path_axes_too():
+    """A campaign varying a dotted path axis (the validation set's burst.deflation_duration) pairs each
+    IESP run with the run without control of the same deflation, not with the last one listed."""
+    rows = []
+    for d, (e_iesp, e_none) in ((0.1, (1.5, 4.0)), (1.0, (0.4, 1.2))):   # each halved against its own pair only
+        for ctrl, err in (("iesp", e_iesp), ("none", e_none)):
+            r = row(f"straight_160_FR_{ctrl}_d{d:g}", "h", trajectory="straight", speed_kmh=160.0, burst_wheel="FR",
+                    controller=ctrl, max_trajectory_error=err)
+            r["burst.deflation_duration"] = d
+            rows.append(r)
+    big = next(c for c in conclusions(rows) if c["claim"].endswith("(pairs where the no-IESP error exceeds 1 m)"))
+    assert big["verdict"] == "PASS" and big["measured"].startswith("halved in 2/2 pairs"), big
+
+
 def test_conclusions_ignore_250kmh_on_the_straight_failed_runs_and_say_na():
     rows = synthetic(**{"straight_250_RR_iesp": {"max_trajectory_error": 9.0},
                         "straight_160_RL_iesp": {"status": "failed", "max_trajectory_error": 9.0}})

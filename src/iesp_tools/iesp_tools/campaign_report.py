@@ -30,8 +30,11 @@ HEADLINE = {"trajectory": "bend100", "speed_kmh": 95.0, "burst_wheel": "RR", "mu
 
 
 def _pairs(rows, pred, a="iesp", b="none"):
-    """(row with controller a, row with controller b) of the same parameters otherwise."""
-    key = lambda r: (r["trajectory"], r["speed_kmh"], r["burst_wheel"], r["mu_burst"], r["max_engine_torque"], r["seed"])
+    """(row with controller a, row with controller b) of the same parameters otherwise: every axis of
+    the campaign but the controller, the dotted path axes (``burst.deflation_duration``, ``road.mu``)
+    included (without them, a campaign varying one paired runs of different deflations)."""
+    key = lambda r: (r["trajectory"], r["speed_kmh"], r["burst_wheel"], r["mu_burst"], r["max_engine_torque"], r["seed"],
+                     r.get("burst_time"), tuple(sorted((k, str(v)) for k, v in r.items() if "." in k)))
     other = {key(r): r for r in rows if r["controller"] == b and pred(r)}
     return [(r, other[key(r)]) for r in rows if r["controller"] == a and pred(r) and key(r) in other]
 
