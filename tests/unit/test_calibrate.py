@@ -234,3 +234,47 @@ def test_small_real_calibration_end_to_end(tmp_path):
     (row,) = [r for r in vrep.splitlines() if r.startswith("| smoke_95kmh_rl_mu0.2_linear |")]
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[2] == " / ".join(f"{res[c]['smoke_95kmh_rl_mu0.2_linear']['error']:.2f}" for c in res), row
+
+
+# ------------------------------------------------------------------ (e) the sine-with-dwell constraint
+
+def test_a_sine_with_dwell_the_controller_fails_is_a_constraint_violation(tmp_path):
+    """``constraints.sine_with_dwell``: iesp-maneuver's runs at the given multiples of A, both ways,
+    scored by the regulation; the saloon without control fails at 5A (yaw rate not recovered,
+    campaigns/results/maneuvers), the shipped IESP passes: the cost says so."""
+    camp = tmp_path / "train.yaml"
+    camp.write_text(yaml.safe_dump({"name": "train", "base": str(ROOT / "campaigns" / "smoke_base.yaml"),
+                                    "vary": {"mu_burst": [0.4], "burst_wheel": ["RR"], "controller": ["iesp"]}}))
+    costs = {}
+    for controller in ("iesp", "none"):
+        f = write(tmp_path, name=f"{controller}.yaml", controller=controller, objective=None, training="train.yaml",
+                  constraints={"sine_with_dwell": {"A_deg": 20.9, "amplitudes": [5.0]}})
+        cfg = cal.load_config(f)
+        assert [(it.score["direction"], round(it.score["amplitude_deg"], 2)) for it in cfg.swd] == \
+            [("left", 104.5), ("right", 104.5)]
+        runner = cal.Runner(cfg.training + cfg.passive + cfg.swd, 2)
+        (tmp_path / controller).mkdir()
+        try:
+            ref = cal.reference_runs(cfg, runner, tmp_path / controller, open(os.devnull, "w"))
+            cost, attrs = cal.scenario_objective(cfg, runner, ref)(cfg.defaults)
+        finally:
+            runner.close(terminate=True)
+        costs[controller] = cost
+        failed = [r for r in attrs["runs"] if r.get("violation")]
+        if controller == "none":
+            assert len(failed) == 2 and all(r["ratio_1000"] > 0.35 for r in failed), failed
+            assert "sine with dwell failed: yaw-rate ratios" in cal._violation_text(failed[0])
+        else:
+            assert failed == [], failed
+    assert costs["none"] >= 2 * cal.CostModel().constraint > costs["iesp"]
+
+
+@pytest.mark.parametrize("swd, field", [({"A_deg": -1.0}, "constraints.sine_with_dwell.A_deg"),
+                                        ({"A_deg": 20.9, "amplitudes": [1.0]}, "constraints.sine_with_dwell.amplitudes[0]"),
+                                        ({"A_deg": 20.9, "car": "nope.yaml"}, "constraints.sine_with_dwell")])
+def test_a_bad_sine_with_dwell_constraint_is_refused(tmp_path, capsys, swd, field):
+    p = write(tmp_path, constraints={"sine_with_dwell": swd})
+    assert cal.main([str(p), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert str(p) in err and f"field '{field}'" in err, err
+    assert not (tmp_path / "out").exists()

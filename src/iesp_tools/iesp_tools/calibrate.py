@@ -155,10 +155,26 @@ class CostModel(StrictModel):
     invalid: Weight = Field(1.0e6, description="a candidate the controller's calibration check refuses")
 
 
+class SineWithDwellModel(StrictModel):
+    """The FMVSS 126 sine-with-dwell runs a calibrated controller must pass (``iesp-maneuver``'s
+    scenarios and scoring): each amplitude (a multiple of A), both directions, entered coasting at
+    80 km/h; a run that fails a criterion of the regulation is a constraint violation."""
+    car: Annotated[str, Field(strict=True, min_length=1)] = Field(
+        "saloon.yaml", description="the car file (relative to the calibration file, or one of iesp_vehicle_sim's)")
+    A_deg: float = Field(strict=False, gt=0.0, le=100.0, description="deg, the steering-wheel angle at 0.3 g "
+                         "(the slowly increasing steer's A: iesp-maneuver fmvss126 prints it)")
+    amplitudes: list[Annotated[float, Field(ge=1.5, le=15.0)]] = Field(
+        [5.0, 6.5], min_length=1, description="multiples of A (the regulation's series: 1.5A .. 6.5A); "
+                                              "the lateral displacement is judged from 5A")
+
+
 class ConstraintsModel(StrictModel):
-    """Scenarios where the calibrated controller must stay passive, and what 'acts' means."""
+    """Scenarios where the calibrated controller must stay passive, and what 'acts' means; the
+    sine-with-dwell runs it must pass."""
     passive: list[Annotated[str, Field(strict=True, min_length=1)]] = Field(
         default_factory=list, description="scenario files, relative to the calibration file")
+    sine_with_dwell: Optional[SineWithDwellModel] = Field(
+        None, description="FMVSS 126 sine-with-dwell runs the controller must pass (null: none)")
     delta_m_yaw_max: Weight = Field(1000.0, description="N m, max |DeltaMyaw| allowed")
     torque_cut_max: Weight = Field(5.0, description="%, max engine torque cut allowed")
     brake_torque_max: Weight = Field(200.0, description="N m, max brake torque beyond the run without control")
@@ -198,6 +214,7 @@ class Config:
     name: str
     training: list = field(default_factory=list)     # [TrainingItem]
     passive: list = field(default_factory=list)      # [TrainingItem]
+    swd: list = field(default_factory=list)          # [TrainingItem] of the sine-with-dwell constraint
     training_sha: str = ""
 
 
@@ -209,6 +226,7 @@ class TrainingItem:
     source: str
     base_dir: str
     sha: str
+    score: Optional[dict] = None   # a sine-with-dwell constraint run: {direction, amplitude_deg, A_deg}
 
 
 def _is_number(v) -> bool:
@@ -306,7 +324,28 @@ def load_config(path) -> Config:
         cfg.training, cfg.training_sha = _training_set(src, path.parent / m.training, m.controller)
     for j, f in enumerate(m.constraints.passive):
         cfg.passive.append(_scenario_item(src, f"constraints.passive[{j}]", path.parent / f, m.controller))
+    if m.constraints.sine_with_dwell is not None:
+        cfg.swd = _swd_items(src, path.parent, m.constraints.sine_with_dwell, m.controller)
     return cfg
+
+
+def _swd_items(src, base_dir: Path, swd: SineWithDwellModel, controller: str) -> list:
+    """The sine-with-dwell constraint's scenarios (``iesp-maneuver``'s), checked like a scenario file."""
+    from iesp_scenario.scenario import ScenarioError, parse_scenario
+    from . import maneuver
+    car = str(base_dir / swd.car) if (base_dir / swd.car).is_file() else swd.car
+    out = []
+    for amp in swd.amplitudes:
+        for direction in ("left", "right"):
+            data = maneuver.swd_scenario(car, controller, amp * swd.A_deg, direction)
+            try:
+                parse_scenario(data, f"{src}: constraints.sine_with_dwell", base_dir)
+            except ScenarioError as e:
+                _fail(src, "constraints.sine_with_dwell", swd.model_dump(), f"cannot make its runs: {e}")
+            out.append(TrainingItem(data["name"], "sine with dwell", data, f"{src}: constraints.sine_with_dwell",
+                                    str(base_dir), _sha(data), {"direction": direction,
+                                                                "amplitude_deg": amp * swd.A_deg, "A_deg": swd.A_deg}))
+    return out
 
 
 def _training_set(src, campaign_file: Path, controller: str):
@@ -400,11 +439,13 @@ def total_cost(cfg: Config, runs: dict, passive: dict, ref: dict) -> tuple[float
         r = runs[it.key]
         rows.append({"key": it.key, "cost": scenario_cost(r, ref[it.key], w), **_kept(r)})
     violations = [it.key for it in cfg.passive if acts(passive[it.key], ref[it.key], cfg.model.constraints)]
+    swd_failed = [it.key for it in cfg.swd if not runs[it.key]["swd"]["passed"]]
     mean = statistics.fmean(r["cost"] for r in rows) if rows else 0.0
     figures = ("max_delta_m_yaw", "max_torque_cut", "max_brake_torque")
-    return mean + w.constraint * len(violations), rows + [
+    return mean + w.constraint * (len(violations) + len(swd_failed)), rows + [
         {"key": k, "violation": True, **{f: passive[k][f] for f in figures},
-         "max_brake_torque_none": ref[k]["max_brake_torque"]} for k in violations]
+         "max_brake_torque_none": ref[k]["max_brake_torque"]} for k in violations] + [
+        {"key": k, "violation": True, **runs[k]["swd"]} for k in swd_failed]
 
 
 def _kept(r: dict) -> dict:
@@ -416,14 +457,17 @@ def _kept(r: dict) -> dict:
 # ------------------------------------------------------------------------------------ the runs
 
 _SCENARIOS: dict = {}
+_SCORES: dict = {}     # key -> the sine-with-dwell scoring of a constraint run
 
 
 def _pool_init(specs):
     """A worker: the campaign's worker set-up, then every scenario parsed once."""
     _worker_init()
     from iesp_scenario.scenario import parse_scenario
-    for key, (data, source, base_dir) in specs.items():
+    for key, (data, source, base_dir, score) in specs.items():
         _SCENARIOS[key] = parse_scenario(data, source, base_dir)
+        if score is not None:
+            _SCORES[key] = score
 
 
 def _run(task):
@@ -444,8 +488,22 @@ def _run(task):
         h = res.history
         s.update(max_delta_m_yaw=float(np.abs(h["delta_m_yaw"]).max()), max_torque_cut=float(h["torque_cut"].max()),
                  max_brake_torque=float(h["brake_torque"].max()))
+        if key in _SCORES:
+            s["swd"] = _swd_score(sc, h, _SCORES[key])
     s["wall_time"] = res.wall_time
     return key, s
+
+
+def _swd_score(sc, h: dict, spec: dict) -> dict:
+    """The FMVSS 126 verdict of one sine-with-dwell run (``iesp-maneuver``'s scoring): passed, the
+    yaw-rate ratios and the lateral displacement (a run the scoring cannot read fails)."""
+    from iesp_scenario import fmvss126
+    from . import maneuver
+    try:
+        d = maneuver.score({"kind": "swd", **spec}, maneuver.channels(sc, h))
+    except fmvss126.ScoringError as e:
+        return {"passed": False, "error": str(e)}
+    return {k: d[k] for k in ("passed", "ratio_1000", "ratio_1750", "displacement")}
 
 
 class Runner:
@@ -453,7 +511,7 @@ class Runner:
 
     def __init__(self, items: list, workers: int):
         self.items = {it.key: it for it in items}
-        specs = {it.key: (it.data, it.source, it.base_dir) for it in items}
+        specs = {it.key: (it.data, it.source, it.base_dir, it.score) for it in items}
         self.pool = get_context("spawn").Pool(workers, initializer=_pool_init, initargs=(specs,))
 
     def run(self, keys, controller, ctl_cfg, record_keys=()) -> dict:
@@ -508,8 +566,8 @@ def reference_runs(cfg: Config, runner: Runner, out: Path, stream) -> dict:
 def scenario_objective(cfg: Config, runner: Runner, ref: dict) -> Callable:
     """evaluate(params) -> (cost, attrs): the training set and the constraint scenarios run with the
     candidate calibration; a candidate the controller refuses costs ``cost.invalid``."""
-    keys = [it.key for it in cfg.training + cfg.passive]
-    record = {it.key for it in cfg.passive}
+    keys = [it.key for it in cfg.training + cfg.passive + cfg.swd]
+    record = {it.key for it in cfg.passive + cfg.swd}
 
     def evaluate(params):
         ctl_cfg = candidate(cfg, params)
@@ -518,7 +576,7 @@ def scenario_objective(cfg: Config, runner: Runner, ref: dict) -> Callable:
         except controllers.ControllerError as e:
             return cfg.model.cost.invalid, {"invalid": str(e)}
         runs = runner.run(keys, cfg.model.controller, ctl_cfg, record)
-        cost, rows = total_cost(cfg, runs, {k: runs[k] for k in record}, ref)
+        cost, rows = total_cost(cfg, runs, {it.key: runs[it.key] for it in cfg.passive}, ref)
         return cost, {"runs": rows}
     return evaluate
 
@@ -700,7 +758,7 @@ def provenance(cfg: Config, study, best) -> dict:
         "training": None if cfg.model.training is None else str((cfg.source.parent / cfg.model.training).resolve()),
         "training_sha256": cfg.training_sha or None,
         "training_scenarios": len(cfg.training),
-        "constraints": [it.key for it in cfg.passive],
+        "constraints": [it.key for it in cfg.passive + cfg.swd],
         "objective": cfg.model.objective,
         "cost": "mean_i c_i + w_constraint * violations; c_i = w_spin spin + w_departure departure + "
                 "w_departure_m min(max_departure, departure_cap) + w_error min(e / max(e_none, error_floor), "
@@ -726,7 +784,7 @@ def write_calibrated(cfg: Config, best, prov: dict, path: Path):
             f"# code {prov['code_sha']}",
             f"# config {prov['config']} (sha256 {prov['config_sha256']})",
             f"# training {prov['training']} (sha256 {prov['training_sha256']}; {prov['training_scenarios']} scenarios)",
-            f"# constraints (passive): {', '.join(prov['constraints']) or 'none'}",
+            f"# constraints (passive, sine with dwell): {', '.join(prov['constraints']) or 'none'}",
             f"# cost: {prov['cost']}",
             f"# weights: {json.dumps(prov['cost_weights'])}",
             f"# sampler {prov['sampler']}, seed {prov['seed']}, {prov['trials']} trials; best cost "
@@ -816,16 +874,24 @@ def write_report(cfg: Config, study, ref: dict, out: Path, prov: dict, workers: 
         lines += ["", "## Training set: before (hand calibration) and after (best)", ""]
         lines += group_table(cfg.training, cols)
         for label, t in (("hand", default), ("best", best)):
-            v = [f"{r['key']} (max DeltaMyaw {r.get('max_delta_m_yaw', math.nan):.0f} N m, torque cut "
-                 f"{r.get('max_torque_cut', math.nan):.1f} %, brake {r.get('max_brake_torque', math.nan):.0f} N m "
-                 f"against {r.get('max_brake_torque_none', math.nan):.0f} without control)"
-                 for r in t.user_attrs["runs"] if r.get("violation")]
+            v = [_violation_text(r) for r in t.user_attrs["runs"] if r.get("violation")]
             lines.append(f"\nConstraint violations ({label}): {', '.join(v) or 'none'}.")
     lines += ["", "Validation: `iesp-calibrate --evaluate <this dir>/"
               f"{cfg.model.controller}_calibrated.yaml --campaign <validation campaign>` (never tune on it)."]
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _violation_text(r: dict) -> str:
+    """One constraint violation for the report: a passive scenario's action, or a failed sine with dwell."""
+    if "passed" in r:
+        return (f"{r['key']} (sine with dwell failed: yaw-rate ratios {r.get('ratio_1000', math.nan):.0%} / "
+                f"{r.get('ratio_1750', math.nan):.0%} at 1.000 / 1.750 s, displacement "
+                f"{r.get('displacement', math.nan):.2f} m{'; ' + r['error'] if r.get('error') else ''})")
+    return (f"{r['key']} (max DeltaMyaw {r.get('max_delta_m_yaw', math.nan):.0f} N m, torque cut "
+            f"{r.get('max_torque_cut', math.nan):.1f} %, brake {r.get('max_brake_torque', math.nan):.0f} N m "
+            f"against {r.get('max_brake_torque_none', math.nan):.0f} without control)")
 
 
 # ------------------------------------------------------------------------------------ commands
@@ -843,7 +909,7 @@ def calibrate(config, out: Path | None = None, workers: int | None = None, budge
     try:
         study = open_study(out / STUDY_FILE, cfg.name, m.sampler, m.seed, cfg.defaults, config_sha(cfg))
         stream.write(f"calibration {cfg.name}: {m.controller}, {len(m.parameters)} parameters, "
-                     f"{len(cfg.training)} training + {len(cfg.passive)} constraint scenarios, "
+                     f"{len(cfg.training)} training + {len(cfg.passive) + len(cfg.swd)} constraint scenarios, "
                      f"{m.sampler} seed {m.seed}, {len(complete_trials(study))}/{budget} trials done, in {out}\n")
         stream.flush()
         with _Signals() as sig:
@@ -851,7 +917,7 @@ def calibrate(config, out: Path | None = None, workers: int | None = None, budge
                 if m.objective:
                     evaluate, ref = plugin_objective(m.objective), {}
                 else:
-                    runner = Runner(cfg.training + cfg.passive, workers)
+                    runner = Runner(cfg.training + cfg.passive + cfg.swd, workers)
                     sig.interruptible = True
                     try:
                         ref = reference_runs(cfg, runner, out, stream)

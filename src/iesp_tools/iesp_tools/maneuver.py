@@ -154,15 +154,19 @@ def write(out: Path, data: dict) -> Path:
 
 # ------------------------------------------------------------------------------ one run (a worker)
 
-def signals_inprocess(path: str) -> dict:
-    """The channels of one in-process run: t, steering-wheel angle (the robot's command times the
-    ratio), yaw rate, lateral acceleration (the IMU's, corrected for the roll angle as the
-    regulation corrects it), y, speed."""
-    from .inprocess import run_scenario
-    sc = load_scenario(path)
-    h = run_scenario(sc, record=True).history
+def channels(sc, h: dict) -> dict:
+    """The channels of an in-process run of scenario ``sc`` from its history ``h``: t, steering-wheel
+    angle (the robot's command times the ratio), yaw rate, lateral acceleration (the IMU's,
+    corrected for the roll angle as the regulation corrects it), y, speed."""
     return {"t": h["t"], "swa": h["steering"] * sc.steering_ratio, "yaw_rate": h["yaw_rate"],
             "ay": reg.roll_corrected(h["ay"], h["az"], h["roll"]), "y": h["y"], "speed": h["speed"]}
+
+
+def signals_inprocess(path: str) -> dict:
+    """The channels (:func:`channels`) of one in-process run of the scenario file ``path``."""
+    from .inprocess import run_scenario
+    sc = load_scenario(path)
+    return channels(sc, run_scenario(sc, record=True).history)
 
 
 def signals_graph(path: str, runs_dir: str) -> dict:
