@@ -86,7 +86,7 @@ import yaml
 from pydantic import AfterValidator, ConfigDict, Field, ValidationError
 
 from iesp_common import controllers
-from iesp_common.config import excerpt, read_yaml
+from iesp_common.config import excerpt, merge_yaml, read_yaml
 from iesp_common.schema import StrictModel, by_rule, error_text
 
 from .campaign import (CampaignError, _clock, _worker_init, code_fingerprint, get_path, load_campaign, lock_dir,
@@ -300,12 +300,10 @@ def load_config(path) -> Config:
         raise CalibrationError(error_text(src, e)) from None
     if (m.training is None) == (m.objective is None):
         _fail(src, "training", m.training, "give exactly one of training (a campaign file) and objective")
-    start = None
     for i, f in enumerate(m.base):
-        f_path = path.parent / f
-        if not f_path.is_file():
-            _fail(src, f"base[{i}]", f, f"no such file ({f_path})")
-        start = {**(start or {}), **read_yaml(f_path, CalibrationError)}
+        if not (path.parent / f).is_file():
+            _fail(src, f"base[{i}]", f, f"no such file ({path.parent / f})")
+    start = merge_yaml([path.parent / f for f in m.base], CalibrationError) if m.base else None
     base = controllers.calibration(m.controller, start)
     if base is None:
         _fail(src, "controller", m.controller, "names no calibration files (default_config_files): nothing to tune")
@@ -333,11 +331,10 @@ def _swd_items(src, base_dir: Path, swd: SineWithDwellModel, controller: str) ->
     """The sine-with-dwell constraint's scenarios (``iesp-maneuver``'s), checked like a scenario file."""
     from iesp_scenario.scenario import ScenarioError, parse_scenario
     from . import maneuver
-    car = str(base_dir / swd.car) if (base_dir / swd.car).is_file() else swd.car
     out = []
     for amp in swd.amplitudes:
-        for direction in ("left", "right"):
-            data = maneuver.swd_scenario(car, controller, amp * swd.A_deg, direction)
+        for direction in ("left", "right"):     # swd.car: resolved by the scenario loader (base_dir, then the package's)
+            data = maneuver.swd_scenario(swd.car, controller, amp * swd.A_deg, direction)
             try:
                 parse_scenario(data, f"{src}: constraints.sine_with_dwell", base_dir)
             except ScenarioError as e:
