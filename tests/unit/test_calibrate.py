@@ -252,13 +252,13 @@ def test_a_sine_with_dwell_the_controller_fails_is_a_constraint_violation(tmp_pa
         cfg = cal.load_config(f)
         assert [(it.score["direction"], round(it.score["amplitude_deg"], 2)) for it in cfg.swd] == \
             [("left", 104.5), ("right", 104.5)]
-        runner = cal.Runner(cfg.training + cfg.passive + cfg.swd, 2)
+        runner = cal.Runner(cfg.training + cfg.passive + cfg.swd, 2, controller)
         (tmp_path / controller).mkdir()
         try:
             ref = cal.reference_runs(cfg, runner, tmp_path / controller, open(os.devnull, "w"))
             cost, attrs = cal.scenario_objective(cfg, runner, ref)(cfg.defaults)
         finally:
-            runner.close(terminate=True)
+            runner.close()
         costs[controller] = cost
         failed = [r for r in attrs["runs"] if r.get("violation")]
         if controller == "none":

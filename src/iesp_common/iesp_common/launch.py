@@ -15,6 +15,10 @@ harness, so that the tests exercise exactly what a user runs.
   ``"cmd(LABEL): ..."`` gives it a name in the logs.
 * When any node exits, the others are stopped. The graph failed if a node exited on its own
   with a non-zero code, or did not stop on SIGINT within the grace period.
+* A node started by a ``Graph`` stops when the graph's process dies without stopping it (a
+  campaign worker SIGKILLed, the OOM killer): its environment names the launcher
+  (``IESP_LAUNCHER_PID``) and the node watches it (:func:`watch_launcher`, started by the nodes'
+  common start-up, ``iesp_common.ros.start_node``), stopping itself with SIGTERM when it is gone.
 * The DDS domain is leased: ``DomainLease`` takes a ROS_DOMAIN_ID in 1..101 that no other
   lease on this machine holds (an ``flock`` on a file in the temp directory, released by the
   kernel when the holder dies), so two graphs on one machine never see each other's topics.
@@ -42,6 +46,50 @@ from pathlib import Path
 DOMAIN_IDS = range(1, 102)
 #: exit codes of a node that stopped because we asked it to (SIGINT / SIGTERM)
 _CLEAN_STOP_CODES = {0, -signal.SIGINT, 128 + signal.SIGINT, -signal.SIGTERM, 128 + signal.SIGTERM}
+
+
+#: the environment variable naming the process that started a node (Graph), for watch_launcher
+LAUNCHER_PID_ENV = "IESP_LAUNCHER_PID"
+#: s between two looks at the launcher
+LAUNCHER_POLL_S = 0.5
+
+
+def _start_time(pid: int) -> str | None:
+    """A process's start time (field 22 of /proc/PID/stat: a reused PID has another), or None when
+    there is no such process; where /proc is missing, "alive" while signal 0 reaches it."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            return f.read().rsplit(b")", 1)[1].split()[19].decode()
+    except FileNotFoundError:
+        if os.path.isdir("/proc"):
+            return None
+        try:
+            os.kill(pid, 0)
+            return "alive"
+        except ProcessLookupError:
+            return None
+        except PermissionError:
+            return "alive"
+
+
+def watch_launcher(environ=None) -> threading.Thread | None:
+    """When ``IESP_LAUNCHER_PID`` is set (a node started by a Graph): a daemon thread that sends
+    this process SIGTERM (its normal stop) once that process is gone. None when it is not set."""
+    environ = os.environ if environ is None else environ
+    try:
+        pid = int(environ.get(LAUNCHER_PID_ENV, ""))
+    except ValueError:
+        return None
+    born = _start_time(pid)
+
+    def watch():
+        while born is not None and _start_time(pid) == born:
+            time.sleep(LAUNCHER_POLL_S)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    t = threading.Thread(target=watch, name="launcher-watch", daemon=True)
+    t.start()
+    return t
 
 
 class LaunchError(RuntimeError):
@@ -222,7 +270,7 @@ class Graph:
             log_path = self.log_dir / f"{spec.name}.log"
             try:
                 popen = subprocess.Popen(
-                    spec.argv, env=self.env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                    spec.argv, env={**self.env, LAUNCHER_PID_ENV: str(os.getpid())}, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                     stderr=subprocess.STDOUT, start_new_session=True)
             except OSError as e:
                 self.stop()

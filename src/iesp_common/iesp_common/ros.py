@@ -47,6 +47,7 @@ from rclpy.waitable import NumberOfEntities
 
 from . import limits, schema
 from .config import excerpt
+from .launch import watch_launcher
 from .signals import DriverInput, EspCommand, Sensors
 from .stampjoin import StampJoin
 
@@ -492,6 +493,7 @@ def start_node(factory, args, name):
     """The start of a node's main, inside ``stop_signals``: rclpy up with its own signal handling
     off, the node built (``construct``), its executor (``make_executor``) holding it; returns
     (node, executor), or None when the node refuses to start (the caller exits 2)."""
+    watch_launcher()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = construct(factory, name)
     if node is None:

@@ -77,8 +77,9 @@ import signal
 import statistics
 import sys
 import time
+from concurrent.futures import wait
+from contextlib import ExitStack
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Annotated, Callable, Literal, Optional, Union
 
@@ -89,8 +90,9 @@ from iesp_common import controllers
 from iesp_common.config import excerpt, merge_yaml, read_yaml
 from iesp_common.schema import StrictModel, by_rule, error_text
 
-from .campaign import (CampaignError, _clock, _worker_init, code_fingerprint, get_path, load_campaign, lock_dir,
-                       scenario_name, set_path)
+from . import cluster
+from .campaign import (CampaignError, _clock, code_fingerprint, get_path, load_campaign, lock_dir, scenario_name,
+                       set_path)
 
 #: exit codes: done, stopped (SIGTERM / Ctrl-C), invalid input
 EXIT_OK, EXIT_INVALID, EXIT_STOPPED = 0, 2, 130
@@ -453,28 +455,26 @@ def _kept(r: dict) -> dict:
 
 # ------------------------------------------------------------------------------------ the runs
 
-_SCENARIOS: dict = {}
-_SCORES: dict = {}     # key -> the sine-with-dwell scoring of a constraint run
+_SCENARIOS: dict = {}     # (key, sha) -> the parsed scenario, once per worker process
 
 
-def _pool_init(specs):
-    """A worker: the campaign's worker set-up, then every scenario parsed once."""
-    _worker_init()
-    from iesp_scenario.scenario import parse_scenario
-    for key, (data, source, base_dir, score) in specs.items():
-        _SCENARIOS[key] = parse_scenario(data, source, base_dir)
-        if score is not None:
-            _SCORES[key] = score
+def _scenario(key: str, spec: tuple):
+    data, source, base_dir, _score, sha = spec
+    if (key, sha) not in _SCENARIOS:
+        from iesp_scenario.scenario import parse_scenario
+        _SCENARIOS[(key, sha)] = parse_scenario(data, source, base_dir)
+    return _SCENARIOS[(key, sha)]
 
 
 def _run(task):
-    """One scenario in a worker: its summary (NaN -> None), with its 'acts' figures when recorded."""
+    """One scenario on a worker: its summary (NaN -> None), with its 'acts' figures when recorded
+    (and the sine-with-dwell scoring of a constraint run)."""
     import numpy as np
     from iesp_scenario.scenario import ScenarioError
     from .inprocess import run_scenario
-    key, controller, ctl_cfg, record = task
-    sc = _SCENARIOS[key]
+    key, spec, controller, ctl_cfg, record = task
     try:
+        sc = _scenario(key, spec)
         res = run_scenario(sc, controller=controller, controller_cfg=ctl_cfg, record=record)
     except ScenarioError as e:
         return key, {"error": str(e)}
@@ -485,8 +485,8 @@ def _run(task):
         h = res.history
         s.update(max_delta_m_yaw=float(np.abs(h["delta_m_yaw"]).max()), max_torque_cut=float(h["torque_cut"].max()),
                  max_brake_torque=float(h["brake_torque"].max()))
-        if key in _SCORES:
-            s["swd"] = _swd_score(sc, h, _SCORES[key])
+        if spec[3] is not None:
+            s["swd"] = _swd_score(sc, h, spec[3])
     s["wall_time"] = res.wall_time
     return key, s
 
@@ -504,33 +504,31 @@ def _swd_score(sc, h: dict, spec: dict) -> dict:
 
 
 class Runner:
-    """A pool of ``workers`` processes that runs sets of scenarios with a controller calibration."""
+    """The runs of sets of scenarios with a controller calibration, on the cluster (``cluster.pool``:
+    an embedded one of ``workers`` processes, or ``scheduler``'s)."""
 
-    def __init__(self, items: list, workers: int):
+    def __init__(self, items: list, workers: int, controller: str, scheduler: str | None = None):
         self.items = {it.key: it for it in items}
-        specs = {it.key: (it.data, it.source, it.base_dir, it.score) for it in items}
-        self.pool = get_context("spawn").Pool(workers, initializer=_pool_init, initargs=(specs,))
+        self.specs = {it.key: (it.data, it.source, it.base_dir, it.score, it.sha) for it in items}
+        self._stack = ExitStack()
+        self.pool = self._stack.enter_context(cluster.pool(workers, scheduler, {controller, NO_CONTROL}))
 
     def run(self, keys, controller, ctl_cfg, record_keys=()) -> dict:
         """key -> summary of every scenario of ``keys`` (waits in short steps: a signal handler may
         raise while it waits); CalibrationError when a run fails."""
-        tasks = [(k, controller, ctl_cfg, k in record_keys) for k in keys]
-        res = self.pool.map_async(_run, tasks, chunksize=1)
-        while not res.ready():
-            res.wait(0.2)
-        out = dict(res.get())
+        futs = [self.pool.submit(_run, (k, self.specs[k], controller, ctl_cfg, k in record_keys)) for k in keys]
+        while wait(futs, timeout=0.2).not_done:
+            pass
+        out = dict(f.result() for f in futs)
         bad = {k: r["error"] for k, r in out.items() if "error" in r}
         if bad:
             k = next(iter(bad))
             raise CalibrationError(f"scenario {k} failed: {bad[k]}")
         return out
 
-    def close(self, terminate=False):
-        if terminate:
-            self.pool.terminate()
-        else:
-            self.pool.close()
-        self.pool.join()
+    def close(self):
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        self._stack.close()
 
 
 def reference_runs(cfg: Config, runner: Runner, out: Path, stream) -> dict:
@@ -894,7 +892,7 @@ def _violation_text(r: dict) -> str:
 # ------------------------------------------------------------------------------------ commands
 
 def calibrate(config, out: Path | None = None, workers: int | None = None, budget: int | None = None,
-              stream=sys.stdout) -> int:
+              stream=sys.stdout, scheduler: str | None = None) -> int:
     """Run (or resume) the calibration of ``config``; EXIT_OK when the budget is complete, EXIT_STOPPED."""
     cfg = load_config(config)
     m = cfg.model
@@ -914,7 +912,7 @@ def calibrate(config, out: Path | None = None, workers: int | None = None, budge
                 if m.objective:
                     evaluate, ref = plugin_objective(m.objective), {}
                 else:
-                    runner = Runner(cfg.training + cfg.passive + cfg.swd, workers)
+                    runner = Runner(cfg.training + cfg.passive + cfg.swd, workers, m.controller, scheduler)
                     sig.interruptible = True
                     try:
                         ref = reference_runs(cfg, runner, out, stream)
@@ -940,12 +938,12 @@ def calibrate(config, out: Path | None = None, workers: int | None = None, budge
         return EXIT_OK
     finally:
         if runner is not None:
-            runner.close(terminate=True)
+            runner.close()
         lock.close()
 
 
 def evaluate_calibrated(calibrated, campaign, controller: str | None = None, out: Path | None = None,
-                        workers: int = 1, stream=sys.stdout) -> int:
+                        workers: int = 1, stream=sys.stdout, scheduler: str | None = None) -> int:
     """Run a calibrated YAML, the controller's shipped (default) calibration and no control on
     ``campaign`` (e.g. the held-out validation set) and write ``OUT/report.md`` with the same group
     tables as training."""
@@ -968,7 +966,7 @@ def evaluate_calibrated(calibrated, campaign, controller: str | None = None, out
     items, sha = _training_set(str(campaign), Path(campaign), controller)
     out = Path(out) if out is not None else calibrated.parent / f"evaluate-{Path(campaign).stem}"
     lock = lock_dir(out, "iesp-calibrate", CalibrationError)
-    runner = Runner(items, workers)
+    runner = Runner(items, workers, controller, scheduler)
     t0 = time.monotonic()
     try:
         keys = [it.key for it in items]
@@ -987,7 +985,7 @@ def evaluate_calibrated(calibrated, campaign, controller: str | None = None, out
             finally:
                 sig.interruptible = False
     finally:
-        runner.close(terminate=True)
+        runner.close()
         lock.close()
     lines = [f"# Evaluation of `{calibrated}` on `{campaign}`", "",
              f"{controller}: the calibrated YAML (sha256 `{hashlib.sha256(calibrated.read_bytes()).hexdigest()[:12]}`) "
@@ -1022,6 +1020,7 @@ def main(argv=None) -> int:
     ap.add_argument("--evaluate", type=Path, metavar="CALIBRATED", help="run a calibrated YAML on --campaign")
     ap.add_argument("--campaign", type=Path, help="with --evaluate: the campaign (e.g. the validation set)")
     ap.add_argument("--controller", help="with --evaluate: the controller (default: from provenance.json)")
+    cluster.add_arguments(ap, "scenario runs")
     a = ap.parse_args(argv)
     try:
         if a.workers is not None and a.workers < 1:
@@ -1031,11 +1030,12 @@ def main(argv=None) -> int:
         if a.evaluate:
             if a.config or not a.campaign:
                 raise CalibrationError("--evaluate CALIBRATED needs --campaign FILE and no CONFIG")
-            return evaluate_calibrated(a.evaluate, a.campaign, a.controller, a.out, a.workers or 1)
+            return evaluate_calibrated(a.evaluate, a.campaign, a.controller, a.out, a.workers or 1,
+                                       scheduler=a.scheduler)
         if not a.config:
             ap.error("give CONFIG or --evaluate CALIBRATED --campaign FILE")
-        return calibrate(a.config, a.out, a.workers, a.budget)
-    except (CalibrationError, CampaignError) as e:
+        return calibrate(a.config, a.out, a.workers, a.budget, scheduler=a.scheduler)
+    except (CalibrationError, CampaignError, cluster.ClusterError) as e:
         print(f"iesp-calibrate: {e}", file=sys.stderr)
         return EXIT_INVALID
 

@@ -60,12 +60,9 @@ import signal
 import sqlite3
 import subprocess
 import sys
-import threading
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 
 import yaml
@@ -82,6 +79,9 @@ from iesp_common.schema import StrictModel, by_rule, error_text, number, optiona
 from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_scenario.scenario import ScenarioError, controller_problem, external_node, parse_scenario, safe_name
+
+from . import cluster
+from .cluster import ClusterError, pool
 
 #: the fixed trajectory presets; a bend is any ``bend<R>`` (right) or ``bend<R>_left`` (see BEND)
 TRAJECTORIES = ("none", "straight")
@@ -107,7 +107,7 @@ METRICS = ("duration", "max_abs_beta_deg", "spin", "spin_time", "max_trajectory_
 #: the METRICS that are verdicts (stored as 0 / 1)
 VERDICTS = ("spin", "heading_spin", "road_departure")
 COLUMNS = ("name",) + PARAMS + ("status", "exit_code", "mode") + METRICS + (
-    "error", "wall_time", "run_dir", "scenario_sha", "code_sha", "session", "finished_at", "params")
+    "error", "wall_time", "run_dir", "worker", "scenario_sha", "code_sha", "session", "finished_at", "params")
 #: a dotted-path axis: scenario keys, list items by index (road.mu, trajectory.segments.1.radius)
 PATH_AXIS = re.compile(r"^[a-z_][a-z0-9_]*(\.([a-z_][a-z0-9_]*|[0-9]+))*$")
 #: the scenario fields each named axis writes: a path axis may not write them too
@@ -116,9 +116,6 @@ NAMED_WRITES = {"burst_wheel": ("burst.wheel",), "mu_burst": ("burst.mu_long_bur
                 "trajectory": ("trajectory", "pedals", "end", "initial_speed", "burst.time"),
                 "speed_kmh": ("initial_speed", "pedals.speed_holder.speed"),
                 "max_engine_torque": ("car.max_engine_torque",)}
-#: how long a stopped campaign waits for a worker to end its run (a graph stops its nodes
-#: within about 3 x launch's grace period of 5 s) before killing it [s]
-WORKER_STOP_GRACE = 20.0
 #: the packages whose code and calibration files make a result (their fingerprint is in every row)
 #: (iesp_tools: the in-process mode and the run orchestration; its TOOL_MODULES are left out)
 CODE_PACKAGES = ("iesp_common", "iesp_vehicle_sim", "iesp_scenario", "iesp_tools", "iesp_autopilot", "iesp_abs",
@@ -127,7 +124,7 @@ CODE_PACKAGES = ("iesp_common", "iesp_vehicle_sim", "iesp_scenario", "iesp_tools
 
 #: iesp_tools modules that compute no result (left out of the code fingerprint: a change to the
 #: campaign runner, its report or the calibration tool reruns nothing)
-TOOL_MODULES = ("campaign", "calibrate")
+TOOL_MODULES = ("campaign", "calibrate", "cluster")
 
 
 class CampaignError(ValueError):
@@ -715,33 +712,9 @@ def run_one(task: dict) -> dict:
     row = {k: None if isinstance(v := s.get(k), float) and math.isnan(v) else v for k in METRICS}
     row.update({k: None if row[k] is None else int(bool(row[k])) for k in VERDICTS})
     status = "ok" if code == 0 and s else ("interrupted" if code == 130 else "failed")
-    row.update(exit_code=code, status=status, run_dir=run_dir, wall_time=time.perf_counter() - t0,
+    row.update(exit_code=code, status=status, run_dir=run_dir, wall_time=time.perf_counter() - t0, worker=cluster.where(),
                error=None if status == "ok" else f"exit code {code}" + (f"; logs in {run_dir}/logs" if run_dir else ""))
     return row
-
-
-def worker_pool(workers: int) -> ProcessPoolExecutor:
-    """The campaign's pool of ``workers`` run processes: spawned (fresh interpreters, no state of
-    this one), each ignoring Ctrl-C and stopping when this process dies (:func:`_worker_init`). The
-    manoeuvre commands (``maneuver``, ``lane_change``) run through the same set-up."""
-    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_worker_init)
-
-
-def _worker_init():
-    # Ctrl-C reaches the whole process group: the campaign process decides and stops the workers
-    # (SIGTERM; a graph run then stops its nodes cleanly). run() installs its own handlers.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_orphan_watch, args=(os.getppid(),), daemon=True).start()
-
-
-def _orphan_watch(parent: int):
-    """A worker whose campaign process died (SIGKILL) stops its run (SIGTERM: a graph run stops its
-    nodes) and exits: its result could not be recorded anyway."""
-    while os.getppid() == parent:
-        time.sleep(0.5)
-    os.kill(os.getpid(), signal.SIGTERM)
-    time.sleep(30.0)
-    os._exit(1)
 
 
 def _clock(s: float) -> str:
@@ -808,7 +781,7 @@ def lock_dir(out: Path, tool: str, error=CampaignError):
 
 
 def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode: str = "graph",
-                 stream=sys.stdout, truth: bool = False) -> int:
+                 stream=sys.stdout, truth: bool = False, scheduler: str | None = None) -> int:
     """Expand, validate, write and run a campaign; 0 when every scenario ran, 1 on failures, 130 when stopped.
     ``truth``: the in-process diagnostic mode (the controllers get the true slip angle, speed and
     burst wheel; results recorded with mode ``inprocess-truth``)."""
@@ -835,7 +808,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
     todo = [it for it in items if it.name not in skip]
     session = f"{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
     timeout = meta["timeout"] or None
-    stream.write(f"campaign {meta['name']}: {len(items)} scenarios in {out} ({label}, {workers} worker(s)); "
+    stream.write(f"campaign {meta['name']}: {len(items)} scenarios in {out} ({label}); "
                  f"{len(skip)} already done, {len(todo)} to run\n")
     if other:
         stream.write(f"  ({other} earlier results were made with other code (code_sha): those are run again)\n")
@@ -843,63 +816,44 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
     prog = Progress(len(items), len(skip), stream)
     stop = []
     old = {s: signal.signal(s, lambda signum, _f: stop.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
-    pool = worker_pool(workers)
     running = {}
     try:
-        queue = iter(todo)
-        while True:
-            while not stop and len(running) < workers:
-                it = next(queue, None)
-                if it is None:
+        with pool(workers, scheduler, {it.params["controller"] for it in items}, code, stream) as ex:
+            queue = iter(todo)
+            while True:
+                # a bounded number in flight (2 per worker): a stop loses few, a new worker gets work
+                while not stop and len(running) < 2 * ex.n_workers:
+                    it = next(queue, None)
+                    if it is None:
+                        break
+                    task = {"mode": mode, "truth": truth, "path": str(it.path), "runs_dir": str(out / "runs"),
+                            "timeout": timeout or 20.0 * it.data["end"]["duration"] + 120.0}
+                    running[ex.submit(run_one, task)] = it
+                    db.execute("INSERT INTO events VALUES (?, ?, 'start', ?, NULL)", (it.name, session, time.time()))
+                    db.commit()
+                if not running or stop:
                     break
-                task = {"mode": mode, "truth": truth, "path": str(it.path), "runs_dir": str(out / "runs"),
-                        "timeout": timeout or 20.0 * it.data["end"]["duration"] + 120.0}
-                try:
-                    fut = pool.submit(run_one, task)
-                except BrokenProcessPool:     # a worker died (e.g. killed by the OOM killer): a new pool
-                    pool.shutdown(wait=False, cancel_futures=True)
-                    pool = worker_pool(workers)
-                    fut = pool.submit(run_one, task)
-                running[fut] = it
-                db.execute("INSERT INTO events VALUES (?, ?, 'start', ?, NULL)", (it.name, session, time.time()))
-                db.commit()
-            if not running or stop:
-                break
-            done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
-            for fut in done:
-                it = running.pop(fut)
-                try:
-                    row = fut.result()
-                except Exception as e:   # noqa: BLE001 - a worker's crash is a failed run, not the campaign's
-                    if stop:
-                        continue     # killed by the stop: in flight, lost
-                    row = {"status": "failed", "exit_code": None, "run_dir": None, "wall_time": None,
-                           "error": f"{type(e).__name__}: {e}"}
-                    stream.write(f"\n{it.name}: worker error {row['error']}\n")
-                if row["status"] == "interrupted":
-                    continue     # lost with the campaign: run again next time
-                row.update(name=it.name, **{k: it.params[k] for k in PARAMS}, params=json.dumps(it.params), mode=label, scenario_sha=it.sha, code_sha=code, session=session,
-                           finished_at=time.strftime("%Y-%m-%dT%H:%M:%S"))
-                record(db, row)
-                export_csv(db, out / "results.csv")
-                prog.update(it.name, row["status"], row["wall_time"] or 0.0)
+                done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    it = running.pop(fut)
+                    try:
+                        row = fut.result()
+                    except ClusterError:
+                        raise
+                    except Exception as e:   # noqa: BLE001 - a run's crash (or its worker's) is a failed run
+                        row = {"status": "failed", "exit_code": None, "run_dir": None, "wall_time": None,
+                               "error": f"{type(e).__name__}: {e}"}
+                        stream.write(f"\n{it.name}: worker error {row['error']}\n")
+                    if row["status"] == "interrupted":
+                        continue     # stopped by a signal on the worker's side: run again next time
+                    row.update(name=it.name, **{k: it.params[k] for k in PARAMS}, params=json.dumps(it.params),
+                               mode=label, scenario_sha=it.sha, code_sha=code, session=session,
+                               finished_at=time.strftime("%Y-%m-%dT%H:%M:%S"))
+                    record(db, row)
+                    export_csv(db, out / "results.csv")
+                    prog.update(it.name, row["status"], row["wall_time"] or 0.0)
+            ex.shutdown(wait=False, cancel_futures=True)   # after a stop: the runs in flight are lost
     finally:
-        workers = list(getattr(pool, "_processes", {}).values())
-        if stop or running:
-            # stop the runs in flight: the graph runs stop their nodes on SIGTERM
-            for p in workers:
-                try:
-                    p.terminate()
-                except Exception:   # noqa: BLE001
-                    pass
-            # a worker whose run was ending when SIGTERM came took it as that run's stop and went
-            # back to waiting for work: the pool would wait for it forever. A graph run stops
-            # its nodes within WORKER_STOP_GRACE; a worker still there after it is idle: kill it
-            for p in workers:
-                p.join(timeout=WORKER_STOP_GRACE)
-                if p.is_alive():
-                    p.kill()
-        pool.shutdown(wait=True, cancel_futures=True)
         for s, h in old.items():
             signal.signal(s, h)
         export_csv(db, out / "results.csv")
@@ -921,7 +875,9 @@ def main(argv=None) -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="expand and run a campaign file (resumes where it stopped)")
     r.add_argument("campaign", help="campaign YAML (campaigns/*.yaml)")
-    r.add_argument("--workers", type=int, default=1, help="runs at once (default 1)")
+    r.add_argument("--workers", type=int, default=1, help="worker processes of the embedded cluster: runs at once "
+                   "(default 1; with --scheduler the cluster's workers)")
+    cluster.add_arguments(r)
     r.add_argument("--mode", choices=("graph", "inprocess"), default="graph",
                    help="graph: every node its own process over DDS (default); inprocess: the same cores in one process")
     r.add_argument("--out", type=Path, help="campaign directory (default runs/campaigns/<name>[-inprocess[-truth]])")
@@ -946,7 +902,7 @@ def main(argv=None) -> int:
         if a.cmd == "run":
             if a.workers < 1:
                 raise CampaignError(f"--workers = {a.workers}: must be >= 1")
-            return run_campaign(a.campaign, a.out, a.workers, a.mode, truth=a.truth)
+            return run_campaign(a.campaign, a.out, a.workers, a.mode, truth=a.truth, scheduler=a.scheduler)
         if a.cmd == "compare":
             return compare(a.dir_a, a.dir_b, rtol=a.rtol)
         if a.cmd == "truth-report":
@@ -957,7 +913,7 @@ def main(argv=None) -> int:
         path = write_report(a.dir)
         print(f"report: {path}")
         return 0
-    except (CampaignError, ScenarioError) as e:
+    except (CampaignError, ScenarioError, ClusterError) as e:
         print(f"iesp-campaign: {e}", file=sys.stderr)
         return 2
     except BrokenPipeError:     # output piped into e.g. head: the runs in flight were stopped

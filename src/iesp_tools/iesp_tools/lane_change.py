@@ -52,7 +52,7 @@ from iesp_common.wheels import WHEEL_NAMES
 from iesp_scenario import lane_change as lc
 from iesp_scenario.scenario import parse_scenario
 
-from .campaign import worker_pool
+from . import cluster
 from .maneuver import DEFAULT_CAR, DEFAULT_CONTROLLERS, ManeuverError, scenario_base, write_text_atomic
 
 #: s of run-up before the entry gate at the entry speed (at least RUN_UP_MIN m)
@@ -321,7 +321,7 @@ def run_procedure(standard: str, controllers=DEFAULT_CONTROLLERS, car=DEFAULT_CA
     c = lc.course(standard, params.body_width)
     base = {"standard": standard, "b": params.body_width, "car_file": str(car_file), "outline": outline}
     tasks = [dict(base, controller=n) for n in controllers]
-    with _pool(workers) as pool:
+    with cluster.pool(workers, names=controllers) as pool:
         searches = list(pool.map(_search_task, tasks))
         by_name = {s["controller"]: s["best"] for s in searches}
         ref = by_name.get("none") if "none" in by_name else min((v for v in by_name.values() if v is not None),
@@ -330,24 +330,6 @@ def run_procedure(standard: str, controllers=DEFAULT_CONTROLLERS, car=DEFAULT_CA
         bursts = [] if burst_speed is None else [r for rs in pool.map(
             _burst_task, [dict(base, controller=n, speed=burst_speed) for n in controllers]) for r in rs]
     return Procedure(c, str(car_file), searches, burst_speed, bursts, outline)
-
-
-class _Serial:
-    """A stand-in for a pool of one worker: runs in this process."""
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
-
-    @staticmethod
-    def map(f, items):
-        return map(f, items)
-
-
-def _pool(workers: int):
-    """The campaign's worker set-up (``campaign.worker_pool``), or this process for one worker."""
-    return _Serial() if workers <= 1 else worker_pool(workers)
 
 
 # ---------------------------------------------------------------------------------- report

@@ -38,6 +38,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -49,7 +50,8 @@ from iesp_scenario import fmvss126 as reg
 from iesp_scenario import step_steer as iso7401
 from iesp_scenario.scenario import ScenarioError, load_scenario, parse_scenario
 
-from .campaign import Progress, git_commit, worker_pool
+from . import cluster
+from .campaign import Progress, git_commit
 
 #: [m/s] the regulation's entry speed, 80 km/h
 ENTRY_SPEED = 80.0 / 3.6
@@ -241,11 +243,12 @@ def score(task: dict, s: dict) -> dict:
 
 
 def run_all(tasks: list, workers: int, stream=sys.stdout) -> list:
-    """Run the tasks in a pool of ``workers`` processes (the campaign's worker set-up), progress
-    lines on ``stream``; the results in the tasks' order."""
+    """Run the tasks on the cluster (``cluster.pool``: an embedded one of ``workers`` processes, or
+    ``$IESP_SCHEDULER``'s, which ``--scheduler`` sets), progress lines on ``stream``; the results in
+    the tasks' order."""
     prog = Progress(len(tasks), 0, stream)
     results = [None] * len(tasks)
-    with worker_pool(workers) as pool:
+    with cluster.pool(workers, names={t["controller"] for t in tasks}, stream=stream) as pool:
         futs = {pool.submit(run_case, task): i for i, task in enumerate(tasks)}
         for fut in futs:   # in order; the pool runs them as workers free up
             i = futs[fut]
@@ -554,7 +557,8 @@ def _common(p):
     p.add_argument("--car", default=DEFAULT_CAR, help=f"car parameter file (default: the shipped {DEFAULT_CAR})")
     p.add_argument("--out", type=Path, help="output directory (default: runs/maneuvers/<procedure>-<car>; "
                    "all: runs/maneuvers)")
-    p.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    p.add_argument("--workers", type=int, default=2, help="worker processes of the embedded cluster (default 2)")
+    cluster.add_arguments(p)
 
 
 def _mode(p):
@@ -621,13 +625,15 @@ def main(argv=None, stream=sys.stdout) -> int:
     try:
         if a.workers < 1:
             raise ManeuverError(f"--workers {a.workers}: must be at least 1")
+        if a.scheduler:      # every run of the procedure goes there (cluster.pool reads it)
+            os.environ[cluster.SCHEDULER_ENV] = a.scheduler
         from iesp_common import controllers
         for c in a.controller or DEFAULT_CONTROLLERS:
             why = controllers.name_problem(c)
             if why:
                 raise ManeuverError(f"--controller {c!r}: {why}")
         return a.func(a, out, car, stream)
-    except (ManeuverError, ScenarioError) as e:
+    except (ManeuverError, ScenarioError, cluster.ClusterError) as e:
         print(f"iesp-maneuver: {e}", file=sys.stderr)
         return 2
     except RuntimeError as e:

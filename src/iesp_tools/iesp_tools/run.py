@@ -114,7 +114,10 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
     specs = [parse_node(n) for n in graph_nodes(sc, params_file)]
     graph = Graph(specs, graph_env(lease.domain_id), run_dir / "logs", echo=None if quiet else sys.stdout)
     stop = threading.Event()
-    old = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    # SIGINT / SIGTERM stop the run; on a campaign's worker (not the main thread: no handlers) the
+    # run ends with the worker's process, its nodes with it (launch: IESP_LAUNCHER_PID)
+    old = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)} \
+        if threading.current_thread() is threading.main_thread() else {}
     if not quiet:
         print(f"run_scenario: {sc.name} ({sc.controller}) on ROS_DOMAIN_ID={lease.domain_id}, files in {run_dir}",
               flush=True)
