@@ -11,14 +11,21 @@ of the slice are the same to the last bit. Last, the whole paper campaign (660 r
 with 1 and 2 workers (the issue-16 target: <= 90 s with 2), and its results against the kept ones
 of campaigns/results/paper/ (graph mode, an earlier code version): the same spin verdict in every
 run and every metric of a non-spinning run within 1e-6 relative (``iesp-campaign compare --rtol``).
+Issue 19's ratios, in the same run: the paper campaign's runs one after another in this process
+(no Dask; measured before and after the Dask runs, to show the machine's noise) against the
+embedded Dask cluster with 1 worker (target: >= 95 % of the plain loop's runs/min), 1 -> 2
+workers (target >= 1.8x), and 2 workers behind an external ``dask scheduler``.
 
 Run inside the workspace environment: source scripts/env.sh; python bench/bench_campaign.py
 """
 import io
 import os
 import sqlite3
+import subprocess
+import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import yaml
@@ -29,17 +36,54 @@ SLICE = {"burst_wheel": ["FL", "RR"], "mu_burst": [0.05], "trajectory": ["straig
          "speed_kmh": {"straight": [130], "bend100": [95]}, "controller": ["iesp", "none"]}
 
 
-def run(campaign: Path, out: Path, workers: int, mode: str):
+def run(campaign: Path, out: Path, workers: int, mode: str, scheduler: str | None = None):
     from iesp_tools.campaign import run_campaign
 
     t0 = time.perf_counter()
-    code = run_campaign(campaign, out, workers=workers, mode=mode, stream=io.StringIO())
+    code = run_campaign(campaign, out, workers=workers, mode=mode, stream=io.StringIO(), scheduler=scheduler)
     wall = time.perf_counter() - t0
     if code != 0:
         raise SystemExit(f"bench_campaign: the {mode} campaign with {workers} worker(s) failed (code {code}); see {out}")
     with sqlite3.connect(out / "results.sqlite") as db:
         n, sim = db.execute("SELECT count(*), sum(duration) FROM results WHERE status = 'ok'").fetchone()
     return n, sim, wall
+
+
+def plain_loop(items, out: Path) -> float:
+    """The campaign's runs one after another in this process (campaign.run_one, no Dask, no
+    database): runs per minute."""
+    from iesp_tools.campaign import run_one, write_scenarios
+
+    write_scenarios(items, out)
+    t0 = time.perf_counter()
+    for it in items:
+        run_one({"mode": "inprocess", "truth": False, "path": str(it.path), "runs_dir": str(out), "timeout": None})
+    return 60 * len(items) / (time.perf_counter() - t0)
+
+
+@contextmanager
+def external_cluster(tmp: Path, workers: int):
+    """``dask scheduler`` and ``workers`` one-thread ``dask worker`` processes on 127.0.0.1; yields
+    the scheduler's address."""
+    sfile = tmp / "scheduler.json"
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port",
+                               "0", "--dashboard-address", ":0", "--scheduler-file", str(sfile)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        while not sfile.exists():
+            time.sleep(0.1)
+        procs += [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file", str(sfile),
+                                    "--nthreads", "1", "--host", "127.0.0.1"],
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for _ in range(workers)]
+        from distributed import Client
+        with Client(scheduler_file=str(sfile), timeout=60) as c:
+            c.wait_for_workers(workers, timeout=120)
+            address = c.scheduler.address
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+            p.wait()
 
 
 def main():
@@ -66,10 +110,25 @@ def main():
                   f"with 2 workers")
         print("graph vs in-process (iesp-campaign compare): ", end="")
         compare(tmp / "graph-2", tmp / "inprocess-2")
+        plain = [plain_loop(paper_items, tmp / "plain")]
+        per_min = {}
         for workers in (1, 2):
             n, sim, wall = run(PAPER, tmp / f"paper-{workers}", workers, "inprocess")
+            per_min[workers] = 60 * n / wall
             print(f"the paper's campaign in-process, {workers} worker(s): {n} runs ({sim:.0f} s simulated) in "
                   f"{wall:.1f} s: {sim / wall:.0f} simulated s per s" + (" (target <= 90 s)" if workers == 2 else ""))
+        with external_cluster(tmp, 2) as address:
+            n, sim, wall = run(PAPER, tmp / "paper-ext-2", 2, "inprocess", scheduler=address)
+            per_min["ext"] = 60 * n / wall
+            print(f"the same through an external scheduler (dask scheduler + 2 dask workers on 127.0.0.1): {n} runs "
+                  f"in {wall:.1f} s")
+        plain.append(plain_loop(paper_items, tmp / "plain"))
+        p = sum(plain) / 2
+        print(f"issue 19: one plain process, the runs one after another (run_one, no Dask): {plain[0]:.0f} and "
+              f"{plain[1]:.0f} runs/min (before and after the Dask runs: the machine's noise); embedded Dask, 1 "
+              f"worker: {per_min[1]:.0f} runs/min = {per_min[1] / p:.1%} of the plain loop (target >= 95 %); "
+              f"1 -> 2 workers x{per_min[2] / per_min[1]:.2f} (target >= 1.8); external scheduler, 2 workers: "
+              f"x{per_min['ext'] / per_min[1]:.2f} of 1 embedded worker")
         print("against the kept results (iesp-campaign compare --rtol 1e-6 campaigns/results/paper): ", end="")
         compare(ROOT / "campaigns" / "results" / "paper", tmp / "paper-2", rtol=1e-6)
 

@@ -45,9 +45,12 @@ def test_two_concurrent_graph_runs_do_not_cross_talk(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     rows, events = results(out)
     assert len(rows) == 2 and all(x["status"] == "ok" and x["mode"] == "graph" for x in rows)
-    starts = {e["name"]: e["time"] for e in events if e["event"] == "start"}
+    # every run is submitted at once (the 'start' events): a run's start on its worker is at the
+    # latest its result's arrival less its wall time
     ends = {e["name"]: e["time"] for e in events if e["event"] == "end"}
+    starts = {x["name"]: ends[x["name"]] - x["wall_time"] for x in rows}
     assert max(starts.values()) < min(ends.values()), "the two runs did not overlap"
+    assert len({x["worker"] for x in rows}) == 2, "one worker made both runs"
     for x in rows:
         sc = load_scenario(out / "scenarios" / f"{x['name']}.yaml")
         ref = run_scenario(sc, record=False).summary.as_dict()

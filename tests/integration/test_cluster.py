@@ -20,6 +20,7 @@ from pathlib import Path
 import yaml
 
 from conftest import HERE
+from iesp_common.launch import process_start_time
 
 ROOT = HERE.parents[1]
 BASE = ROOT / "campaigns" / "smoke_base.yaml"
@@ -172,9 +173,9 @@ def test_a_worker_killed_in_the_middle_of_a_graph_run_loses_nothing(tmp_path):
             "a result came from the killed worker after its death"
         assert len(re.findall(r"^[1-4]/4 done, ", stdout, re.M)) == 4, stdout   # progress: a line per scenario
     deadline = time.monotonic() + 30
-    while any(Path(f"/proc/{n}").exists() for n in nodes) and time.monotonic() < deadline:
+    while any(process_start_time(n) for n in nodes) and time.monotonic() < deadline:
         time.sleep(0.2)
-    assert not [n for n in nodes if Path(f"/proc/{n}").exists()], "the killed worker's nodes are still running"
+    assert not [n for n in nodes if process_start_time(n)], "the killed worker's nodes are still running"
 
 
 def test_a_worker_with_other_code_refuses_and_nothing_is_recorded(tmp_path):

@@ -660,3 +660,17 @@ def test_a_truth_campaign_records_its_mode_and_never_mixes_with_estimates(tmp_pa
     for row, truth in ((est_row, False), (truth_row, True)):
         s = run_scenario(sc, record=False, truth=truth).summary
         assert row["max_abs_beta_deg"] == s.max_abs_beta_deg and row["mean_trajectory_error"] == s.mean_trajectory_error
+
+
+def test_a_task_is_refused_by_a_process_with_other_code_and_the_scheduler_option_beats_the_environment(monkeypatch):
+    """cluster._checked: the task runs only where this process's code fingerprint is the client's;
+    otherwise CodeMismatch naming both (the worker side of issue 19's code check)."""
+    from iesp_tools import cluster
+    mine = cluster.worker_code(("none",))
+    assert cluster._checked(mine, ("none",), len, [1, 2]) == 2
+    with pytest.raises(cluster.CodeMismatch, match=rf"code_sha {mine[:12]}\) differs from the client's \(000000000000\)"):
+        cluster._checked("0" * 64, ("none",), len, [1, 2])
+    monkeypatch.delenv(cluster.SCHEDULER_ENV, raising=False)
+    assert cluster.scheduler_address(None) is None
+    monkeypatch.setenv(cluster.SCHEDULER_ENV, "tcp://h:1")
+    assert cluster.scheduler_address(None) == "tcp://h:1" and cluster.scheduler_address("tcp://o:2") == "tcp://o:2"

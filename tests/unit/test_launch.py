@@ -115,3 +115,49 @@ def test_a_node_that_ignores_sigint_is_forced_after_the_others_stopped(tmp_path)
     by_name = {r.name: r for r in g.stop()}
     assert by_name["b"].forced == "SIGTERM" and by_name["b"].failed
     assert all(not by_name[n].forced and not by_name[n].failed and by_name[n].returncode == 0 for n in "ac"), by_name
+
+
+def test_a_node_stops_when_its_launcher_dies_without_stopping_it(tmp_path):
+    """A Graph's process SIGKILLed (a campaign worker killed, the OOM killer): its node, started
+    with IESP_LAUNCHER_PID, gets its normal stop (SIGTERM) from ``watch_launcher`` within about
+    LAUNCHER_POLL_S; the same program started without it has no watch."""
+    import os
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    from iesp_common import launch
+    assert launch.watch_launcher({}) is None and launch.watch_launcher({launch.LAUNCHER_PID_ENV: "x"}) is None
+    node = ("import signal, sys, time\n"
+            "from iesp_common.launch import watch_launcher\n"
+            "signal.signal(signal.SIGTERM, lambda *_: (open(sys.argv[1], 'w').close(), sys.exit(0)))\n"
+            "watch_launcher()\n"
+            "open(sys.argv[2], 'w').close()\n"
+            "while True: time.sleep(0.01)\n")
+    launcher = ("import os, sys, time\n"
+                "from iesp_common.launch import Graph, NodeSpec\n"
+                "g = Graph([NodeSpec('n', [sys.executable, '-c', sys.argv[1], sys.argv[2], sys.argv[3]])],\n"
+                "          env=dict(os.environ), log_dir=sys.argv[4]).start()\n"
+                "print(g.procs[0].popen.pid, flush=True)\n"
+                "time.sleep(600)\n")
+    stopped, ready = tmp_path / "stopped", tmp_path / "ready"
+    src = str(Path(launch.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    p = subprocess.Popen([sys.executable, "-c", launcher, node, str(stopped), str(ready), str(tmp_path / "logs")],
+                         env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        pid = int(p.stdout.readline())
+        deadline = time.monotonic() + 60
+        while not ready.exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert ready.exists() and not stopped.exists()
+        p.kill()
+        p.wait()
+        deadline = time.monotonic() + 30
+        while launch.process_start_time(pid) is not None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert stopped.exists() and launch.process_start_time(pid) is None, "the orphaned node did not stop"
+    finally:
+        if p.poll() is None:
+            p.kill()

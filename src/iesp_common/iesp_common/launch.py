@@ -54,12 +54,14 @@ LAUNCHER_PID_ENV = "IESP_LAUNCHER_PID"
 LAUNCHER_POLL_S = 0.5
 
 
-def _start_time(pid: int) -> str | None:
+def process_start_time(pid: int) -> str | None:
     """A process's start time (field 22 of /proc/PID/stat: a reused PID has another), or None when
-    there is no such process; where /proc is missing, "alive" while signal 0 reaches it."""
+    there is no such process or it is a zombie (dead, not yet reaped); where /proc is missing,
+    "alive" while signal 0 reaches it."""
     try:
         with open(f"/proc/{pid}/stat", "rb") as f:
-            return f.read().rsplit(b")", 1)[1].split()[19].decode()
+            fields = f.read().rsplit(b")", 1)[1].split()
+        return None if fields[0] == b"Z" else fields[19].decode()
     except FileNotFoundError:
         if os.path.isdir("/proc"):
             return None
@@ -80,10 +82,10 @@ def watch_launcher(environ=None) -> threading.Thread | None:
         pid = int(environ.get(LAUNCHER_PID_ENV, ""))
     except ValueError:
         return None
-    born = _start_time(pid)
+    born = process_start_time(pid)
 
     def watch():
-        while born is not None and _start_time(pid) == born:
+        while born is not None and process_start_time(pid) == born:
             time.sleep(LAUNCHER_POLL_S)
         os.kill(os.getpid(), signal.SIGTERM)
 

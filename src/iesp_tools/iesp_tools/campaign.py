@@ -116,6 +116,9 @@ NAMED_WRITES = {"burst_wheel": ("burst.wheel",), "mu_burst": ("burst.mu_long_bur
                 "trajectory": ("trajectory", "pedals", "end", "initial_speed", "burst.time"),
                 "speed_kmh": ("initial_speed", "pedals.speed_holder.speed"),
                 "max_engine_torque": ("car.max_engine_torque",)}
+#: s between two rewrites of results.csv while a campaign runs (it is written whole; results.sqlite
+#: gets every row as it arrives, and the CSV is complete when the campaign ends or stops)
+CSV_EVERY_S = 2.0
 #: the packages whose code and calibration files make a result (their fingerprint is in every row)
 #: (iesp_tools: the in-process mode and the run orchestration; its TOOL_MODULES are left out)
 CODE_PACKAGES = ("iesp_common", "iesp_vehicle_sim", "iesp_scenario", "iesp_tools", "iesp_autopilot", "iesp_abs",
@@ -817,12 +820,14 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
     stop = []
     old = {s: signal.signal(s, lambda signum, _f: stop.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
     running = {}
+    csv_due = 0.0
     try:
         with pool(workers, scheduler, {it.params["controller"] for it in items}, code, stream) as ex:
             queue = iter(todo)
             while True:
-                # a bounded number in flight (2 per worker): a stop loses few, a new worker gets work
-                while not stop and len(running) < 2 * ex.n_workers:
+                # every run submitted at once (the scheduler queues them and feeds the workers,
+                # those joining later too); a stop cancels what has not finished
+                while not stop:
                     it = next(queue, None)
                     if it is None:
                         break
@@ -850,7 +855,9 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
                                mode=label, scenario_sha=it.sha, code_sha=code, session=session,
                                finished_at=time.strftime("%Y-%m-%dT%H:%M:%S"))
                     record(db, row)
-                    export_csv(db, out / "results.csv")
+                    if time.monotonic() > csv_due:     # results.sqlite has every row; the CSV follows
+                        export_csv(db, out / "results.csv")
+                        csv_due = time.monotonic() + CSV_EVERY_S
                     prog.update(it.name, row["status"], row["wall_time"] or 0.0)
             ex.shutdown(wait=False, cancel_futures=True)   # after a stop: the runs in flight are lost
     finally:

@@ -108,8 +108,8 @@ def dask_setup(worker=None):
 class Pool(Executor):
     """``submit`` / ``map`` of ``concurrent.futures`` on a Dask client; every task code-checked."""
 
-    def __init__(self, client, code: str, names=(), n_workers: int = 1):
-        self.client, self.code, self.names, self.n_workers = client, code, tuple(sorted(set(names))), n_workers
+    def __init__(self, client, code: str, names=()):
+        self.client, self.code, self.names = client, code, tuple(sorted(set(names)))
         self._ex = client.get_executor(pure=False)
 
     def submit(self, fn, /, *args, **kwargs):
@@ -123,11 +123,6 @@ class Pool(Executor):
 
     def shutdown(self, wait=True, *, cancel_futures=False):
         self._ex.shutdown(wait=wait and not cancel_futures)
-
-    @property
-    def workers(self) -> dict:
-        """address -> pid of the workers now in the cluster."""
-        return self.client.run(os.getpid)
 
 
 def check_workers(client, code: str, names=()) -> None:
@@ -191,7 +186,7 @@ def pool(workers: int = 1, scheduler: str | None = None, names=(), code: str | N
                      + (f"; dashboard {dash}" + ("" if _has_bokeh() else " (its pages need bokeh, not installed)")
                         if dash else "") + "\n")
         stream.flush()
-        yield Pool(client, code, names, n)
+        yield Pool(client, code, names)
     finally:
         client.close()
         if cluster is not None:
