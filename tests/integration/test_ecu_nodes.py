@@ -1,5 +1,6 @@
 """The ECU nodes over DDS give exactly what their cores give for the same inputs, once per stamp."""
 import math
+import re
 
 import pytest
 from sensor_msgs.msg import Imu
@@ -7,7 +8,7 @@ from sensor_msgs.msg import Imu
 from conftest import RELIABLE
 from iesp_abs.abs import Abs
 from iesp_common.ros import driver_from, esp_from, sensors_from, stamp_of
-from iesp_common.controllers import make_controller
+from iesp_common.controllers import default_files, make_controller
 from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspCommand, EspDiagnostics, Steering, WheelSpeeds
 
 T = 0.005
@@ -86,6 +87,10 @@ def test_controller_node_equals_its_core(graph, probe, kind):
         assert any(abs(m.delta_m_yaw) > 100.0 for m in got[60:100])
     else:
         assert all(m.delta_m_yaw == 0.0 and m.engine_torque_cut == 0.0 for m in got)
+    # its start-up line names every calibration file it merged, in order (linear: iesp.yaml, linear_esc.yaml, ...)
+    names = [f.name for f in default_files(kind)]     # the installed files: the same names
+    line = rf"{kind} controller, calibration " + r" \+ ".join(r"\S+/" + re.escape(n) for n in names) + ", period"
+    assert names and any(re.search(line, x) for x in g.procs[0].lines), g.procs[0].lines[:5]
 
 
 def start_abs(graph, probe, spec="iesp_abs abs"):
@@ -118,6 +123,27 @@ def test_abs_node_equals_its_core(graph, probe):
         assert (tuple(m.brake_torque), m.throttle) == (a.brake_torque, a.throttle), k
     assert got[70].brake_torque[1] > 0.0 and got[70].throttle == pytest.approx(0.2 * 0.7)
     assert got[100].brake_torque[0] > 0.0   # the driver's brake is applied, NaN yaw rate or not
+
+
+def test_an_ecu_whose_output_lacks_a_subscriber_says_so_and_gives_up(graph, probe):
+    """The ABS asked for 2 subscribers of /abs/actuators has 1 (the test's): it holds its answer,
+    names the topic every STARTUP_REPORT_S and exits with code 3 after startup_timeout."""
+    from iesp_common.ros import EXIT_STARTUP_TIMEOUT, STARTUP_REPORT_S
+    timeout = STARTUP_REPORT_S + 10.0
+    g, got, plant = start_abs(graph, probe, f"iesp_abs abs --ros-args -p expected_subscribers:=[/abs/actuators=2] "
+                                            f"-p startup_timeout:={timeout}")
+    msgs = inputs(0)
+    msgs["esp"] = EspCommand()
+    msgs["esp"].header.stamp = msgs["imu"].header.stamp
+    plant.send(0, msgs, ["esp", "driver", "imu", "wheels", "steering"])
+    assert g.wait(timeout=timeout + 60), "the ABS did not give up"
+    results = g.stop()
+    out = g.output("abs")
+    assert results[0].returncode == EXIT_STARTUP_TIMEOUT and results[0].exited_by_itself, out
+    assert "for /abs/actuators: 1 of 2 subscribers (giving up after" in out, out
+    assert f"gave up waiting for the graph after {timeout:g} s (startup_timeout): still missing /abs/actuators: " \
+           f"1 of 2 subscribers" in out, out
+    assert got == []     # held, never sent
 
 
 @pytest.mark.parametrize("node,param,expected", [

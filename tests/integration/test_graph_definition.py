@@ -24,7 +24,7 @@ def test_the_running_graph_matches_its_definition(graph, probe, tmp_path):
     scen = short_scenario(tmp_path, 3.0, burst_time=1.0)
     sc = load_scenario(scen)
     params_file = tmp_path / "params.yaml"
-    params_file.write_text(yaml.safe_dump(run_mod.node_parameters(sc, tmp_path / "summary.json"), sort_keys=False))
+    params_file.write_text(yaml.safe_dump(run_mod.node_parameters(sc), sort_keys=False))
     g = graph.start(*run_mod.graph_nodes(sc, params_file))
     want = {t.name: ({(t.publisher, t.type)}, {(n, t.type) for n in t.subscribers}) for t in topology.TOPICS}
     got = {}

@@ -135,6 +135,25 @@ def test_a_bad_scenario_event_ends_the_plant_with_the_reason(graph, probe):
     assert "Traceback" not in out
 
 
+def test_a_plant_whose_graph_never_comes_says_what_it_waits_for_and_gives_up(graph, probe):
+    """Alone but for one subscriber of /vehicle/imu (of the 2 asked) and one driver: every
+    STARTUP_REPORT_S a line naming what is missing; after startup_timeout exit code 3 naming it."""
+    from iesp_common.ros import EXIT_STARTUP_TIMEOUT, STARTUP_REPORT_S
+    probe.node.create_subscription(Imu, "/vehicle/imu", lambda m: None, RELIABLE)
+    probe.node.create_publisher(DriverCommand, "/driver/command", RELIABLE)
+    timeout = STARTUP_REPORT_S + 10.0      # the test's endpoints are matched long before it
+    g = graph.start("iesp_vehicle_sim plant --ros-args -p expected_subscribers:=[/vehicle/imu=2] "
+                    f"-p startup_timeout:={timeout}")
+    assert g.wait(timeout=timeout + 60), "plant did not give up"
+    results = g.stop()
+    out = g.output("plant")
+    assert results[0].returncode == EXIT_STARTUP_TIMEOUT and results[0].exited_by_itself, out
+    missing = "/abs/actuators: no publisher; /vehicle/imu: 1 of 2 subscribers"
+    assert f"s for {missing} (giving up after {timeout:g} s, startup_timeout)" in out, out
+    assert f"gave up waiting for the graph after {timeout:g} s (startup_timeout): still missing {missing}" in out, out
+    assert "Traceback" not in out
+
+
 def test_a_bad_iesp_executor_refuses_to_start(graph):
     graph.env["IESP_EXECUTOR"] = "fast"
     g = graph.start(plant())

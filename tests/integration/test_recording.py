@@ -158,7 +158,7 @@ def test_recorder_loses_nothing_and_survives_sigkill_and_sigint(graph, probe, tm
     (the test's probe), a recorder killed with SIGKILL mid-run and one stopped with SIGINT mid-run."""
     scen = short_scenario(tmp_path, 3.0, burst_time=1.0)
     sc = load_scenario(scen)
-    params = run_mod.node_parameters(sc, tmp_path / "summary.json")
+    params = run_mod.node_parameters(sc)
     # the plant's start gate waits for the probe and both extra recorders; the ECUs' output gate for
     # the probe only: LockstepEcu holds an output whenever it has fewer matched subscribers than
     # expected, so a subscriber that leaves mid-run (the killed recorders) would stall the chain

@@ -115,12 +115,17 @@ def factory(name: str):
         raise ControllerError(f"controller {name!r}: cannot load {eps[name].value}: {type(e).__name__}: {e}") from None
 
 
+def default_files(name: str) -> tuple:
+    """The YAML files the controller ``name`` merges, in order, for its default calibration."""
+    return tuple(getattr(factory(name), "default_config_files", ()))
+
+
 def calibration(name: str, config: dict | None = None) -> dict | None:
     """The calibration the controller ``name`` is built with: its default files merged in order,
     then ``config``'s top-level blocks over them (a block given replaces the default block).
     None when the controller names no defaults and ``config`` is None (it uses its own)."""
     from .config import merge_yaml
-    files = getattr(factory(name), "default_config_files", ())
+    files = default_files(name)
     if not files and config is None:
         return None
     merged = merge_yaml(files)

@@ -48,7 +48,7 @@ TOPICS = (
           "corrective brake torques, engine torque cut, DeltaMyaw"),
     Topic("/esp/diagnostics", "iesp_msgs/msg/EspDiagnostics", CHAIN, "controller", ("recorder",),
           "the controller's estimates, references and flags"),
-    Topic("/abs/actuators", "iesp_msgs/msg/ActuatorCommand", CHAIN, "abs", ("plant", "recorder"),
+    Topic("/abs/actuators", "iesp_msgs/msg/ActuatorCommand", CHAIN, "abs", ("plant", "scenario", "recorder"),
           "brake torque per wheel, throttle after the cut"),
     Topic("/scenario/trajectory", "iesp_msgs/msg/Trajectory", LATCHED, "scenario", ("autopilot", "recorder"),
           "the required path"),

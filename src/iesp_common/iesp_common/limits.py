@@ -74,6 +74,8 @@ class Range:
 INTEGRATION_STEP = Range(1e-5, 0.01, "s")
 #: lockstep period T of the plant and every ECU
 CONTROL_PERIOD = Range(1e-4, 0.1, "s")
+#: a node's start-up wait for its graph (subscribers, publishers, the scenario's events), wall time
+STARTUP_TIMEOUT = Range(0.1, 86400.0, "s")
 #: peak friction coefficient of the undamaged tyres
 ROAD_MU = Range(0.05, 1.5)
 #: initial forward speed of the car

@@ -335,9 +335,45 @@ def parse_counts(parameter: str, items, topics) -> dict:
     return counts
 
 
+#: exit code of a node that gave up waiting for its graph at start-up (``startup_timeout``)
+EXIT_STARTUP_TIMEOUT = 3
+#: s between two "waiting for" lines of a node's start-up wait
+STARTUP_REPORT_S = 5.0
+#: the default of every node's ``startup_timeout`` parameter [s]
+STARTUP_TIMEOUT_DEFAULT = 120.0
+
+
+class StartupWait:
+    """A node's start-up wait for its graph. ``check(missing)``, called while it waits, with one
+    phrase per thing still missing ("/vehicle/imu: 1 of 3 subscribers"): every STARTUP_REPORT_S an
+    info line naming them; ``timeout`` s after the node's start a fatal line naming them and
+    SystemExit(EXIT_STARTUP_TIMEOUT) (the node exits non-zero)."""
+
+    def __init__(self, node: Node, timeout: float):
+        self.node, self.timeout = node, timeout
+        self.t0 = time.monotonic()
+        self._next_report = self.t0 + STARTUP_REPORT_S
+
+    def check(self, missing: list) -> None:
+        if not missing:
+            return
+        now = time.monotonic()
+        what = "; ".join(missing)
+        if now - self.t0 > self.timeout:
+            self.node.get_logger().fatal(f"gave up waiting for the graph after {self.timeout:g} s (startup_timeout): "
+                                         f"still missing {what}")
+            raise SystemExit(EXIT_STARTUP_TIMEOUT)
+        if now >= self._next_report:
+            self.node.get_logger().info(f"waiting {now - self.t0:.0f} s for {what} (giving up after "
+                                        f"{self.timeout:g} s, startup_timeout)")
+            self._next_report = now + STARTUP_REPORT_S
+
+
 class EcuParameters(schema.StrictModel):
     """The parameters every ECU node has (``LockstepEcu``)."""
     control_period: schema.number(limits.CONTROL_PERIOD, "lockstep period T, the dt given to the core") = 0.005
+    startup_timeout: schema.number(limits.STARTUP_TIMEOUT, "start-up: wall time to wait for the output topics' "
+                                   "subscribers before giving up with exit code 3") = STARTUP_TIMEOUT_DEFAULT
     expected_subscribers: list[str] = Field(
         ["/topic=1"], description="'TOPIC=COUNT' per output: hold the output until it has COUNT matched "
                                   "subscribers (start-up: nobody misses the first sample); default: the node's outputs")
@@ -351,6 +387,7 @@ class LockstepEcu(Node):
         super().__init__(name)
         p = declare_parameters(self, EcuParameters, {"expected_subscribers": [f"{t}={n}" for t, n in outputs.items()]})
         self.control_period = p.control_period
+        self.startup = StartupWait(self, p.startup_timeout)
         self.expected = {**outputs, **parse_counts("expected_subscribers", p.expected_subscribers, tuple(outputs))}
         self.join = StampJoin(())
         self._held: list = []  # (publisher, message) waiting for subscribers, in order
@@ -400,6 +437,10 @@ class LockstepEcu(Node):
         if not self._held:
             self.destroy_timer(self._hold_timer)
             self._hold_timer = None
+            return
+        pub = self._held[0][0]
+        self.startup.check([f"{pub.topic_name}: {pub.get_subscription_count()} of "
+                            f"{self.expected.get(pub.topic_name, 1)} subscribers"])
 
 
 def construct(factory, name):

@@ -49,7 +49,8 @@ class ControllerNode(LockstepEcu):
         self.passive = name == "none"
         self.pub_cmd = self.create_publisher(EspCommand, "/esp/command", CHAIN_QOS)
         self.pub_diag = self.create_publisher(EspDiagnostics, "/esp/diagnostics", CHAIN_QOS)
-        self.get_logger().info(f"{name} controller, calibration {cfg_path or 'default'}, "
+        files = [str(f) for f in controllers.default_files(name)] + ([cfg_path] if cfg_path else [])
+        self.get_logger().info(f"{name} controller, calibration {' + '.join(files) or 'its own (no file)'}, "
                                f"period {self.control_period * 1e3:g} ms")
 
     def on_sample(self, stamp, msgs):

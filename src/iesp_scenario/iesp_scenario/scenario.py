@@ -96,6 +96,7 @@ from iesp_common import controllers, limits
 from iesp_common.config import config_file, excerpt, read_yaml
 from iesp_common.events import POSITION as BY_POSITION, TIME as BY_TIME, EventSpec
 from iesp_common.limits import Range
+from iesp_common.run_end import run_finished
 from iesp_common.schema import StrictModel, by_rule, check_files_main, error_text, number, optional_number, problem, within
 from iesp_common.wheels import WHEEL_NAMES
 
@@ -204,10 +205,9 @@ class Scenario:
 
     def finished(self, k: int, speed: float) -> bool:
         """The end condition at sample k (time k T) with the car at ``speed`` m/s: the duration is
-        reached, or (from 0.5 s on) the car is slower than ``stop_below_speed``. The one definition
-        used by the in-process mode and by the scenario node."""
-        stop_v = self.stop_below_speed
-        return k >= self.n_periods or (stop_v is not None and k * self.control_period >= 0.5 and speed < stop_v)
+        reached, or (from 0.5 s on) the car is slower than ``stop_below_speed``
+        (``iesp_common.run_end``: the one definition, the plant's too)."""
+        return run_finished(k, self.control_period, self.n_periods, self.stop_below_speed, speed)
 
 
 # ---------------------------------------------------------------------- the schema (pydantic)

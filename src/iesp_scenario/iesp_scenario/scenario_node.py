@@ -3,8 +3,10 @@
 Reads ``scenario_file`` (validated: an invalid file exits with code 2 before anything is published),
 publishes the required path on ``/scenario/trajectory`` and the scenario's events (burst, friction
 patch, side wind; possibly none) on ``/scenario/events`` (both latched), feeds every ground-truth sample to the same ``metrics.RunMetrics`` as the
-in-process mode, and at the scenario's end condition writes the summary (JSON) to
-``summary_file``, logs it and exits 0, which ends the run.
+in-process mode, and at the scenario's end condition (``iesp_common.run_end``; the plant sends no
+sample after it), once the ABS has answered that sample (every message of the run is then out;
+at most END_ANSWER_TIMEOUT_S later), writes the summary (JSON) to ``summary_file``, logs it and
+exits 0, which ends the run.
 """
 from __future__ import annotations
 
@@ -18,12 +20,14 @@ from pydantic import AfterValidator, Field
 from iesp_common.events import TIME
 from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, declare_parameters, drop_qos_event_handlers, nanoseconds, spin_node
 from iesp_common.schema import StrictModel, by_rule, required
-from iesp_msgs.msg import ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
+from iesp_msgs.msg import ActuatorCommand, ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
 from rclpy.node import Node
 
 from .scenario import controller_problem, load_scenario
 
 PROGRESS_EVERY = 2.0  # s of simulated time between progress lines
+#: wall time to wait for the ABS's answer to the end sample before ending the run without it [s]
+END_ANSWER_TIMEOUT_S = 10.0
 
 
 def trajectory_msg(spec: dict) -> Trajectory:
@@ -75,6 +79,11 @@ class ScenarioNode(Node):
         self.pub_traj = self.create_publisher(Trajectory, "/scenario/trajectory", LATCHED_QOS)
         self.pub_events = self.create_publisher(ScenarioEvents, "/scenario/events", LATCHED_QOS)
         self.create_subscription(VehicleState, "/vehicle/ground_truth", self._on_truth, CHAIN_QOS)
+        # the end: once the chain's last ECU (the ABS) has answered the end sample, every message of
+        # the run is published (the plant sends nothing after it): the run ends there
+        self.create_subscription(ActuatorCommand, "/abs/actuators", self._on_actuators, CHAIN_QOS)
+        self.answered = -1          # the newest sample the ABS has answered
+        self.end = None             # (k, t) of the end sample, once seen
         self.pub_traj.publish(trajectory_msg(sc.trajectory_spec))
         self.pub_events.publish(events_msg(sc.events))
         self.get_logger().info(f"scenario {sc.name}: {sc.description} ({sc.duration:g} s, controller {sc.controller})")
@@ -87,8 +96,23 @@ class ScenarioNode(Node):
         if t >= self.next_progress:
             self.get_logger().info(f"t = {t:5.1f} s of {self.scenario.duration:g} s, speed {gt.speed * 3.6:5.1f} km/h")
             self.next_progress += PROGRESS_EVERY
-        if self.scenario.finished(k, gt.speed):   # the same end condition as the in-process mode
-            self._finish(t)
+        if self.end is None and self.scenario.finished(k, gt.speed):   # the in-process mode's end condition
+            self.end = (k, t)
+            self.create_timer(END_ANSWER_TIMEOUT_S, self._answer_timed_out)
+            self._finish_if_answered()
+
+    def _on_actuators(self, msg: ActuatorCommand):
+        self.answered = max(self.answered, round(nanoseconds(msg.header.stamp) / self.period_ns))
+        self._finish_if_answered()
+
+    def _finish_if_answered(self):
+        if self.end is not None and self.answered >= self.end[0]:
+            self._finish(self.end[1])
+
+    def _answer_timed_out(self):
+        self.get_logger().warning(f"no answer of the ABS to the end sample within {END_ANSWER_TIMEOUT_S:g} s; "
+                                  f"ending the run without it")
+        self._finish(self.end[1])
 
     def _finish(self, t):
         summary = self.metrics.summary()

@@ -155,6 +155,7 @@ def pool(workers: int = 1, scheduler: str | None = None, names=(), code: str | N
     ``names``: the controllers the tasks run (their plug-in packages are in the fingerprint);
     ``code``: the client's fingerprint (default: computed here). One line on ``stream`` (default
     stderr) says where the work goes, with the dashboard's address when the cluster has one."""
+    import dask
     from distributed import Client, LocalCluster
 
     stream = stream or sys.stderr
@@ -174,9 +175,12 @@ def pool(workers: int = 1, scheduler: str | None = None, names=(), code: str | N
             raise ClusterError(f"scheduler {address}: no worker within {CONNECT_TIMEOUT_S:g} s (start some: "
                                f"dask worker {address} --nthreads 1)") from None
     else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.ERROR,
-                               preload=["iesp_tools.cluster"])
+        # one run per worker thread, the rest queued on the scheduler (Dask's default 1.1 lets a
+        # one-thread worker hold two): the last runs go to idle workers, a killed one loses one run
+        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=logging.ERROR,
+                                   preload=["iesp_tools.cluster"])
         client = Client(cluster, set_as_default=False)
     try:
         check_workers(client, code, names)

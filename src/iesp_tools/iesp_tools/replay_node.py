@@ -30,9 +30,10 @@ from pydantic import AfterValidator, Field
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from iesp_common import limits
 from iesp_common.limits import Range
-from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STOP_POLL_S, declare_parameters, parse_counts, start_node, stop_signals,
-                             teardown)
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, STOP_POLL_S, StartupWait,
+                             declare_parameters, parse_counts, start_node, stop_signals, teardown)
 from iesp_common.schema import StrictModel, number, required
 
 from .bag import LATCHED_TOPICS, BagError, open_bag, stamp_ns
@@ -53,6 +54,8 @@ class ReplayParameters(StrictModel):
     answer_timeout: number(ANSWER_TIMEOUT, "longest wait for an answer") = 5.0
     expected_subscribers: list[str] = Field([""], description="'TOPIC=COUNT': wait for these matched subscribers "
                                             "before playing")
+    startup_timeout: number(limits.STARTUP_TIMEOUT, "start-up: wall time to wait for those subscribers (and the "
+                            "answer topic's publisher) before giving up with exit code 3") = STARTUP_TIMEOUT_DEFAULT
     partial: bool = Field(False, strict=True, description="play an incomplete bag (recorder killed) up to its last "
                           "complete chunk")
     exit_when_done: bool = Field(True, strict=True, description="exit (code 0) when the bag is played")
@@ -65,6 +68,7 @@ class Replay(Node):
         bag_path, topics, expected, partial_ok = p.bag_path, p.topics, p.expected_subscribers, p.partial
         self.rate, self.answer_topic, self.answer_timeout = p.rate, p.lockstep_answer_topic, p.answer_timeout
         self.exit_when_done = p.exit_when_done
+        self.startup = StartupWait(self, p.startup_timeout)
         try:
             self.bag = open_bag(bag_path, partial=partial_ok)
         except BagError as e:
@@ -104,10 +108,12 @@ class Replay(Node):
     def _on_answer(self, raw):
         self.answers.add(stamp_ns(raw))
 
-    def ready(self) -> bool:
-        if self.answer_topic and self.sub_answer.get_publisher_count() < 1:
-            return False
-        return all(self.pubs[t].get_subscription_count() >= n for t, n in self.expected.items())
+    def waiting_for(self) -> list:
+        """What the start still waits for, one phrase each (none: play)."""
+        missing = [f"{self.answer_topic}: no publisher"] if self.answer_topic and \
+            self.sub_answer.get_publisher_count() < 1 else []
+        have = {t: self.pubs[t].get_subscription_count() for t in self.expected}
+        return missing + [f"{t}: {have[t]} of {n} subscribers" for t, n in self.expected.items() if have[t] < n]
 
     def play(self, executor, stop=()):
         """Run the whole replay (spinning ``executor`` while waiting); returns the exit code. A
@@ -124,7 +130,8 @@ class Replay(Node):
             return 0
 
     def _play(self, spin):
-        while not self.ready():
+        while missing := self.waiting_for():
+            self.startup.check(missing)
             spin(0.01)
         wall0 = time.monotonic()
         t0 = self.groups[0][0] if self.groups else 0
@@ -176,6 +183,8 @@ def main(args=None):
                 executor.spin_once()
         except ExternalShutdownException:
             pass
+        except SystemExit as e:      # gave up waiting at start-up (StartupWait)
+            code = int(e.code or 0)
         finally:
             teardown(executor, node)
     return code

@@ -37,9 +37,11 @@ def controller_node(name: str) -> tuple[str, str]:
     return external_node(name) or ("iesp_controller", "controller")
 
 
-def node_parameters(sc: Scenario, summary_file: Path, mode: str = "lockstep") -> dict:
+def node_parameters(sc: Scenario, mode: str = "lockstep") -> dict:
     """The ros__parameters of every node of the scenario's graph, keyed by node name (``mode``:
-    the plant's, lockstep or realtime)."""
+    the plant's, lockstep or realtime): the run's ``params.yaml``. Nothing in it names a run's
+    output (the bag, the summary: ``graph_nodes`` gives them on the command line), so the same file
+    starts the run again, node by node, with outputs of its own."""
     from iesp_autopilot.autopilot_node import pedal_parameters
 
     tr = sc.trajectory_spec
@@ -53,6 +55,9 @@ def node_parameters(sc: Scenario, summary_file: Path, mode: str = "lockstep") ->
             "initial_x": tr["x0"], "initial_y": tr["y0"], "initial_yaw": tr["psi0"],
             "max_engine_torque": -1.0 if sc.max_engine_torque is None else float(sc.max_engine_torque),
             "wait_for_events": True, "noise_seed": sc.seed, "mode": mode,   # the scenario node publishes them (maybe none)
+            # no sample after the scenario's end: the bag ends there (two runs of it: the same messages)
+            "end_periods": sc.n_periods,
+            "end_below_speed": -1.0 if sc.stop_below_speed is None else float(sc.stop_below_speed),
             # a scenario run is a measurement: a period must not fall back to the fail-safe because
             # a loaded machine was slow (a node that dies ends the run anyway: the graph stops)
             "command_timeout": 30.0,
@@ -62,10 +67,8 @@ def node_parameters(sc: Scenario, summary_file: Path, mode: str = "lockstep") ->
             **pedal_parameters(sc.pedals), **robot_parameters(sc),
             "expected_subscribers": graph.expected_subscribers("autopilot")}},
         "abs": {"ros__parameters": {"expected_subscribers": graph.expected_subscribers("abs")}},
-        "recorder": {"ros__parameters": {"bag_path": str(summary_file.parent / "bag"),
-                                         "scenario_file": str(Path(sc.source).resolve())}},
-        "scenario": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve()),
-                                         "summary_file": str(summary_file), "controller": sc.controller}},
+        "recorder": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve())}},
+        "scenario": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve()), "controller": sc.controller}},
     }
     if not external_node(sc.controller):
         params["controller"] = {"ros__parameters": {"controller": sc.controller,
@@ -87,18 +90,29 @@ def driver_executable(sc: Scenario) -> str:
     return "steering_robot" if sc.driver == STEERING_ROBOT else "autopilot"
 
 
-def graph_nodes(sc: Scenario, params_file: Path) -> list[str]:
+def node_commands(sc: Scenario, params_file: Path) -> list[tuple[str, str, dict]]:
+    """(package, executable, parameters given on the command line) of every node of a run, in
+    start order: every node reads ``params_file``; the run's outputs (the bag, the summary) go
+    beside it, given on the command line (``scripts/run_scenario.sh`` and the launch file alike)."""
     ctl_pkg, ctl_exe = controller_node(sc.controller)
-    args = f"--ros-args --params-file {params_file}"
-    return [f"iesp_tools recorder {args}", f"iesp_scenario scenario {args}", f"iesp_vehicle_sim plant {args}",
-            f"iesp_autopilot {driver_executable(sc)} {args}", f"{ctl_pkg} {ctl_exe} {args}", f"iesp_abs abs {args}"]
+    out = params_file.parent
+    return [("iesp_tools", "recorder", {"bag_path": str(out / "bag")}),
+            ("iesp_scenario", "scenario", {"summary_file": str(out / "summary.json")}),
+            ("iesp_vehicle_sim", "plant", {}), ("iesp_autopilot", driver_executable(sc), {}),
+            (ctl_pkg, ctl_exe, {}), ("iesp_abs", "abs", {})]
 
 
-def run(scenario_path: str, out: Path, controller: str | None = None, timeout: float | None = None,
-        quiet: bool = False, domain: int | None = None, mode: str = "lockstep") -> tuple[int, Path, dict | None]:
-    """Run one scenario; returns (exit code, run directory, summary or None). ``mode``: the plant's:
-    ``lockstep`` (deterministic, as fast as the nodes answer) or ``realtime`` (paced to the wall
-    clock with whatever commands have arrived: an ECU test bench; not bit-reproducible)."""
+def graph_nodes(sc: Scenario, params_file: Path) -> list[str]:
+    """The node commands of a run (``node_commands``) as launch.Graph's node specs."""
+    return [f"{pkg} {exe} --ros-args --params-file {params_file}" + "".join(f" -p {k}:={v}" for k, v in extra.items())
+            for pkg, exe, extra in node_commands(sc, params_file)]
+
+
+def prepare(scenario_path: str, out: Path, controller: str | None = None,
+            mode: str = "lockstep") -> tuple[Scenario, Path, Path]:
+    """A run's start: the scenario loaded (ScenarioError naming file, field and value), the
+    controller override checked, the run directory ``out/<scenario>-<controller>-<time>-<pid>``
+    made and its params.yaml written; (scenario, run directory, params file)."""
     sc = load_scenario(scenario_path)
     if controller is not None:
         why = controller_problem(controller)
@@ -107,9 +121,18 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
         sc.controller = controller
     run_dir = out / f"{sc.name}-{sc.controller.replace('/', '_')}-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
     run_dir.mkdir(parents=True)
-    summary_file = run_dir / "summary.json"
     params_file = run_dir / "params.yaml"
-    params_file.write_text(yaml.safe_dump(node_parameters(sc, summary_file, mode), sort_keys=False))
+    params_file.write_text(yaml.safe_dump(node_parameters(sc, mode), sort_keys=False))
+    return sc, run_dir, params_file
+
+
+def run(scenario_path: str, out: Path, controller: str | None = None, timeout: float | None = None,
+        quiet: bool = False, domain: int | None = None, mode: str = "lockstep") -> tuple[int, Path, dict | None]:
+    """Run one scenario; returns (exit code, run directory, summary or None). ``mode``: the plant's:
+    ``lockstep`` (deterministic, as fast as the nodes answer) or ``realtime`` (paced to the wall
+    clock with whatever commands have arrived: an ECU test bench; not bit-reproducible)."""
+    sc, run_dir, params_file = prepare(scenario_path, out, controller, mode)
+    summary_file = run_dir / "summary.json"
     lease = DomainLease(domain)
     specs = [parse_node(n) for n in graph_nodes(sc, params_file)]
     graph = Graph(specs, graph_env(lease.domain_id), run_dir / "logs", echo=None if quiet else sys.stdout)

@@ -17,9 +17,10 @@ from sensor_msgs.msg import Imu
 from iesp_common import limits
 from iesp_common.config import config_file
 from iesp_common.graph import PLANT_GATED_TOPICS
+from iesp_common.run_end import run_finished
 from iesp_common.events import TIME, events_from
-from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, declare_parameters, drop_qos_event_handlers, parse_counts,
-                             seconds_of, spin_node, stamp_of)
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
+                             drop_qos_event_handlers, parse_counts, seconds_of, spin_node, stamp_of)
 from iesp_common.schema import StrictModel, by_rule, integer, number, problem
 from iesp_msgs.msg import (ActuatorCommand, DriverCommand, PlantStatus, ScenarioEvents, Steering, VehicleState,
                            WheelSpeeds)
@@ -37,6 +38,8 @@ MAX_ROAD_WHEEL_ANGLE = limits.MAX_ROAD_WHEEL_ANGLE  # rad: beyond any car's stee
 # the plant's own parameters (those a scenario sets too are in iesp_common.limits)
 STEERING_RATIO = limits.STEERING_RATIO
 COMMAND_TIMEOUT = limits.Range(1e-3, 600.0, "s")
+END_PERIODS = limits.Range(0, 10**9, "periods")
+END_BELOW_SPEED = limits.Range(-1.0, limits.INITIAL_SPEED.hi, "m/s")
 FAILSAFE_RELEASE_AFTER = limits.Range(0.0, 60.0, "s")
 MAX_SIM_TIME = limits.Range(0.0, 1e6, "s")
 NOISE_STD = limits.Range(0.0, math.inf)
@@ -76,6 +79,14 @@ class PlantParameters(StrictModel):
                             "fail-safe") = 2.0
     failsafe_release_after: number(FAILSAFE_RELEASE_AFTER, "simulated time a missing command is held before brakes "
                                    "and throttle are released") = 0.5
+    startup_timeout: number(limits.STARTUP_TIMEOUT, "start-up: wall time to wait for the graph (every expected "
+                            "subscriber, the commands' publishers, the scenario's events) before giving up with "
+                            "exit code 3") = STARTUP_TIMEOUT_DEFAULT
+    end_periods: integer(END_PERIODS, "lockstep and real time: the scenario's end after this many periods "
+                         "(the scenario node's end condition, iesp_common.run_end): the plant publishes no sample "
+                         "after it and holds until stopped, so a run's bag ends at the scenario's end; 0: none") = 0
+    end_below_speed: number(END_BELOW_SPEED, "the scenario's speed-based end (from 0.5 s on, below this speed); "
+                            "< 0: none", "m/s") = -1.0
     max_sim_time: number(MAX_SIM_TIME, "stop and exit after this simulated time (0: run until shut down)") = 0.0
     expected_subscribers: list[str] = Field(
         ["/vehicle/imu=1", "/vehicle/wheel_speeds=1", "/vehicle/steering=1"],
@@ -158,6 +169,9 @@ class PlantNode(Node):
         self.steering_ratio = p["steering_ratio"]
         self.wait_for_events = p["wait_for_events"]
         self.events_received = False
+        self.end = (p["end_periods"] or math.inf, None if p["end_below_speed"] < 0 else p["end_below_speed"])
+        self.ended = False
+        self.startup = StartupWait(self, p["startup_timeout"])
         self.gate = LockstepGate(timeout=p["command_timeout"],
                                  release_after=math.ceil(p["failsafe_release_after"] / self.T - 1e-9),
                                  initial={"driver": {"road_wheel_angle": 0.0, "throttle": 0.0, "brake_pedal": 0.0, "clutch": 0.0},
@@ -210,6 +224,8 @@ class PlantNode(Node):
             self.get_logger().error(f"refused: {e} (treated as missing: fail-safe applies)", throttle_duration_sec=1.0)
             return
         k = int(round(seconds_of(msg.header.stamp) / self.T))
+        if self.ended:      # the answers to the last sample: nothing follows it
+            return
         if self.realtime:
             if k >= self.latest_k[name]:   # the newest sample's answer (a late older one is ignored)
                 self.latest[name], self.latest_k[name] = command, k
@@ -238,12 +254,16 @@ class PlantNode(Node):
         if not self.started:
             # real time starts at once, unless the run scripts ask for the whole start gate (as
             # for lockstep: every subscriber matched, the scenario's events in)
-            if (self.realtime and not self.wait_for_events) or self._graph_ready():
+            missing = [] if self.realtime and not self.wait_for_events else self._waiting_for()
+            self.startup.check(missing)
+            if not missing:
                 self.started = True
                 drop_qos_event_handlers(self)
                 if not self.realtime:
                     self.timer.timer_period_ns = round(self.timeout_poll * 1e9)
                 self._publish_sample()
+            return
+        if self.ended:
             return
         if self.realtime:
             self._advance_with(self.latest, FAILSAFE_NONE, ())
@@ -256,12 +276,15 @@ class PlantNode(Node):
                                           throttle_duration_sec=1.0)
             self._advance(decision)
 
-    def _graph_ready(self) -> bool:
+    def _waiting_for(self) -> list:
+        """What the lockstep start still waits for, one phrase each (none: start)."""
         pubs = {"/vehicle/imu": self.pub_imu, "/vehicle/wheel_speeds": self.pub_wheels,
                 "/vehicle/steering": self.pub_steer, "/vehicle/ground_truth": self.pub_truth}
-        return ((self.events_received or not self.wait_for_events)
-                and self.sub_driver.get_publisher_count() >= 1 and self.sub_act.get_publisher_count() >= 1
-                and all(pubs[t].get_subscription_count() >= n for t, n in self.expected.items()))
+        missing = [] if self.events_received or not self.wait_for_events else ["/scenario/events: not received"]
+        missing += [f"{sub.topic_name}: no publisher" for sub in (self.sub_driver, self.sub_act)
+                    if sub.get_publisher_count() < 1]
+        have = {t: pubs[t].get_subscription_count() for t in self.expected}
+        return missing + [f"{t}: {have[t]} of {n} subscribers" for t, n in self.expected.items() if have[t] < n]
 
     def _advance(self, decision):
         self._advance_with(decision.commands, decision.failsafe, decision.missing)
@@ -305,7 +328,10 @@ class PlantNode(Node):
         self.status.header.stamp = stamp
         self.status.step = self.k
         self.pub_status.publish(self.status)
-        if not self.realtime:
+        if run_finished(self.k, self.T, self.end[0], self.end[1], gt.speed):
+            self.ended = True
+            self.get_logger().info(f"t = {t:.3f} s: the scenario's end (sample {self.k}); no further samples")
+        elif not self.realtime:
             self.gate.begin(self.k, time.monotonic())
 
     @staticmethod
