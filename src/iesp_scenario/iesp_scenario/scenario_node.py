@@ -121,6 +121,7 @@ class ScenarioNode(Node):
                   "summary": {k: (None if isinstance(v, float) and math.isnan(v) else v)
                               for k, v in summary.as_dict().items()}}
         if self.summary_file:
+            os.makedirs(os.path.dirname(os.path.abspath(self.summary_file)), exist_ok=True)
             tmp = f"{self.summary_file}.tmp"
             with open(tmp, "w") as f:
                 json.dump(record, f, indent=2)
