@@ -9,13 +9,25 @@ def test_leases_on_one_machine_never_share_a_domain(tmp_path):
     leases = [DomainLease(lock_dir=tmp_path) for _ in range(10)]
     ids = [l.domain_id for l in leases]
     assert len(set(ids)) == 10 and all(1 <= d <= 101 for d in ids)
-    with pytest.raises(LaunchError, match=f"ROS_DOMAIN_ID {ids[0]} is held"):
+    with pytest.raises(LaunchError, match=f"ROS_DOMAIN_ID {ids[0]}: held by other graphs"):
         DomainLease(ids[0], lock_dir=tmp_path)
     leases[0].release()
     again = DomainLease(ids[0], lock_dir=tmp_path)  # free once released
     assert again.domain_id == ids[0]
     for l in leases[1:] + [again]:
         l.release()
+
+
+def test_graphs_under_different_namespaces_share_a_domain_and_a_plain_graph_never_joins_them(tmp_path):
+    car1 = DomainLease(7, lock_dir=tmp_path, namespace="/car1")
+    car2 = DomainLease(7, lock_dir=tmp_path, namespace="/car2")
+    with pytest.raises(LaunchError, match="ROS_DOMAIN_ID 7 with namespace /car1: held by other graphs"):
+        DomainLease(7, lock_dir=tmp_path, namespace="/car1")
+    with pytest.raises(LaunchError, match="ROS_DOMAIN_ID 7: held by other graphs"):
+        DomainLease(7, lock_dir=tmp_path)
+    car1.release()
+    car2.release()
+    DomainLease(7, lock_dir=tmp_path).release()    # free again
 
 
 def test_graph_env_is_private_and_local():

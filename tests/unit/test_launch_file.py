@@ -29,9 +29,9 @@ def test_the_launch_file_starts_the_graphs_nodes_with_the_run_scripts_parameters
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     ld = mod.generate_launch_description()
-    assert {a.name for a in ld.get_launch_arguments()} == {"scenario", "controller", "out"}
+    assert {a.name for a in ld.get_launch_arguments()} == {"scenario", "controller", "out", "namespace"}
     ctx = LaunchContext()
-    ctx.launch_configurations.update(scenario=str(SCENARIO), controller="linear", out=str(tmp_path))
+    ctx.launch_configurations.update(scenario=str(SCENARIO), controller="linear", out=str(tmp_path), namespace="/car1")
     actions = [a for e in ld.entities if isinstance(e, OpaqueFunction) for a in e.execute(ctx)]
     nodes = [a for a in actions if isinstance(a, Node)]
     run_dir = next(tmp_path.iterdir())
@@ -41,4 +41,5 @@ def test_the_launch_file_starts_the_graphs_nodes_with_the_run_scripts_parameters
     assert [(n.node_package, n.node_executable) for n in nodes] == [(p, e) for p, e, _ in want]
     assert len(nodes) == len(graph.NODES)
     # the params.yaml the run scripts write, with the controller given
-    assert (run_dir / "params.yaml").read_text() == __import__("yaml").safe_dump(run.node_parameters(sc), sort_keys=False)
+    assert (run_dir / "params.yaml").read_text() == __import__("yaml").safe_dump(
+        run.node_parameters(sc, namespace="/car1"), sort_keys=False)

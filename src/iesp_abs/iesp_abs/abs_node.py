@@ -17,9 +17,9 @@ from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspCommand, Steering, 
 
 from .abs import Abs
 
-INPUTS = {"imu": (Imu, "/vehicle/imu"), "wheels": (WheelSpeeds, "/vehicle/wheel_speeds"),
-          "steering": (Steering, "/vehicle/steering"), "driver": (DriverCommand, "/driver/command"),
-          "esp": (EspCommand, "/esp/command")}
+INPUTS = {"imu": (Imu, "vehicle/imu"), "wheels": (WheelSpeeds, "vehicle/wheel_speeds"),
+          "steering": (Steering, "vehicle/steering"), "driver": (DriverCommand, "driver/command"),
+          "esp": (EspCommand, "esp/command")}
 
 
 class AbsParameters(StrictModel):
@@ -39,8 +39,8 @@ class AbsNode(LockstepEcu):
         if self.core.use_true_slip:
             self.get_logger().warning("use_true_slip is on: the ABS reads the ground truth's slip (the paper's "
                                       "simplification); a real ECU estimates it")
-            self.add_input("truth", VehicleState, "/vehicle/ground_truth")
-        self.pub = self.create_publisher(ActuatorCommand, "/abs/actuators", CHAIN_QOS)
+            self.add_input("truth", VehicleState, "vehicle/ground_truth")
+        self.pub = self.create_publisher(ActuatorCommand, "abs/actuators", CHAIN_QOS)
         self.get_logger().info(f"ABS, calibration {path}, period {self.control_period * 1e3:g} ms")
 
     def on_sample(self, stamp, msgs):

@@ -108,7 +108,7 @@ def answer(node, driver, stamp, gt):
 
 class AutopilotNode(LockstepEcu):
     def __init__(self):
-        super().__init__("autopilot", {"truth": (VehicleState, "/vehicle/ground_truth")}, {"/driver/command": 1})
+        super().__init__("autopilot", {"truth": (VehicleState, "vehicle/ground_truth")}, {"/driver/command": 1})
         p = declare_parameters(self, AutopilotParameters,
                                {"config_file": str(config_file("iesp_autopilot", "autopilot.yaml"))})
         path = p.config_file
@@ -120,8 +120,8 @@ class AutopilotNode(LockstepEcu):
         self.pedals = self._pedals(p)
         self.pilot = None
         self._waiting: list = []   # samples that came before the path
-        self.pub = self.create_publisher(DriverCommand, "/driver/command", CHAIN_QOS)
-        self.create_subscription(TrajectoryMsg, "/scenario/trajectory", self._on_trajectory, LATCHED_QOS)
+        self.pub = self.create_publisher(DriverCommand, "driver/command", CHAIN_QOS)
+        self.create_subscription(TrajectoryMsg, "scenario/trajectory", self._on_trajectory, LATCHED_QOS)
         self.get_logger().info(f"autopilot, config {path}, waiting for /scenario/trajectory")
 
     def _pedals(self, p: AutopilotParameters) -> PedalPlan:

@@ -44,7 +44,7 @@ class RobotParameters(AutopilotParameters):
 
 class SteeringRobotNode(LockstepEcu):
     def __init__(self):
-        super().__init__("autopilot", {"truth": (VehicleState, "/vehicle/ground_truth")}, {"/driver/command": 1})
+        super().__init__("autopilot", {"truth": (VehicleState, "vehicle/ground_truth")}, {"/driver/command": 1})
         p = declare_parameters(self, RobotParameters,
                                {"config_file": str(config_file("iesp_autopilot", "autopilot.yaml"))})
         try:
@@ -53,7 +53,7 @@ class SteeringRobotNode(LockstepEcu):
         except ValueError as e:
             raise ValueError(f"parameter 'robot.values' / 'config_file': {e}") from None
         self.robot = SteeringRobot(profile, p.steering_ratio, declare_pedals(self, p, cfg), cfg)
-        self.pub = self.create_publisher(DriverCommand, "/driver/command", CHAIN_QOS)
+        self.pub = self.create_publisher(DriverCommand, "driver/command", CHAIN_QOS)
         self.get_logger().info(f"steering robot, profile {p.profile} {p.values}, ratio {p.steering_ratio:g}")
 
     def on_sample(self, stamp, msgs):

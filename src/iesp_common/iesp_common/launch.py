@@ -147,25 +147,37 @@ def parse_node(text: str, env: dict | None = None) -> NodeSpec:
 
 
 class DomainLease:
-    """Hold a ROS_DOMAIN_ID that no other lease on this machine holds, until released."""
+    """Hold a ROS_DOMAIN_ID that no other lease on this machine holds, until released. With a
+    ``namespace`` ("/car1"), graphs under different namespaces share a domain (each holds the
+    domain's lock shared and its namespace's exclusively), and a graph without one never joins it."""
 
-    def __init__(self, domain_id: int | None = None, lock_dir: str | None = None):
+    def __init__(self, domain_id: int | None = None, lock_dir: str | None = None, namespace: str | None = None):
         self._dir = Path(lock_dir or os.path.join(tempfile.gettempdir(), "iesp-ros-domains"))
         self._dir.mkdir(parents=True, exist_ok=True)
-        self._fd = None
+        self._fds: list = []
         self.domain_id = None
         candidates = [domain_id] if domain_id is not None else self._order()
         for d in candidates:
-            fd = os.open(self._dir / f"{d}.lock", os.O_RDWR | os.O_CREAT, 0o666)
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                os.close(fd)
-                continue
-            self._fd, self.domain_id = fd, d
-            return
-        what = f"ROS_DOMAIN_ID {domain_id} is" if domain_id is not None else "all ROS domain ids 1..101 are"
-        raise LaunchError(f"{what} held by other graphs on this machine ({self._dir})")
+            locks = [(f"{d}.lock", fcntl.LOCK_EX if namespace is None else fcntl.LOCK_SH)]
+            if namespace is not None:
+                locks.append((f"{d}{namespace.replace('/', '_')}.lock", fcntl.LOCK_EX))
+            fds = []
+            for name, mode in locks:
+                fd = os.open(self._dir / name, os.O_RDWR | os.O_CREAT, 0o666)
+                fds.append(fd)
+                try:
+                    fcntl.flock(fd, mode | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    for f in fds:
+                        os.close(f)
+                    fds = None
+                    break
+            if fds is not None:
+                self._fds, self.domain_id = fds, d
+                return
+        what = (f"ROS_DOMAIN_ID {domain_id}" if domain_id is not None else "every ROS domain id 1..101") + \
+            (f" with namespace {namespace}" if namespace else "")
+        raise LaunchError(f"{what}: held by other graphs on this machine ({self._dir})")
 
     @staticmethod
     def _order():
@@ -175,9 +187,9 @@ class DomainLease:
         return ids[start:] + ids[:start]
 
     def release(self):
-        if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
+        for fd in self._fds:
+            os.close(fd)
+        self._fds = []
 
     def __enter__(self):
         return self

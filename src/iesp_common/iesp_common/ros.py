@@ -379,6 +379,13 @@ class EcuParameters(schema.StrictModel):
                                   "subscribers (start-up: nobody misses the first sample); default: the node's outputs")
 
 
+def graph_name(node: Node, topic: str) -> str:
+    """The graph's name (``iesp_common.graph``: "/vehicle/imu") of a topic as the node resolved it:
+    the nodes use relative names, so under a namespace ("/car1") the topic is "/car1/vehicle/imu"."""
+    ns = node.get_namespace().rstrip("/")
+    return topic[len(ns):] if ns and topic.startswith(ns + "/") else topic
+
+
 class LockstepEcu(Node):
     """An ECU of the lockstep chain: ``inputs`` maps a name to (message type, topic); ``outputs``
     maps each output topic to the number of matched subscribers it waits for by default."""
@@ -423,10 +430,11 @@ class LockstepEcu(Node):
     def _matched(self, publisher) -> bool:
         """Start-up gate only: once an output has had its subscribers, it is never held again (a
         subscriber that leaves mid-run, e.g. a recorder stopped first, must not stall the chain)."""
-        if publisher.topic_name in self._released:
+        topic = graph_name(self, publisher.topic_name)
+        if topic in self._released:
             return True
-        if publisher.get_subscription_count() >= self.expected.get(publisher.topic_name, 1):
-            self._released.add(publisher.topic_name)
+        if publisher.get_subscription_count() >= self.expected.get(topic, 1):
+            self._released.add(topic)
             return True
         return False
 
@@ -440,7 +448,7 @@ class LockstepEcu(Node):
             return
         pub = self._held[0][0]
         self.startup.check([f"{pub.topic_name}: {pub.get_subscription_count()} of "
-                            f"{self.expected.get(pub.topic_name, 1)} subscribers"])
+                            f"{self.expected.get(graph_name(self, pub.topic_name), 1)} subscribers"])
 
 
 def construct(factory, name):

@@ -20,8 +20,8 @@ from iesp_common.ros import CHAIN_QOS, LockstepEcu, declare_parameters, driver_f
 from iesp_common.schema import StrictModel, by_rule
 from iesp_msgs.msg import DriverCommand, EspCommand, EspDiagnostics, Steering, WheelSpeeds
 
-INPUTS = {"imu": (Imu, "/vehicle/imu"), "wheels": (WheelSpeeds, "/vehicle/wheel_speeds"),
-          "steering": (Steering, "/vehicle/steering"), "driver": (DriverCommand, "/driver/command")}
+INPUTS = {"imu": (Imu, "vehicle/imu"), "wheels": (WheelSpeeds, "vehicle/wheel_speeds"),
+          "steering": (Steering, "vehicle/steering"), "driver": (DriverCommand, "driver/command")}
 
 
 class ControllerParameters(StrictModel):
@@ -47,8 +47,8 @@ class ControllerNode(LockstepEcu):
         except ValueError as e:   # ControllerError is one
             raise ValueError(f"parameter 'controller' = {name!r}, 'config_file' = {cfg_path!r}: {e}") from None
         self.passive = name == "none"
-        self.pub_cmd = self.create_publisher(EspCommand, "/esp/command", CHAIN_QOS)
-        self.pub_diag = self.create_publisher(EspDiagnostics, "/esp/diagnostics", CHAIN_QOS)
+        self.pub_cmd = self.create_publisher(EspCommand, "esp/command", CHAIN_QOS)
+        self.pub_diag = self.create_publisher(EspDiagnostics, "esp/diagnostics", CHAIN_QOS)
         files = [str(f) for f in controllers.default_files(name)] + ([cfg_path] if cfg_path else [])
         self.get_logger().info(f"{name} controller, calibration {' + '.join(files) or 'its own (no file)'}, "
                                f"period {self.control_period * 1e3:g} ms")

@@ -76,12 +76,12 @@ class ScenarioNode(Node):
         self.T = sc.control_period
         self.period_ns = round(self.T * 1e9)
         self.next_progress = PROGRESS_EVERY
-        self.pub_traj = self.create_publisher(Trajectory, "/scenario/trajectory", LATCHED_QOS)
-        self.pub_events = self.create_publisher(ScenarioEvents, "/scenario/events", LATCHED_QOS)
-        self.create_subscription(VehicleState, "/vehicle/ground_truth", self._on_truth, CHAIN_QOS)
+        self.pub_traj = self.create_publisher(Trajectory, "scenario/trajectory", LATCHED_QOS)
+        self.pub_events = self.create_publisher(ScenarioEvents, "scenario/events", LATCHED_QOS)
+        self.create_subscription(VehicleState, "vehicle/ground_truth", self._on_truth, CHAIN_QOS)
         # the end: once the chain's last ECU (the ABS) has answered the end sample, every message of
         # the run is published (the plant sends nothing after it): the run ends there
-        self.create_subscription(ActuatorCommand, "/abs/actuators", self._on_actuators, CHAIN_QOS)
+        self.create_subscription(ActuatorCommand, "abs/actuators", self._on_actuators, CHAIN_QOS)
         self.answered = -1          # the newest sample the ABS has answered
         self.end = None             # (k, t) of the end sample, once seen
         self.pub_traj.publish(trajectory_msg(sc.trajectory_spec))

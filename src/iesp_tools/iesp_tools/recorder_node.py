@@ -93,12 +93,17 @@ class Recorder(Node):
         self.last_message = time.monotonic()
         self.failed = None
         for topic in subscription_order(topics):
-            self.create_subscription(message_class(GRAPH_TOPICS[topic]), topic, partial(self._on_message, topic),
+            # relative: under a namespace (/car1) the graph's /vehicle/imu is /car1/vehicle/imu; the
+            # bag keeps the graph's names (the tools read any car's bag alike)
+            self.create_subscription(message_class(GRAPH_TOPICS[topic]), topic.lstrip("/"),
+                                     partial(self._on_message, topic),
                                      LATCHED_QOS if topic in LATCHED_TOPICS else CHAIN_QOS, raw=True)
         # one standing timer wakes the loop in main() (signals, drain) and flushes the chunk in
         # progress; spin_once(timeout_sec=...) would create and destroy a timer at every message
         self.create_timer(WAKE_PERIOD, self.writer.poll)
-        self.get_logger().info(f"recording {len(topics)} topics to {bag_path}")
+        ns = self.get_namespace()
+        self.get_logger().info(f"recording {len(topics)} topics to {bag_path}"
+                               + (f" (under {ns}, kept in the bag under the graph's names)" if ns != "/" else ""))
 
     def _on_message(self, topic, raw):
         if topic == "/vehicle/status":   # the plant has started the chain: discovery is over

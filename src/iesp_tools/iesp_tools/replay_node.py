@@ -85,7 +85,8 @@ class Replay(Node):
                 raise ValueError(f"parameter 'lockstep_answer_topic' = {self.answer_topic!r}: not in {bag_path}, "
                                  "so which stamps get an answer is unknown")
         self.expected = parse_counts("expected_subscribers", [e for e in expected if e], tuple(topics))
-        self.pubs = {t: self.create_publisher(message_class(self.bag.topics[t]), t,
+        # relative names: under a namespace (-r __ns:=/car1) the bag's /vehicle/imu goes to /car1/vehicle/imu
+        self.pubs = {t: self.create_publisher(message_class(self.bag.topics[t]), t.lstrip("/"),
                                               LATCHED_QOS if t in LATCHED_TOPICS else CHAIN_QOS) for t in topics}
         # groups of equal bag time, in order
         self.groups = []
@@ -98,8 +99,9 @@ class Replay(Node):
         self.answers = set()
         if self.answer_topic:
             self.to_answer = {m.log_time for m in self.bag.messages([self.answer_topic])}
-            self.sub_answer = self.create_subscription(message_class(self.bag.topics[self.answer_topic]), self.answer_topic,
-                                                       self._on_answer, CHAIN_QOS, raw=True)
+            self.sub_answer = self.create_subscription(message_class(self.bag.topics[self.answer_topic]),
+                                                       self.answer_topic.lstrip("/"), self._on_answer, CHAIN_QOS,
+                                                       raw=True)
         self.timeouts = 0
         self.get_logger().info(f"{bag_path}: {len(self.groups)} samples, {sum(len(g) for _, g in self.groups)} messages "
                                f"on {len(topics)} topics, rate {self.rate:g}"

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import signal
 import sys
 import threading
@@ -37,7 +38,18 @@ def controller_node(name: str) -> tuple[str, str]:
     return external_node(name) or ("iesp_controller", "controller")
 
 
-def node_parameters(sc: Scenario, mode: str = "lockstep") -> dict:
+#: a ROS namespace as ``--namespace`` takes it ("/car1", "/fleet/car_2")
+NAMESPACE = re.compile(r"^(/[A-Za-z_][A-Za-z0-9_]*)+$")
+
+
+def check_namespace(namespace: str | None) -> None:
+    """LaunchError naming the value unless None or a valid absolute ROS namespace."""
+    if namespace is not None and not NAMESPACE.match(namespace):
+        raise LaunchError(f"--namespace {namespace!r}: must be an absolute ROS namespace like /car1 "
+                          f"(/ then letters, digits, _; not starting with a digit)")
+
+
+def node_parameters(sc: Scenario, mode: str = "lockstep", namespace: str | None = None) -> dict:
     """The ros__parameters of every node of the scenario's graph, keyed by node name (``mode``:
     the plant's, lockstep or realtime): the run's ``params.yaml``. Nothing in it names a run's
     output (the bag, the summary: ``graph_nodes`` gives them on the command line), so the same file
@@ -73,7 +85,8 @@ def node_parameters(sc: Scenario, mode: str = "lockstep") -> dict:
     if not external_node(sc.controller):
         params["controller"] = {"ros__parameters": {"controller": sc.controller,
                                                     "expected_subscribers": graph.expected_subscribers("controller")}}
-    return params
+    # under a namespace the nodes are /car1/plant, ...: their entries name them so
+    return params if namespace is None else {k if k == "/**" else f"{namespace}/{k}": v for k, v in params.items()}
 
 
 def robot_parameters(sc: Scenario) -> dict:
@@ -102,17 +115,20 @@ def node_commands(sc: Scenario, params_file: Path) -> list[tuple[str, str, dict]
             (ctl_pkg, ctl_exe, {}), ("iesp_abs", "abs", {})]
 
 
-def graph_nodes(sc: Scenario, params_file: Path) -> list[str]:
-    """The node commands of a run (``node_commands``) as launch.Graph's node specs."""
+def graph_nodes(sc: Scenario, params_file: Path, namespace: str | None = None) -> list[str]:
+    """The node commands of a run (``node_commands``) as launch.Graph's node specs, under
+    ``namespace`` when given (every topic of the graph is relative: /car1/vehicle/imu, ...)."""
+    ns = "" if namespace is None else f" -r __ns:={namespace}"
     return [f"{pkg} {exe} --ros-args --params-file {params_file}" + "".join(f" -p {k}:={v}" for k, v in extra.items())
-            for pkg, exe, extra in node_commands(sc, params_file)]
+            + ns for pkg, exe, extra in node_commands(sc, params_file)]
 
 
-def prepare(scenario_path: str, out: Path, controller: str | None = None,
-            mode: str = "lockstep") -> tuple[Scenario, Path, Path]:
+def prepare(scenario_path: str, out: Path, controller: str | None = None, mode: str = "lockstep",
+            namespace: str | None = None) -> tuple[Scenario, Path, Path]:
     """A run's start: the scenario loaded (ScenarioError naming file, field and value), the
     controller override checked, the run directory ``out/<scenario>-<controller>-<time>-<pid>``
     made and its params.yaml written; (scenario, run directory, params file)."""
+    check_namespace(namespace)
     sc = load_scenario(scenario_path)
     if controller is not None:
         why = controller_problem(controller)
@@ -122,19 +138,22 @@ def prepare(scenario_path: str, out: Path, controller: str | None = None,
     run_dir = out / f"{sc.name}-{sc.controller.replace('/', '_')}-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
     run_dir.mkdir(parents=True)
     params_file = run_dir / "params.yaml"
-    params_file.write_text(yaml.safe_dump(node_parameters(sc, mode), sort_keys=False))
+    params_file.write_text(yaml.safe_dump(node_parameters(sc, mode, namespace), sort_keys=False))
     return sc, run_dir, params_file
 
 
 def run(scenario_path: str, out: Path, controller: str | None = None, timeout: float | None = None,
-        quiet: bool = False, domain: int | None = None, mode: str = "lockstep") -> tuple[int, Path, dict | None]:
+        quiet: bool = False, domain: int | None = None, mode: str = "lockstep",
+        namespace: str | None = None) -> tuple[int, Path, dict | None]:
     """Run one scenario; returns (exit code, run directory, summary or None). ``mode``: the plant's:
     ``lockstep`` (deterministic, as fast as the nodes answer) or ``realtime`` (paced to the wall
-    clock with whatever commands have arrived: an ECU test bench; not bit-reproducible)."""
-    sc, run_dir, params_file = prepare(scenario_path, out, controller, mode)
+    clock with whatever commands have arrived: an ECU test bench; not bit-reproducible).
+    ``namespace`` ("/car1"): every node under it; graphs under different namespaces may share a
+    ``domain`` (several cars in one DDS domain, ``DomainLease``)."""
+    sc, run_dir, params_file = prepare(scenario_path, out, controller, mode, namespace)
     summary_file = run_dir / "summary.json"
-    lease = DomainLease(domain)
-    specs = [parse_node(n) for n in graph_nodes(sc, params_file)]
+    lease = DomainLease(domain, namespace=namespace)
+    specs = [parse_node(n) for n in graph_nodes(sc, params_file, namespace)]
     graph = Graph(specs, graph_env(lease.domain_id), run_dir / "logs", echo=None if quiet else sys.stdout)
     stop = threading.Event()
     # SIGINT / SIGTERM stop the run; on a campaign's worker (not the main thread: no handlers) the
@@ -231,6 +250,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("runs"), help="where run directories go (default: runs/)")
     ap.add_argument("--timeout", type=float, default=None, help="wall-clock limit of the run in seconds")
     ap.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default: a free one, leased)")
+    ap.add_argument("--namespace", default=None, help="start every node under this namespace (/car1): several cars "
+                    "in one domain, each its own graph (give them the same --domain)")
     ap.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
     ap.add_argument("--realtime", action="store_true",
                     help="the plant paced to the wall clock with the newest commands (default: lockstep); "
@@ -250,7 +271,7 @@ def main(argv=None) -> int:
     for path in args.scenarios:
         try:
             code, run_dir, summary = run(path, args.out, args.controller, args.timeout, args.quiet, args.domain,
-                                         "realtime" if args.realtime else "lockstep")
+                                         "realtime" if args.realtime else "lockstep", args.namespace)
         except (ScenarioError, LaunchError) as e:
             print(f"run_scenario: {e}", file=sys.stderr)
             return 2

@@ -182,17 +182,17 @@ class PlantNode(Node):
         self.latest_k = {name: -1 for name in self.latest}   # ... and the sample it answers
         self.invalid_commands = 0
 
-        self.pub_clock = self.create_publisher(Clock, "/clock", CHAIN_QOS)
-        self.pub_imu = self.create_publisher(Imu, "/vehicle/imu", CHAIN_QOS)
-        self.pub_wheels = self.create_publisher(WheelSpeeds, "/vehicle/wheel_speeds", CHAIN_QOS)
-        self.pub_steer = self.create_publisher(Steering, "/vehicle/steering", CHAIN_QOS)
-        self.pub_truth = self.create_publisher(VehicleState, "/vehicle/ground_truth", CHAIN_QOS)
-        self.pub_status = self.create_publisher(PlantStatus, "/vehicle/status", CHAIN_QOS)
-        self.sub_driver = self.create_subscription(DriverCommand, "/driver/command",
+        self.pub_clock = self.create_publisher(Clock, "clock", CHAIN_QOS)
+        self.pub_imu = self.create_publisher(Imu, "vehicle/imu", CHAIN_QOS)
+        self.pub_wheels = self.create_publisher(WheelSpeeds, "vehicle/wheel_speeds", CHAIN_QOS)
+        self.pub_steer = self.create_publisher(Steering, "vehicle/steering", CHAIN_QOS)
+        self.pub_truth = self.create_publisher(VehicleState, "vehicle/ground_truth", CHAIN_QOS)
+        self.pub_status = self.create_publisher(PlantStatus, "vehicle/status", CHAIN_QOS)
+        self.sub_driver = self.create_subscription(DriverCommand, "driver/command",
                                                    lambda m: self._on_command("driver", driver_command, m), CHAIN_QOS)
-        self.sub_act = self.create_subscription(ActuatorCommand, "/abs/actuators",
+        self.sub_act = self.create_subscription(ActuatorCommand, "abs/actuators",
                                                 lambda m: self._on_command("actuators", actuator_command, m), CHAIN_QOS)
-        self.create_subscription(ScenarioEvents, "/scenario/events", self._on_events, LATCHED_QOS)
+        self.create_subscription(ScenarioEvents, "scenario/events", self._on_events, LATCHED_QOS)
         self.started = False
         # lockstep: poll the start conditions every 2 ms, then only the command timeout (a sample
         # advances as soon as its commands are in, not on this timer)
