@@ -20,8 +20,10 @@ ROOT = HERE.parents[1]
 BASE = ROOT / "campaigns" / "smoke_base.yaml"
 
 
-def tiny(tmp_path, vary):
-    p = tmp_path / "tiny.yaml"
+def tiny(d, vary):
+    """Campaign 'tiny' (the smoke base, ``vary``) written to ``d``/tiny.yaml."""
+    d.mkdir(parents=True, exist_ok=True)
+    p = d / "tiny.yaml"
     p.write_text(yaml.safe_dump({"name": "tiny", "base": str(BASE), "timeout": 300, "vary": vary}))
     return p
 

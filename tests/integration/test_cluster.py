@@ -10,39 +10,16 @@ import os
 import re
 import shutil
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
 
-import yaml
-
-from conftest import HERE
 from iesp_common.launch import process_start_time
+from test_campaign_graph import cli, results as rows, tiny as campaign
 
-ROOT = HERE.parents[1]
-BASE = ROOT / "campaigns" / "smoke_base.yaml"
 START_TIMEOUT_S = 60.0
-
-
-def campaign(d, vary, name="tiny"):
-    d.mkdir(exist_ok=True)
-    p = d / f"{name}.yaml"
-    p.write_text(yaml.safe_dump({"name": name, "base": str(BASE), "timeout": 300, "vary": vary}))
-    return p
-
-
-def cli(*args):
-    return [sys.executable, "-m", "iesp_tools.campaign", *map(str, args)]
-
-
-def rows(out):
-    with sqlite3.connect(out / "results.sqlite") as db:
-        db.row_factory = sqlite3.Row
-        return ([dict(r) for r in db.execute("SELECT * FROM results ORDER BY name")],
-                [dict(r) for r in db.execute("SELECT * FROM events")])
 
 
 @contextmanager
