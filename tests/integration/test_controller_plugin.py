@@ -75,7 +75,8 @@ def test_a_plugin_controller_runs_in_process_and_through_the_graph_alike(plugin_
     assert g.returncode == 0, g.stdout[-3000:] + g.stderr[-3000:]
     [run_dir] = (tmp_path / "runs").iterdir()
     graph = json.loads((run_dir / "summary.json").read_text())
-    assert graph["controller"] == "bangbang"
+    assert graph["controller"] == "bangbang"     # the label is the controller that ran, not the file's
+    assert f"{graph['scenario']} (bangbang): " in g.stdout, g.stdout[-2000:]
     assert graph["summary"] == mine, (graph["summary"], mine)
     log = (run_dir / "logs" / "controller.log").read_text()
     assert "bangbang controller" in log, log[-2000:]
