@@ -10,9 +10,10 @@ import time
 
 import pytest
 import rclpy
-from rcl_interfaces.srv import GetParameters
+from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from conftest import RELIABLE
 from iesp_common.launch import DomainLease
@@ -117,6 +118,22 @@ def test_running_ecu_node_answers_parameter_requests(graph, probe):
     assert values[0].double_value == 0.005
     assert list(values[1].string_array_value) == ["/abs/actuators=1"]
     probe.node.destroy_client(client)
+    # what `ros2 param describe /abs control_period` shows (the range and unit of the node's one
+    # validation definition), and `ros2 param set`: refused by ROS, every parameter being read once
+    describe = probe.node.create_client(DescribeParameters, "/abs/describe_parameters")
+    setter = probe.node.create_client(SetParameters, "/abs/set_parameters")
+    probe.spin_until(lambda: describe.service_is_ready() and setter.service_is_ready(), "the parameter services",
+                     graph=g)
+    future = describe.call_async(DescribeParameters.Request(names=["control_period"]))
+    probe.spin_until(future.done, "the parameter description", graph=g)
+    d = future.result().descriptors[0]
+    assert d.read_only and d.description.endswith("[s]"), d
+    assert [(r.from_value, r.to_value) for r in d.floating_point_range] == [(1e-4, 0.1)], d
+    future = setter.call_async(SetParameters.Request(parameters=[
+        Parameter("control_period", value=0.5).to_parameter_msg()]))
+    probe.spin_until(future.done, "the answer to a parameter set", graph=g)
+    r = future.result().results[0]
+    assert not r.successful and "read-only" in r.reason, r
 
 
 def _raising_node():
