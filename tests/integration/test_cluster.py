@@ -61,7 +61,7 @@ def dask_cluster(tmp_path, n_workers=2, env=None, name="c"):
                 p.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
-                p.wait()
+                p.wait(timeout=30)
 
 
 def test_an_external_cluster_gives_the_embedded_results_to_the_last_bit(tmp_path):

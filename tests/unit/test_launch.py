@@ -165,7 +165,7 @@ def test_a_node_stops_when_its_launcher_dies_without_stopping_it(tmp_path):
             time.sleep(0.01)
         assert ready.exists() and not stopped.exists()
         p.kill()
-        p.wait()
+        p.wait(timeout=30)
         deadline = time.monotonic() + 30
         while launch.process_start_time(pid) is not None and time.monotonic() < deadline:
             time.sleep(0.05)
