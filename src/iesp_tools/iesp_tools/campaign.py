@@ -42,7 +42,8 @@ its parameters; the named axes as columns, every axis, dotted paths included, as
 ``DIR/results.csv``. A rerun skips every scenario whose row is ``ok`` for the same scenario file
 content (sha256), mode and code (``code_sha``: sha256 of the packages' Python and config files);
 a killed campaign loses only its runs in flight. Table ``events`` logs
-each run's start and end with the invocation (``session``). Graph runs keep their directory
+each run's submission (``start``) and end with the invocation (``session``). The runs execute on
+Dask (``cluster.pool``: an embedded cluster of ``--workers`` processes, or ``--scheduler``'s). Graph runs keep their directory
 (params, logs, summary.json, bag) under ``DIR/runs/``.
 """
 from __future__ import annotations
@@ -823,21 +824,16 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
     csv_due = 0.0
     try:
         with pool(workers, scheduler, {it.params["controller"] for it in items}, code, stream) as ex:
-            queue = iter(todo)
-            while True:
-                # every run submitted at once (the scheduler queues them and feeds the workers,
-                # those joining later too); a stop cancels what has not finished
-                while not stop:
-                    it = next(queue, None)
-                    if it is None:
-                        break
-                    task = {"mode": mode, "truth": truth, "path": str(it.path), "runs_dir": str(out / "runs"),
-                            "timeout": timeout or 20.0 * it.data["end"]["duration"] + 120.0}
-                    running[ex.submit(run_one, task)] = it
-                    db.execute("INSERT INTO events VALUES (?, ?, 'start', ?, NULL)", (it.name, session, time.time()))
-                    db.commit()
-                if not running or stop:
-                    break
+            # every run submitted at once (the scheduler queues them and feeds the workers, those
+            # joining later too; event 'start': submitted); a stop cancels what has not finished
+            for it in todo:
+                task = {"mode": mode, "truth": truth, "path": str(it.path), "runs_dir": str(out / "runs"),
+                        "timeout": timeout or 20.0 * it.data["end"]["duration"] + 120.0}
+                running[ex.submit(run_one, task)] = it
+            db.executemany("INSERT INTO events VALUES (?, ?, 'start', ?, NULL)",
+                           [(it.name, session, time.time()) for it in todo])
+            db.commit()
+            while running and not stop:
                 done, _ = wait(list(running), timeout=0.5, return_when=FIRST_COMPLETED)
                 for fut in done:
                     it = running.pop(fut)
