@@ -2,6 +2,7 @@
 metadata.yaml, a truncated bag read up to its last chunk and recovered, foreign files refused with
 a clear error by iesp-bag (exit 2, no traceback), CSV export."""
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -147,3 +148,76 @@ def test_a_hostile_metadata_yaml_is_refused_naming_it(tmp_path):
     meta.write_text("[1, 2]\n")
     with pytest.raises(B.BagError, match=rf"^{meta}: the top level must be a mapping, not list"):
         B.open_bag(tmp_path / "b")
+
+
+def _flip(path, offset, n=16):
+    data = bytearray(path.read_bytes())
+    for i in range(offset, offset + n):
+        data[i] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+def _chunk_indexes(mcap_path):
+    from mcap.reader import make_reader
+    with open(mcap_path, "rb") as f:
+        return sorted(make_reader(f).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
+
+
+def test_a_damaged_chunk_is_named_with_its_time_range_and_never_read_as_good_data(tmp_path, capsys):
+    """Issue 21, item 6: 16 bytes flipped inside the middle chunk's data: open_bag refuses the bag
+    naming the chunk and its bag-time range, `info` says Complete: NO, the CLI exits non-zero; with
+    partial the other chunks are read and the damaged one is left out."""
+    w = write_bag(tmp_path / "b", n=1000, chunk_size=4096)
+    good = B.open_bag(tmp_path / "b")
+    assert good.complete and B.verify_crcs(good.mcap_path, _summary(good.mcap_path)) == []
+    cis = _chunk_indexes(w.mcap_path)
+    mid = cis[len(cis) // 2]
+    _flip(w.mcap_path, mid.chunk_start_offset + mid.chunk_length // 2)
+    where = f"chunk {len(cis) // 2 + 1} of {len(cis)} (bag time {mid.message_start_time / 1e9:.3f}.." \
+            f"{mid.message_end_time / 1e9:.3f} s) is damaged"
+    with pytest.raises(B.BagError, match=re.escape(where)):
+        B.open_bag(tmp_path / "b")
+    part = B.open_bag(tmp_path / "b", partial=True)
+    assert not part.complete and where in part.problem
+    got = [m.log_time for m in part.messages(["/clock"])]
+    assert got and not [t for t in got if mid.message_start_time <= t <= mid.message_end_time]
+    assert sum(part.counts.values()) < sum(good.counts.values())
+    assert cli(["metrics", str(tmp_path / "b")]) != 0
+    assert where in capsys.readouterr().err
+
+
+def test_damage_between_the_chunks_fails_the_data_section_crc_and_the_summary_its_own(tmp_path):
+    w = write_bag(tmp_path / "b", n=1000, chunk_size=4096)
+    cis = _chunk_indexes(w.mcap_path)
+    # the records after the first chunk (its message indexes) and before the second
+    _flip(w.mcap_path, cis[0].chunk_start_offset + cis[0].chunk_length + 4, 4)
+    with pytest.raises(B.BagError, match="the data section fails its CRC outside every chunk"):
+        B.open_bag(tmp_path / "b")
+    w = write_bag(tmp_path / "c", n=1000, chunk_size=4096)
+    summary_start = _summary_start(w.mcap_path)
+    _flip(w.mcap_path, summary_start + 40, 2)
+    with pytest.raises(B.BagError, match="summary"):
+        B.open_bag(tmp_path / "c")
+
+
+def test_relative_file_paths_must_stay_in_the_bags_directory(tmp_path):
+    write_bag(tmp_path / "b", n=10)
+    meta = tmp_path / "b" / "metadata.yaml"
+    text = meta.read_text()
+    name = yaml.safe_load(text)["rosbag2_bagfile_information"]["relative_file_paths"][0]
+    meta.write_text(text.replace(name, "../../etc/passwd"))
+    with pytest.raises(B.BagError, match=r"metadata.yaml: field 'relative_file_paths' = '../../etc/passwd': must "
+                                         r"name a file inside the bag's directory"):
+        B.open_bag(tmp_path / "b")
+
+
+def _summary(mcap_path):
+    from mcap.reader import make_reader
+    with open(mcap_path, "rb") as f:
+        return make_reader(f).get_summary()
+
+
+def _summary_start(mcap_path):
+    import struct
+    data = mcap_path.read_bytes()
+    return struct.unpack_from("<Q", data, len(data) - 8 - 29 + 9)[0]

@@ -180,7 +180,9 @@ class BagWriter:
         self.compression = compression
         self.flush_period, self.fsync = flush_period, fsync
         self.custom_data = dict(custom_data or {})
-        self._w = Writer(self._f, chunk_size=chunk_size, compression=kinds[compression])
+        # the data section's CRC too (in its DataEnd record): damage between the chunks (message
+        # indexes, schema and channel records) is found on read (verify_crcs)
+        self._w = Writer(self._f, chunk_size=chunk_size, compression=kinds[compression], enable_data_crcs=True)
         self._w.start(profile="ros2", library="iesp_tools.bag (mcap-python)")
         if scenario_file:
             try:
@@ -333,7 +335,7 @@ class Bag:
             return
         from mcap.reader import make_reader
         with open(self.mcap_path, "rb") as f:
-            reader = make_reader(f)
+            reader = make_reader(f, validate_crcs=True)   # open_bag verified them; a file changed since fails
             try:
                 for schema, channel, msg in reader.iter_messages(topics=None if want is None else list(want),
                                                                  log_time_order=True):
@@ -345,6 +347,57 @@ class Bag:
         for m in self.messages([topic]):
             return m.decode()
         return None
+
+
+#: MCAP record opcodes and sizes the CRC check reads by hand (MCAP spec: Footer, DataEnd)
+_OP_DATA_END, _OP_FOOTER = 0x0F, 0x02
+_FOOTER_LEN = 1 + 8 + 8 + 8 + 4     # opcode, length, summary_start, summary_offset_start, summary_crc
+_DATA_END_LEN = 1 + 8 + 4           # opcode, length, data_section_crc
+
+
+def verify_crcs(mcap_path: Path, summary) -> list:
+    """The CRC problems of a closed MCAP file, one line each (none: every check passed): each
+    chunk against its CRC (named with its bag-time range; a chunk that does not decompress counts
+    as damaged), the data section's CRC (all bytes up to the DataEnd record: message indexes,
+    schema and channel records included; 0 = not written, older bags) and the summary's CRC."""
+    import zlib
+
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    problems = []
+    with open(mcap_path, "rb") as f:
+        for i, ci in enumerate(sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)):
+            f.seek(ci.chunk_start_offset)
+            try:
+                chunk = next(iter(StreamReader(io.BytesIO(f.read(ci.chunk_length)), skip_magic=True,
+                                               emit_chunks=True).records))
+                breakup_chunk(chunk, validate_crc=True)
+            except Exception as e:   # noqa: BLE001 - CRC mismatch, a torn record, a failed decompression
+                problems.append(f"chunk {i + 1} of {len(summary.chunk_indexes)} (bag time "
+                                f"{ci.message_start_time / 1e9:.3f}..{ci.message_end_time / 1e9:.3f} s) is damaged "
+                                f"({type(e).__name__}{': ' + excerpt(str(e)) if str(e) else ''})")
+        size = f.seek(0, io.SEEK_END)
+        f.seek(size - len(MCAP_MAGIC) - _FOOTER_LEN)
+        footer = f.read(_FOOTER_LEN)
+        if footer[0] != _OP_FOOTER:
+            return problems + ["the footer record is damaged"]
+        summary_start, _, summary_crc = struct.unpack_from("<QQI", footer, 9)
+        if summary_start >= _DATA_END_LEN + len(MCAP_MAGIC):
+            f.seek(summary_start - _DATA_END_LEN)
+            data_end = f.read(_DATA_END_LEN)
+            (data_crc,) = struct.unpack_from("<I", data_end, 9)
+            if data_end[0] != _OP_DATA_END:
+                problems.append("the data section's end record is damaged")
+            elif data_crc != 0:
+                f.seek(0)
+                if zlib.crc32(f.read(summary_start - _DATA_END_LEN)) != data_crc:
+                    problems.append("the data section fails its CRC" + ("" if problems else
+                                    " outside every chunk (message indexes, schema or channel records)"))
+            if summary_crc != 0:
+                f.seek(summary_start)
+                if zlib.crc32(f.read(size - len(MCAP_MAGIC) - summary_start - 4)) != summary_crc:
+                    problems.append("the summary section fails its CRC")
+    return problems
 
 
 def _find_mcap(path: Path) -> tuple[Path, Path, bool]:
@@ -363,6 +416,10 @@ def _find_mcap(path: Path) -> tuple[Path, Path, bool]:
                 storage = info.get("storage_identifier")
             except Exception as e:   # noqa: BLE001
                 raise BagError(f"{meta_path}: not a rosbag2 metadata file ({type(e).__name__}: {excerpt(str(e))})") from None
+            for rel, f in zip(info["relative_file_paths"], files):
+                if not f.resolve().is_relative_to(path.resolve()):
+                    raise BagError(f"{meta_path}: field 'relative_file_paths' = {excerpt(str(rel))}: must name a file "
+                                   f"inside the bag's directory")
             if storage != "mcap":
                 raise BagError(f"{meta_path}: storage {excerpt(storage)} is not mcap; this tool reads MCAP bags only")
         if not files:
@@ -402,6 +459,10 @@ def open_bag(path, partial: bool = False) -> Bag:
         problem = "the MCAP ends without its summary and footer (truncated: writer killed, or file cut)"
     if summary is not None and mcap_path != path and not has_meta:
         problem = "metadata.yaml is missing (the recorder did not close the bag)"
+    if summary is not None and not problem:
+        damage = verify_crcs(mcap_path, summary)
+        if damage:
+            problem = "damaged: " + "; ".join(damage)
     metadata = {}
     if summary is not None and not problem:
         with open(mcap_path, "rb") as f:
@@ -420,7 +481,7 @@ def open_bag(path, partial: bool = False) -> Bag:
                    size, has_meta, metadata)
 
     # not complete: scan the records that are whole, stop at the first torn one
-    schemas, channels, msgs, chunks, comp = {}, {}, [], 0, set()
+    schemas, channels, msgs, chunks, comp, skipped = {}, {}, [], 0, set(), 0
     torn = ""
     with open(mcap_path, "rb") as f:
         def take(rec):
@@ -438,7 +499,11 @@ def open_bag(path, partial: bool = False) -> Bag:
         try:
             for rec in StreamReader(f, emit_chunks=True).records:
                 if isinstance(rec, Chunk):   # whole chunk read: its records are complete
-                    inner = breakup_chunk(rec, validate_crc=True)
+                    try:
+                        inner = breakup_chunk(rec, validate_crc=True)
+                    except Exception:   # noqa: BLE001 - a damaged chunk: never read as good data, skipped
+                        skipped += 1
+                        continue
                     chunks += 1
                     comp.add(rec.compression)
                     for r in inner:
@@ -453,7 +518,8 @@ def open_bag(path, partial: bool = False) -> Bag:
         counts[m.topic] += 1
     start = min((m.log_time for m in msgs), default=0)
     end = max((m.log_time for m in msgs), default=0)
-    what = f"{len(msgs)} messages in {chunks} complete chunks, bag time {start / 1e9:.3f}..{end / 1e9:.3f} s"
+    what = f"{len(msgs)} messages in {chunks} complete chunks, bag time {start / 1e9:.3f}..{end / 1e9:.3f} s" + \
+        (f" ({skipped} damaged chunk(s) left out)" if skipped else "")
     if not partial:
         raise BagError(f"{path}: incomplete bag: {problem}; {what} are readable "
                        f"(--partial reads them, 'iesp-bag recover' rewrites them into a complete bag)")
