@@ -18,8 +18,10 @@ from typing import Annotated
 from pydantic import AfterValidator, Field
 
 from iesp_common.events import TIME
-from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, declare_parameters, drop_qos_event_handlers, nanoseconds, spin_node
-from iesp_common.schema import StrictModel, by_rule, required
+from iesp_common import limits
+from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
+                             drop_qos_event_handlers, nanoseconds, parse_counts, spin_node)
+from iesp_common.schema import StrictModel, by_rule, number, required
 from iesp_msgs.msg import ActuatorCommand, ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
 from rclpy.node import Node
 
@@ -62,6 +64,12 @@ class ScenarioNodeParameters(StrictModel):
     summary_file: str = Field("", strict=True, description="where to write the run's summary as JSON (empty: log only)")
     controller: Annotated[str, Field(strict=True), AfterValidator(by_rule(_controller_or_empty))] = Field(
         "", description="the run's controller, when it is not the file's (run_scenario.sh --controller); '': the file's")
+    expected_subscribers: list[str] = Field(
+        ["/scenario/trajectory=1", "/scenario/events=1"],
+        description="'TOPIC=COUNT': publish the path and the events once each has COUNT matched subscribers (every "
+                    "reader gets them on the normal path, not only by the latched resend to a late joiner)")
+    startup_timeout: number(limits.STARTUP_TIMEOUT, "start-up: wall time to wait for those subscribers before giving "
+                            "up with exit code 3") = STARTUP_TIMEOUT_DEFAULT
 
 
 class ScenarioNode(Node):
@@ -84,9 +92,24 @@ class ScenarioNode(Node):
         self.create_subscription(ActuatorCommand, "abs/actuators", self._on_actuators, CHAIN_QOS)
         self.answered = -1          # the newest sample the ABS has answered
         self.end = None             # (k, t) of the end sample, once seen
-        self.pub_traj.publish(trajectory_msg(sc.trajectory_spec))
-        self.pub_events.publish(events_msg(sc.events))
+        self.expected = parse_counts("expected_subscribers", p.expected_subscribers,
+                                     ("/scenario/trajectory", "/scenario/events"))
+        self.latched = [(self.pub_traj, "/scenario/trajectory", trajectory_msg(sc.trajectory_spec)),
+                        (self.pub_events, "/scenario/events", events_msg(sc.events))]
+        self.startup = StartupWait(self, p.startup_timeout)
+        self._publish_timer = self.create_timer(0.005, self._publish_latched)
         self.get_logger().info(f"scenario {sc.name}: {sc.description} ({sc.duration:g} s, controller {sc.controller})")
+
+    def _publish_latched(self):
+        """Publish the path and the events once their subscribers are matched (then never again)."""
+        missing = [f"{t}: {pub.get_subscription_count()} of {self.expected.get(t, 1)} subscribers"
+                   for pub, t, _ in self.latched if pub.get_subscription_count() < self.expected.get(t, 1)]
+        self.startup.check(missing)
+        if missing:
+            return
+        for pub, _, msg in self.latched:
+            pub.publish(msg)
+        self.destroy_timer(self._publish_timer)
 
     def _on_truth(self, gt: VehicleState):
         drop_qos_event_handlers(self)   # the chain runs: discovery is over

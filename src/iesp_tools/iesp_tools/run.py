@@ -80,7 +80,8 @@ def node_parameters(sc: Scenario, mode: str = "lockstep", namespace: str | None 
             "expected_subscribers": graph.expected_subscribers("autopilot")}},
         "abs": {"ros__parameters": {"expected_subscribers": graph.expected_subscribers("abs")}},
         "recorder": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve())}},
-        "scenario": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve()), "controller": sc.controller}},
+        "scenario": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve()), "controller": sc.controller,
+                                         "expected_subscribers": graph.expected_subscribers("scenario")}},
     }
     if not external_node(sc.controller):
         params["controller"] = {"ros__parameters": {"controller": sc.controller,
