@@ -35,3 +35,15 @@ def test_every_topic_is_well_formed_and_the_recorder_records_all():
     assert graph.LATCHED_TOPICS == {"/scenario/trajectory", "/scenario/events"}
     from iesp_tools import bag
     assert bag.GRAPH_TOPICS is graph.GRAPH_TOPICS
+
+
+def test_the_scenario_node_waits_for_the_readers_its_run_has():
+    """The path and the events go out once their readers are matched: the autopilot and the
+    recorder read the path, the plant and the recorder the events; the steering robot reads no path."""
+    from iesp_scenario.scenario import load_scenario
+    from iesp_tools.run import scenario_subscribers
+    scenarios = ROOT / "scenarios"
+    assert scenario_subscribers(load_scenario(scenarios / "paper_bend100_rr_burst_iesp.yaml")) == [
+        "/scenario/trajectory=2", "/scenario/events=2"]
+    assert scenario_subscribers(load_scenario(scenarios / "sine_with_dwell_80kmh_iesp.yaml")) == [
+        "/scenario/trajectory=1", "/scenario/events=2"]
