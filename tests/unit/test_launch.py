@@ -173,3 +173,27 @@ def test_a_node_stops_when_its_launcher_dies_without_stopping_it(tmp_path):
     finally:
         if p.poll() is None:
             p.kill()
+
+
+def test_startup_gate_phrases_name_each_unmatched_topic():
+    """The start-up wait's phrases (one helper for the ECUs, the plant, the replay and the scenario
+    node): a topic below its expected count is named with both counts, one at or above it is not,
+    and a topic with no expected count needs one subscriber; the expected_subscribers parser
+    refuses a topic that is not an output or a count that is not a whole number."""
+    from iesp_common.ros import parse_counts, unmatched
+
+    class Pub:
+        def __init__(self, n):
+            self.n = n
+
+        def get_subscription_count(self):
+            return self.n
+
+    pubs = {"/vehicle/imu": Pub(1), "/vehicle/steering": Pub(3), "/scenario/events": Pub(0)}
+    expected = {"/vehicle/imu": 3, "/vehicle/steering": 3}
+    assert unmatched(pubs, expected) == ["/vehicle/imu: 1 of 3 subscribers", "/scenario/events: 0 of 1 subscribers"]
+    assert unmatched({"/vehicle/imu": Pub(4)}, expected) == []
+    assert parse_counts("expected_subscribers", ["/vehicle/imu=2"], ("/vehicle/imu",)) == {"/vehicle/imu": 2}
+    for bad in (["/other=2"], ["/vehicle/imu=two"], ["/vehicle/imu"]):
+        with pytest.raises(ValueError, match="expected_subscribers"):
+            parse_counts("expected_subscribers", bad, ("/vehicle/imu",))

@@ -343,6 +343,25 @@ STARTUP_REPORT_S = 5.0
 STARTUP_TIMEOUT_DEFAULT = 120.0
 
 
+def startup_timeout_type(what: str):
+    """The annotated type of a node's ``startup_timeout`` parameter: the wall time to wait for
+    ``what`` at start-up (default STARTUP_TIMEOUT_DEFAULT, given by the model)."""
+    return schema.number(limits.STARTUP_TIMEOUT, f"start-up: wall time to wait for {what} before giving up with "
+                         f"exit code {EXIT_STARTUP_TIMEOUT}")
+
+
+def unmatched(publishers: dict, expected: dict) -> list:
+    """One phrase per topic of ``publishers`` (graph name -> publisher) with fewer matched
+    subscribers than ``expected`` (graph name -> count, 1 if absent): "/vehicle/imu: 1 of 3
+    subscribers"; none: every one matched."""
+    out = []
+    for topic, pub in publishers.items():
+        have, need = pub.get_subscription_count(), expected.get(topic, 1)
+        if have < need:
+            out.append(f"{topic}: {have} of {need} subscribers")
+    return out
+
+
 class StartupWait:
     """A node's start-up wait for its graph. ``check(missing)``, called while it waits, with one
     phrase per thing still missing ("/vehicle/imu: 1 of 3 subscribers"): every STARTUP_REPORT_S an
@@ -372,8 +391,7 @@ class StartupWait:
 class EcuParameters(schema.StrictModel):
     """The parameters every ECU node has (``LockstepEcu``)."""
     control_period: schema.number(limits.CONTROL_PERIOD, "lockstep period T, the dt given to the core") = 0.005
-    startup_timeout: schema.number(limits.STARTUP_TIMEOUT, "start-up: wall time to wait for the output topics' "
-                                   "subscribers before giving up with exit code 3") = STARTUP_TIMEOUT_DEFAULT
+    startup_timeout: startup_timeout_type("the output topics' subscribers") = STARTUP_TIMEOUT_DEFAULT
     expected_subscribers: list[str] = Field(
         ["/topic=1"], description="'TOPIC=COUNT' per output: hold the output until it has COUNT matched "
                                   "subscribers (start-up: nobody misses the first sample); default: the node's outputs")
@@ -447,8 +465,7 @@ class LockstepEcu(Node):
             self._hold_timer = None
             return
         pub = self._held[0][0]
-        self.startup.check([f"{pub.topic_name}: {pub.get_subscription_count()} of "
-                            f"{self.expected.get(graph_name(self, pub.topic_name), 1)} subscribers"])
+        self.startup.check(unmatched({graph_name(self, pub.topic_name): pub}, self.expected))
 
 
 def construct(factory, name):

@@ -18,10 +18,10 @@ from typing import Annotated
 from pydantic import AfterValidator, Field
 
 from iesp_common.events import TIME
-from iesp_common import limits
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
                              drop_qos_event_handlers, nanoseconds, parse_counts, spin_node)
-from iesp_common.schema import StrictModel, by_rule, number, required
+from iesp_common.ros import startup_timeout_type, unmatched
+from iesp_common.schema import StrictModel, by_rule, required
 from iesp_msgs.msg import ActuatorCommand, ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
 from rclpy.node import Node
 
@@ -68,8 +68,7 @@ class ScenarioNodeParameters(StrictModel):
         ["/scenario/trajectory=1", "/scenario/events=1"],
         description="'TOPIC=COUNT': publish the path and the events once each has COUNT matched subscribers (every "
                     "reader gets them on the normal path, not only by the latched resend to a late joiner)")
-    startup_timeout: number(limits.STARTUP_TIMEOUT, "start-up: wall time to wait for those subscribers before giving "
-                            "up with exit code 3") = STARTUP_TIMEOUT_DEFAULT
+    startup_timeout: startup_timeout_type("those subscribers") = STARTUP_TIMEOUT_DEFAULT
 
 
 class ScenarioNode(Node):
@@ -102,8 +101,7 @@ class ScenarioNode(Node):
 
     def _publish_latched(self):
         """Publish the path and the events once their subscribers are matched (then never again)."""
-        missing = [f"{t}: {pub.get_subscription_count()} of {self.expected.get(t, 1)} subscribers"
-                   for pub, t, _ in self.latched if pub.get_subscription_count() < self.expected.get(t, 1)]
+        missing = unmatched({t: pub for pub, t, _ in self.latched}, self.expected)
         self.startup.check(missing)
         if missing:
             return

@@ -30,10 +30,10 @@ from pydantic import AfterValidator, Field
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from iesp_common import limits
 from iesp_common.limits import Range
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, STOP_POLL_S, StartupWait,
                              declare_parameters, parse_counts, start_node, stop_signals, teardown)
+from iesp_common.ros import startup_timeout_type, unmatched
 from iesp_common.schema import StrictModel, number, required
 
 from .bag import LATCHED_TOPICS, BagError, open_bag, stamp_ns
@@ -54,8 +54,7 @@ class ReplayParameters(StrictModel):
     answer_timeout: number(ANSWER_TIMEOUT, "longest wait for an answer") = 5.0
     expected_subscribers: list[str] = Field([""], description="'TOPIC=COUNT': wait for these matched subscribers "
                                             "before playing")
-    startup_timeout: number(limits.STARTUP_TIMEOUT, "start-up: wall time to wait for those subscribers (and the "
-                            "answer topic's publisher) before giving up with exit code 3") = STARTUP_TIMEOUT_DEFAULT
+    startup_timeout: startup_timeout_type("those subscribers (and the answer topic's publisher)") = STARTUP_TIMEOUT_DEFAULT
     partial: bool = Field(False, strict=True, description="play an incomplete bag (recorder killed) up to its last "
                           "complete chunk")
     exit_when_done: bool = Field(True, strict=True, description="exit (code 0) when the bag is played")
@@ -114,8 +113,7 @@ class Replay(Node):
         """What the start still waits for, one phrase each (none: play)."""
         missing = [f"{self.answer_topic}: no publisher"] if self.answer_topic and \
             self.sub_answer.get_publisher_count() < 1 else []
-        have = {t: self.pubs[t].get_subscription_count() for t in self.expected}
-        return missing + [f"{t}: {have[t]} of {n} subscribers" for t, n in self.expected.items() if have[t] < n]
+        return missing + unmatched({t: self.pubs[t] for t in self.expected}, self.expected)
 
     def play(self, executor, stop=()):
         """Run the whole replay (spinning ``executor`` while waiting); returns the exit code. A

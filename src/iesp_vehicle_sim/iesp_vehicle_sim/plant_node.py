@@ -21,6 +21,7 @@ from iesp_common.run_end import run_finished
 from iesp_common.events import TIME, events_from
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
                              drop_qos_event_handlers, parse_counts, seconds_of, spin_node, stamp_of)
+from iesp_common.ros import startup_timeout_type, unmatched
 from iesp_common.schema import StrictModel, by_rule, integer, number, problem
 from iesp_msgs.msg import (ActuatorCommand, DriverCommand, PlantStatus, ScenarioEvents, Steering, VehicleState,
                            WheelSpeeds)
@@ -79,9 +80,8 @@ class PlantParameters(StrictModel):
                             "fail-safe") = 2.0
     failsafe_release_after: number(FAILSAFE_RELEASE_AFTER, "simulated time a missing command is held before brakes "
                                    "and throttle are released") = 0.5
-    startup_timeout: number(limits.STARTUP_TIMEOUT, "start-up: wall time to wait for the graph (every expected "
-                            "subscriber, the commands' publishers, the scenario's events) before giving up with "
-                            "exit code 3") = STARTUP_TIMEOUT_DEFAULT
+    startup_timeout: startup_timeout_type("the graph (every expected subscriber, the commands' publishers, "
+                                     "the scenario's events)") = STARTUP_TIMEOUT_DEFAULT
     end_periods: integer(END_PERIODS, "lockstep and real time: the scenario's end after this many periods "
                          "(the scenario node's end condition, iesp_common.run_end): the plant publishes no sample "
                          "after it and holds until stopped, so a run's bag ends at the scenario's end; 0: none") = 0
@@ -283,8 +283,7 @@ class PlantNode(Node):
         missing = [] if self.events_received or not self.wait_for_events else ["/scenario/events: not received"]
         missing += [f"{sub.topic_name}: no publisher" for sub in (self.sub_driver, self.sub_act)
                     if sub.get_publisher_count() < 1]
-        have = {t: pubs[t].get_subscription_count() for t in self.expected}
-        return missing + [f"{t}: {have[t]} of {n} subscribers" for t, n in self.expected.items() if have[t] < n]
+        return missing + unmatched({t: pubs[t] for t in self.expected}, self.expected)
 
     def _advance(self, decision):
         self._advance_with(decision.commands, decision.failsafe, decision.missing)
