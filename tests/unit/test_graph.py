@@ -2,6 +2,8 @@
 import re
 from pathlib import Path
 
+import pytest
+
 from iesp_common import graph
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,9 +43,12 @@ def test_the_scenario_node_waits_for_the_readers_its_run_has():
     """The path and the events go out once their readers are matched: the autopilot and the
     recorder read the path, the plant and the recorder the events; the steering robot reads no path."""
     from iesp_scenario.scenario import load_scenario
-    from iesp_tools.run import scenario_subscribers
+    from iesp_tools.run import node_parameters
     scenarios = ROOT / "scenarios"
-    assert scenario_subscribers(load_scenario(scenarios / "paper_bend100_rr_burst_iesp.yaml")) == [
-        "/scenario/trajectory=2", "/scenario/events=2"]
-    assert scenario_subscribers(load_scenario(scenarios / "sine_with_dwell_80kmh_iesp.yaml")) == [
-        "/scenario/trajectory=1", "/scenario/events=2"]
+
+    def gate(name):
+        return node_parameters(load_scenario(scenarios / name))["scenario"]["ros__parameters"]["expected_subscribers"]
+    assert gate("paper_bend100_rr_burst_iesp.yaml") == ["/scenario/trajectory=2", "/scenario/events=2"]
+    assert gate("sine_with_dwell_80kmh_iesp.yaml") == ["/scenario/trajectory=1", "/scenario/events=2"]
+    with pytest.raises(KeyError):
+        graph.expected_subscribers("scenario", variants=("no_such_driver",))

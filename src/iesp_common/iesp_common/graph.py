@@ -56,6 +56,9 @@ TOPICS = (
           "the scenario's events to inject (burst, friction patch, side wind)"),
 )
 BY_NAME = {t.name: t for t in TOPICS}
+#: executables that may take a node's place, and which of that node's subscriptions they do not
+#: have: the steering robot (open loop, iesp_autopilot) is the node ``autopilot`` without the path
+VARIANTS = {"steering_robot": ("autopilot", ("/scenario/trajectory",))}
 #: the plant's start gate counts the subscribers of these (its other topics are not waited for);
 #: the recorder subscribes to them last, ground truth the very last (see recorder_node)
 PLANT_GATED_TOPICS = ("/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering", "/vehicle/ground_truth")
@@ -72,12 +75,15 @@ def subscribed_by(node: str) -> tuple:
     return tuple(t for t in TOPICS if node in t.subscribers)
 
 
-def expected_subscribers(node: str, topics=None, extra: int = 0, present=NODES) -> list:
+def expected_subscribers(node: str, topics=None, extra: int = 0, present=NODES, variants=()) -> list:
     """``TOPIC=COUNT`` entries for ``node``'s start gate: each topic it publishes (or only those
     in ``topics``) with the number of its subscribers among the ``present`` nodes, plus
-    ``extra`` (say, a test's own probe)."""
+    ``extra`` (say, a test's own probe); ``variants``: the executables running, a node's own name
+    or one of :data:`VARIANTS` in its node's place (whose missing subscriptions are not counted);
+    any other name is a KeyError."""
+    missing = {(VARIANTS[v][0], name) for v in variants if v not in NODES for name in VARIANTS[v][1]}
     pubs = [t for t in published_by(node) if topics is None or t.name in topics]
-    return [f"{t.name}={sum(s in present for s in t.subscribers) + extra}" for t in pubs]
+    return [f"{t.name}={sum(s in present and (s, t.name) not in missing for s in t.subscribers) + extra}" for t in pubs]
 
 
 def markdown_table() -> str:

@@ -81,21 +81,14 @@ def node_parameters(sc: Scenario, mode: str = "lockstep", namespace: str | None 
         "abs": {"ros__parameters": {"expected_subscribers": graph.expected_subscribers("abs")}},
         "recorder": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve())}},
         "scenario": {"ros__parameters": {"scenario_file": str(Path(sc.source).resolve()), "controller": sc.controller,
-                                         "expected_subscribers": scenario_subscribers(sc)}},
+                                         "expected_subscribers": graph.expected_subscribers(
+                                             "scenario", variants=(driver_executable(sc),))}},
     }
     if not external_node(sc.controller):
         params["controller"] = {"ros__parameters": {"controller": sc.controller,
                                                     "expected_subscribers": graph.expected_subscribers("controller")}}
     # under a namespace the nodes are /car1/plant, ...: their entries name them so
     return params if namespace is None else {k if k == "/**" else f"{namespace}/{k}": v for k, v in params.items()}
-
-
-def scenario_subscribers(sc: Scenario) -> list:
-    """The scenario node's start gate (``expected_subscribers``) from the graph; the steering robot
-    in the driver's place (node ``autopilot``) reads no path: one subscriber fewer on the path."""
-    counts = [e.split("=") for e in graph.expected_subscribers("scenario")]
-    robot = sc.driver == STEERING_ROBOT
-    return [f"{t}={int(n) - (robot and t == '/scenario/trajectory')}" for t, n in counts]
 
 
 def robot_parameters(sc: Scenario) -> dict:
@@ -108,7 +101,8 @@ def robot_parameters(sc: Scenario) -> dict:
 
 
 def driver_executable(sc: Scenario) -> str:
-    """The driver's executable of iesp_autopilot (its node is named ``autopilot`` either way)."""
+    """The driver's executable of iesp_autopilot (its node is named ``autopilot`` either way; the
+    steering robot is a variant of it in ``iesp_common.graph.VARIANTS``)."""
     return "steering_robot" if sc.driver == STEERING_ROBOT else "autopilot"
 
 
