@@ -15,7 +15,7 @@ from iesp_common.wheels import WHEEL_NAMES
 from iesp_scenario.scenario import ScenarioError, load_scenario, parse_scenario
 from iesp_scenario.scenario_node import events_msg
 from iesp_tools.inprocess import run_scenario
-from iesp_vehicle_sim.events import EVENT_TYPES, EventError, SideWind
+from iesp_vehicle_sim.events import EVENT_TYPES, Choice, EventError, SideWind
 from iesp_vehicle_sim.model import Inputs, Vehicle
 from iesp_vehicle_sim.params import load_vehicle_params
 
@@ -161,7 +161,7 @@ def test_a_burst_by_position_starts_when_the_car_has_travelled_that_far(params):
 
 
 @pytest.mark.parametrize("spec,expected", [
-    (EventSpec("tornado", TIME, 1.0), "event type 'tornado' is unknown (known: burst, friction_patch, side_wind)"),
+    (EventSpec("tornado", TIME, 1.0), f"event type 'tornado' is unknown (known: {', '.join(EVENT_TYPES)})"),
     (patch(("FL",), mu=1.2), "event friction_patch: field 'mu' = 1.2: must be at most the road's mu = 0.9"),
     (patch(("FL",), mu=0.0), "event friction_patch: field 'mu' = 0.0: must be in [0.05, 1.5]"),
     (patch((), mu=0.5), "event friction_patch: field 'wheels' = (): must be one or more of FL, FR, RL, RR"),
@@ -192,7 +192,10 @@ def test_every_event_type_has_a_schema_class_with_the_handlers_bounds():
         ref = items["discriminator"]["mapping"][name].rsplit("/", 1)[1]
         props = schema["$defs"][ref]["properties"]
         for pname, par in handler.PARAMS.items():
-            assert par.range.json_schema().items() <= props[pname].items(), (name, pname)
+            if isinstance(par, Choice):   # a name in the file (its index on the wire)
+                assert props[pname]["enum"] == list(par.names), (name, pname)
+            else:
+                assert par.range.json_schema().items() <= props[pname].items(), (name, pname)
 
 
 # ------------------------------------------------------------------------- the scenario file and the message

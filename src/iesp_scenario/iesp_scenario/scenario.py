@@ -46,6 +46,10 @@ Schema (``?`` = optional, with its default)::
       - {type: burst, time: 6.0, wheel: RR, deflation_duration: 3.0, mu_long_burst: 0.05, mu_trasv_burst: 0.05}
       - {type: friction_patch, position: 40.0, wheels: [FL, RL], mu: 0.1, length: 200.0}   # mu <= road.mu
       - {type: side_wind, time: 2.0, force: 3000.0, yaw_moment: 0.0, duration: 2.0, rise: 0.5}
+      - {type: sensor_drift, time: 6.0, sensor: yaw_rate, rate: 0.01, duration: 4.0}   # and sensor_offset
+                                            #   (offset), sensor_stuck, sensor_gain (gain), sensor_noise
+                                            #   (std), sensor_dropout (reads: nan | zero); sensor: yaw_rate |
+                                            #   ax | ay | wheel_speed_FL .. _RR | steering_angle; SI units
                                             # time: s of simulated time, [0, end.duration]; position: m
                                             #   travelled by the centre of gravity; the types and their
                                             #   parameters: iesp_vehicle_sim.events (EVENT_TYPES)
@@ -423,7 +427,7 @@ class EventBase(StrictModel):
         return EventSpec(handler.NAME, BY_TIME if self.time is not None else BY_POSITION,
                          self.time if self.time is not None else self.position,
                          tuple(w in names for w in WHEEL_NAMES),
-                         tuple((k, getattr(self, k)) for k in handler.PARAMS))
+                         tuple((k, par.encode(getattr(self, k))) for k, par in handler.PARAMS.items()))
 
 
 def _distinct(wheels):
@@ -448,7 +452,11 @@ def _event_model(handler, tagged=True):
         fields["wheels"] = (Annotated[list[Literal[WHEEL_NAMES]], Field(min_length=1, max_length=len(WHEEL_NAMES)),
                                       AfterValidator(_distinct)], Field(description="the wheels it acts on"))
     for name, par in handler.PARAMS.items():
-        fields[name] = (number(par.range, par.description), ... if par.default is None else par.default)
+        if isinstance(par, plant_events.Choice):   # a name in the file, its index in the EventSpec
+            fields[name] = (Annotated[Literal[par.names], Field(description=par.description)],
+                            ... if par.default is None else par.names[int(par.default)])
+        else:
+            fields[name] = (number(par.range, par.description), ... if par.default is None else par.default)
     title = "".join(w.capitalize() for w in handler.NAME.split("_")) + ("Event" if tagged else "")
     model = create_model(title, __base__=EventBase, __doc__=" ".join((handler.__doc__ or "").split()),
                          __module__=__name__, **fields)
@@ -584,7 +592,8 @@ class ScenarioModel(StrictModel):
     initial_speed: number(limits.INITIAL_SPEED, "initial forward speed (straight-line steady state)")
     pedals: Optional[Pedals] = Field(None, description="the driver's pedals (null: released)")
     events: list[EventModel] = Field(default_factory=list, description="what happens to the car (a burst, a friction "
-                                     "patch, a side-wind gust), each from a time or a position on; in any order")
+                                     "patch, a side-wind gust, a sensor fault), each from a time or a position on; "
+                                     "in any order")
     burst: Optional[BurstModel] = Field(None, description="the tyre burst, shorthand of one event of type burst "
                                         "before the events (null: none)")
     driver: Optional[Driver] = Field(None, description="who drives (null: the autopilot, following the trajectory)")
@@ -593,7 +602,7 @@ class ScenarioModel(StrictModel):
                     "'<package>/<executable>'")
     end: End = Field(description="when the run ends")
     seed: Annotated[int, Field(strict=True), within(limits.SEED)] = Field(
-        0, description="seed of the sensor noise, an integer", json_schema_extra=limits.SEED.json_schema())
+        0, description="seed of the sensor noise (the sensor_noise faults), an integer", json_schema_extra=limits.SEED.json_schema())
     integration_step: number(limits.INTEGRATION_STEP, "fixed integration step of the car model") = 0.001
     control_period: number(limits.CONTROL_PERIOD, "lockstep period T of the plant and the ECUs, a whole "
                             "multiple of integration_step") = 0.005

@@ -2,7 +2,8 @@
 
 At sample k (t_k = k T, T = control period):
 
-1. the plant publishes sensors(t_k) (through the same seeded ``SensorModel`` as the plant node)
+1. the plant publishes sensors(t_k) (through the same seeded ``SensorModel`` as the plant node,
+   which applies the scenario's sensor faults)
    and ground truth(t_k) (here only its planar motion, ``Vehicle.motion``, and the inflation);
 2. the autopilot answers ``DriverInput`` from the ground-truth view (t, x, y, yaw, yaw_rate, speed);
 3. the controller answers ``(EspCommand, EspDiagnostics)`` from (sensors, driver input);
@@ -10,7 +11,7 @@ At sample k (t_k = k T, T = control period):
 5. the plant integrates [t_k, t_k + T] holding Inputs(road_wheel_angle = driver.road_wheel_angle,
    throttle = actuators.throttle, clutch = driver.clutch, brake_torque = actuators.brake_torque).
 
-The scenario's events (burst, friction patch, side wind) are added to the plant before sample 0
+The scenario's events (burst, friction patch, side wind, sensor faults) are added to the plant before sample 0
 (as the plant node does with the latched /scenario/events before its lockstep start), so each
 starts exactly at its trigger. The metrics are fed the
 ground truth of every sample 0..N (N = duration / T). Each per-period call is a plain function of
@@ -114,7 +115,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
     k = 0
     while True:
         t = k * T
-        s_raw = sensor_model.measure(veh.sensors())
+        s_raw = sensor_model.measure(veh.sensors(), veh)
         gt = veh.motion()
         sensors = sensors_of(s_raw.yaw_rate, s_raw.ax, s_raw.ay, tuple(s_raw.wheel_speeds), s_raw.road_wheel_angle)
         m = metrics.update(t, gt.x, gt.y, gt.yaw, gt.yaw_rate, gt.speed, gt.beta)

@@ -2,7 +2,8 @@
 
 An event is described by an ``iesp_common.events.EventSpec`` (type, trigger, wheels, numeric
 parameters), the same for every type from the scenario file to the plant. ``EVENT_TYPES`` maps each
-type name to its handler class here; ``Vehicle.add_event(spec)`` builds the handler (which checks
+type name to its handler class here (the sensor faults' in ``sensor_faults``, registered at the end
+of this module); ``Vehicle.add_event(spec)`` builds the handler (which checks
 the parameters in Python: ``EventError`` naming the event, field and value) and appends its row
 (``Event.row``: type code, trigger, start state, the kernel's parameters) to the vehicle's event
 table. At every evaluation of the forces (every substep) the compiled plant calls ``apply_events``:
@@ -11,7 +12,13 @@ the events whose trigger is reached and runs the ``KERNEL`` of each started one 
 ``KERNEL(p, t0, s0, t, s, env)`` of its parameters ``p``, its start time and distance, the current
 time and distance), which writes its share of the environment. The scenario schema of each type
 (``iesp_scenario``) is generated from the handler's ``PARAMS`` and ``WHEELS``: adding an event type
-is one handler class with its kernel, registered with ``@event_type``, and its test.
+is one handler class with its kernel, registered with ``@event_type``, and its test. A parameter
+that names one of a few things (the sensor of a fault) is a ``Choice``: a name in the scenario file,
+its index as the float the spec and the message carry.
+
+Events that act on what the sensors read rather than on the car (the ``sensor_faults.SensorFault``
+types) have a kernel that writes nothing: the event table records when they start, and the plant's
+sensor model (``sensors.SensorModel.measure``) applies them to each sample.
 
 Triggers (``EventSpec.trigger``): ``time`` starts the event at the simulated time ``at`` exactly;
 ``position`` at the first evaluation at which the distance travelled by the centre of gravity
@@ -54,6 +61,34 @@ class Param:
 
     def __init__(self, range_: Range, description: str, default: float | None = None):
         self.range, self.description, self.default = range_, description, default
+
+    def problem(self, v) -> str | None:
+        """Why ``v`` (a float of ``EventSpec.params``) is no value of this parameter (None: it is)."""
+        return None if v in self.range else f"must be in {self.range.text()}"
+
+    def encode(self, v) -> float:
+        """The float ``EventSpec.params`` carries for the scenario file's value ``v``."""
+        return v
+
+
+class Choice(Param):
+    """A parameter that names one of ``names`` (a sensor, a reading): the scenario file gives the
+    name, ``EventSpec.params`` and the ``ScenarioEvents`` message carry its index (0, 1, ...) as a
+    float, the handler reads the index (``Event.p``) and the name (``Event.name_of``)."""
+    __slots__ = ("names",)
+
+    def __init__(self, names, description: str, default: str | None = None):
+        self.names = tuple(names)
+        super().__init__(Range(0.0, len(self.names) - 1.0), description,
+                         None if default is None else float(self.names.index(default)))
+
+    def problem(self, v) -> str | None:
+        if v in self.range and float(v) == int(v):
+            return None
+        return "must be the index of one of " + ", ".join(f"{i} ({n})" for i, n in enumerate(self.names))
+
+    def encode(self, v) -> float:
+        return float(self.names.index(v))
 
 
 # --- the environment: what the events impose on the car at one instant, a float64 array read by the
@@ -205,8 +240,9 @@ class Event:
             v = given.get(name, par.default)
             if v is None:
                 self.fail(name, None, "missing")
-            if v not in par.range:
-                self.fail(name, v, f"must be in {par.range.text()}")
+            why = par.problem(v)
+            if why:
+                self.fail(name, v, why)
             self.p[name] = float(v)
         n = len(self.wheels)
         if self.WHEELS == ONE_WHEEL and n != 1:
@@ -218,6 +254,15 @@ class Event:
         why = self.bind(vehicle)
         if why:
             self.fail(*why)
+
+    def name_of(self, param: str) -> str:
+        """The name a ``Choice`` parameter's value stands for."""
+        return self.PARAMS[param].names[int(self.p[param])]
+
+    def describe(self) -> str:
+        """Its parameters as a log line says them: ``sensor yaw_rate, rate 0.02, duration 10``."""
+        return ", ".join(f"{k} {self.name_of(k) if isinstance(par, Choice) else format(self.p[k], 'g')}"
+                         for k, par in self.PARAMS.items())
 
     def fail(self, field, value, why):
         raise EventError(f"event {self.NAME}: field '{field}' = {value!r}: {why}", field, value, why)
@@ -390,3 +435,8 @@ def check_events(specs, params, road_mu) -> None:
         except EventError as e:
             e.index = i
             raise
+
+
+# the sensor faults (offset, drift, stuck, gain, noise, dropout): event types of their own module,
+# registered here, after the base classes they build on (``sensor_faults`` imports this module)
+from . import sensor_faults  # noqa: E402,F401

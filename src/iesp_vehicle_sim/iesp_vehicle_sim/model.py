@@ -35,7 +35,7 @@ from iesp_common.wheels import N_WHEELS, WHEEL_NAMES
 from . import events as _events_module
 from . import tyre as _tyre_module
 from .events import (ENV_BURST_MU_LONG, ENV_BURST_MU_TRASV, ENV_INFLATION, ENV_MU_SCALE, ENV_SIZE, ENV_WIND,
-                     ENV_WIND_MZ, ENV_WIND_Y, EV_STARTED, EV_WIDTH, Environment, apply_events, clear_env, make_event)
+                     ENV_WIND_MZ, ENV_WIND_Y, EV_STARTED, EV_T0, EV_WIDTH, Environment, apply_events, clear_env, make_event)
 from .params import ROAD_CONDITIONS, ParameterError
 from .tyre import DEFAULT_TYRE_MODEL, TYRE_MODELS, deflated_mu, inflated_mu, make_tyre, model_index, slips
 
@@ -552,6 +552,12 @@ class Vehicle:
             if isinstance(ev, _events_module.Burst) and row[EV_STARTED] != 0.0:
                 return int(ev.wheels[0])
         return -1
+
+    def event_start(self, i: int):
+        """When ``events[i]`` started [s] (a time trigger: its time; a position trigger: the first
+        evaluation at which the distance was reached), None while it has not."""
+        row = self._ev[i]
+        return float(row[EV_T0]) if row[EV_STARTED] != 0.0 else None
 
     def add_event(self, spec: EventSpec):
         """Add a scenario event (``iesp_common.events.EventSpec``: a burst, a friction patch, a side

@@ -244,9 +244,9 @@ class PlantNode(Node):
             self.get_logger().fatal(f"/scenario/events refused: {e}")
             raise SystemExit(2) from None
         self.events_received = True
-        for spec in specs:
+        for spec, handler in zip(specs, self.vehicle.events[len(self.vehicle.events) - len(specs):]):
             late = self.vehicle.t - spec.at if spec.trigger == TIME else 0.0
-            self.get_logger().info(f"event {spec.label()}: " + ", ".join(f"{k} {v:g}" for k, v in spec.params)
+            self.get_logger().info(f"event {spec.label()}: {handler.describe()}"
                                    + (f" (received {late:.3f} s late)" if late > 0 else ""))
 
     # -- time -----------------------------------------------------------------------------------
@@ -308,7 +308,7 @@ class PlantNode(Node):
     def _publish_sample(self):
         t = self.k * self.T
         stamp = stamp_of(t)
-        s = self.sensor_model.measure(self.vehicle.sensors())
+        s = self.sensor_model.measure(self.vehicle.sensors(), self.vehicle)   # noise, then the sensor faults
         gt = self.vehicle.ground_truth()
         self.pub_clock.publish(Clock(clock=stamp))
         self.pub_truth.publish(self._truth(gt, stamp))

@@ -1,4 +1,7 @@
-"""Sensor imperfections added to the plant's ideal measurements: seeded white noise and constant bias.
+"""Sensor imperfections added to the plant's ideal measurements: seeded white noise and constant
+bias (``SensorNoise``, the plant node's parameters), then the scenario's sensor faults (offset,
+drift, stuck, gain, noise, dropout: the ``sensor_faults`` event types, from their trigger for their
+duration).
 
 Figures for choosing them (anchors.md, "Sensors and ECUs"): ESP yaw-rate sensors have offsets of up
 to several deg/s before compensation; accelerometers +/-1.5..2 g range. Defaults are zero (ideal
@@ -10,6 +13,8 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+
+from .sensor_faults import SensorFault, channels, with_channels
 
 
 @dataclass(frozen=True)
@@ -37,16 +42,53 @@ class SensorNoise:
 
 class SensorModel:
     """Turns the plant's ideal ``Sensors`` (``model.Sensors``, a named tuple) into measured ones,
-    deterministically for a seed."""
+    deterministically for a seed: ``measure`` once per published sample, in sample order (a
+    stuck fault holds the previous sample's value, a noise fault draws one deviate per sample)."""
 
     def __init__(self, noise: SensorNoise, seed: int = 0):
         self.noise = noise
+        self.seed = seed
         self._ideal = noise.ideal   # SensorNoise is frozen
         self._rng = np.random.Generator(np.random.PCG64(seed))
+        self._faults_key, self._faults = None, ()   # the vehicle's sensor faults: (index, handler)
+        self._held = {}   # event index -> its input at the last sample before its window
+        self._fault_rng = {}   # event index -> its generator (noise faults)
 
-    def measure(self, s):
-        if self._ideal:
-            return s
+    def measure(self, s, vehicle=None):
+        """The measured sensors of the ideal ``s``: noise and bias, then the sensor faults among
+        ``vehicle``'s events (``model.Vehicle``: its ``events`` and ``event_start``; None: no faults)."""
+        m = s if self._ideal else self._noisy(s)
+        if vehicle is None or not vehicle.events:
+            return m
+        key = (id(vehicle.events), len(vehicle.events))
+        if key != self._faults_key:
+            self._faults_key = key
+            self._faults = tuple((i, ev) for i, ev in enumerate(vehicle.events) if isinstance(ev, SensorFault))
+        return self._faulty(m, vehicle) if self._faults else m
+
+    def _faulty(self, s, vehicle):
+        v = None
+        for i, f in self._faults:
+            where, tau = f.window(s.t, vehicle.event_start(i))
+            if where > 0:
+                continue
+            if v is None:
+                v = channels(s)
+            x = v[f.channel]
+            if where < 0:
+                self._held[i] = x
+                continue
+            e = 0.0
+            if f.DRAWS:
+                rng = self._fault_rng.get(i)
+                if rng is None:   # its own stream: the scenario's seed, the event's index
+                    rng = self._fault_rng[i] = np.random.Generator(
+                        np.random.PCG64(np.random.SeedSequence(self.seed, spawn_key=(i,))))
+                e = float(rng.standard_normal())
+            v[f.channel] = f.corrupt(x, tau, self._held.setdefault(i, x), e)
+        return s if v is None else with_channels(s, v)
+
+    def _noisy(self, s):
         n = self.noise
         e = self._rng.standard_normal(8)
         return s._replace(
