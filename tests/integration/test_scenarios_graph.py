@@ -16,6 +16,7 @@ from iesp_scenario.scenario import load_scenario
 ROOT = HERE.parents[1]
 SCEN = ROOT / "scenarios"
 _cache = {}
+_run_dirs = {}   # graph_run's key -> the run's directory (logs, bag)
 
 
 def graph_run(tmp_path_factory, name, controller=None):
@@ -37,7 +38,7 @@ def graph_run(tmp_path_factory, name, controller=None):
         for field, value in inproc.items():
             same = graph[field] == value or (graph[field] is None and math.isnan(value))
             assert same, f"{name}: graph {field} = {graph[field]!r} but in-process {value!r}"
-        _cache[key] = graph
+        _cache[key], _run_dirs[key] = graph, run_dir
     return _cache[key]
 
 
@@ -91,11 +92,67 @@ def test_every_event_type_reaches_the_plant_node_as_in_process(tmp_path_factory)
     assert s["max_trajectory_error"] > 10 * run_scenario(calm, record=False).summary.max_trajectory_error, s
 
 
+def test_sensor_faults_reach_the_ecus_through_the_graph_as_in_process(tmp_path_factory, monkeypatch):
+    """Every sensor-fault type (time and position triggers, seeded noise, NaN and open-circuit
+    dropouts) on the headline case, through the real node graph: the summary equals the in-process
+    run's to the last bit (graph_run), and what the plant published on /vehicle/imu,
+    /vehicle/wheel_speeds and /vehicle/steering (the run's bag) is, sample by sample and to the
+    last bit (NaN where dropped out), what the in-process mode handed the controller."""
+    import iesp_tools.inprocess as inprocess
+    from iesp_tools.bag import open_bag
+    data = yaml.safe_load((SCEN / "paper_bend100_rr_burst_iesp.yaml").read_text())
+    data.update(name="sensor_faults", end={"duration": 9.0}, seed=7, events=[
+        {"type": "sensor_offset", "time": 1.0, "sensor": "ax", "offset": 0.3, "duration": 2.0},
+        {"type": "sensor_noise", "time": 2.0, "sensor": "yaw_rate", "std": 0.002, "duration": 3.0},
+        {"type": "sensor_gain", "position": 50.0, "sensor": "steering_angle", "gain": 1.1, "duration": 2.0},
+        {"type": "sensor_stuck", "time": 3.0, "sensor": "wheel_speed_FR", "duration": 1.0},
+        {"type": "sensor_drift", "time": 6.0, "sensor": "ay", "rate": 0.5, "duration": 2.0},
+        {"type": "sensor_dropout", "time": 7.0, "sensor": "wheel_speed_RL", "reads": "zero", "duration": 0.5},
+        {"type": "sensor_dropout", "time": 8.0, "sensor": "yaw_rate", "duration": 0.2}])
+    path = tmp_path_factory.mktemp("faults") / "sensor_faults.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    s = graph_run(tmp_path_factory, path)
+    calm = load_scenario(path)
+    calm.events = calm.events_of("burst")
+    assert s != run_scenario(calm, record=False).summary.as_dict()   # the faults act
+
+    seen = []   # what the in-process controller gets, every period
+    make = inprocess.make_ecus
+
+    def make_ecus(*a, **k):
+        pilot, esp, abs_ = make(*a, **k)
+        step = esp.step
+
+        def spied(sensors, driver, dt, **kw):
+            seen.append((sensors.yaw_rate, sensors.ax, sensors.ay, *sensors.wheel_speeds, sensors.road_wheel_angle))
+            return step(sensors, driver, dt, **kw)
+        esp.step = spied
+        return pilot, esp, abs_
+    monkeypatch.setattr(inprocess, "make_ecus", make_ecus)
+    run_scenario(load_scenario(path), record=False)
+    bag = open_bag(_run_dirs[(path, None)] / "bag")
+    topics = ("/vehicle/imu", "/vehicle/wheel_speeds", "/vehicle/steering")
+    got = {t: [m.decode() for m in bag.messages([t])] for t in topics}
+    wire = [(i.angular_velocity.z, i.linear_acceleration.x, i.linear_acceleration.y, *[float(w) for w in ws.omega],
+             st.road_wheel_angle) for i, ws, st in zip(*(got[t] for t in topics))]
+    assert len(wire) == len(seen) == 1801
+    same = [all(a == b or (math.isnan(a) and math.isnan(b)) for a, b in zip(x, y)) for x, y in zip(wire, seen)]
+    assert all(same), f"first difference at sample {same.index(False)}: {wire[same.index(False)]} vs {seen[same.index(False)]}"
+    assert sum(math.isnan(x[0]) for x in wire) == 40 and sum(x[5] == 0.0 for x in wire) == 100
+
+
 def test_the_shipped_mu_split_braking_scenario_holds_the_lane_with_the_iesp(tmp_path_factory):
     """Left wheels on ice while braking hard from 100 km/h: graph == in-process (graph_run); the
     IESP keeps the car in its lane (no spin, error about 1 m) until it stops."""
     s = graph_run(tmp_path_factory, "straight_mu_split_braking.yaml")
     assert not s["spin"] and s["max_trajectory_error"] < 1.5 and s["final_speed"] < 1.0, s
+
+
+def test_the_shipped_yaw_rate_drift_scenario_runs_through_the_graph_as_in_process(tmp_path_factory):
+    """The headline case with a drifting yaw-rate sensor: graph == in-process to the last bit
+    (graph_run); the IESP, believing the sensor (no plausibility monitor yet), loses the car."""
+    s = graph_run(tmp_path_factory, "paper_bend100_rr_burst_yaw_drift_iesp.yaml")
+    assert s["road_departure"] and s["spin"], s
 
 
 def test_the_shipped_side_wind_scenario_runs_through_the_graph_as_in_process(tmp_path_factory):
