@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from iesp_common import flags as flags_
 from iesp_common.signals import Sensors as EcuSensors, Truth
 
 from iesp_scenario.metrics import Summary
@@ -53,6 +54,7 @@ class Result:
     history: dict                 # name -> numpy array (brake_torque, inflation: shape (n, 4))
     wall_time: float              # s
     periods: int
+    flags: list = None            # the run's flags (iesp_common.flags.FlagCollector.records), [] when none
 
     @property
     def real_time_factor(self):
@@ -85,12 +87,15 @@ def make_ecus(scenario, controller=None, pilot_cfg=None, controller_cfg=None, ab
 
 
 def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=None, controller_cfg=None,
-                 abs_cfg=None, truth=False) -> Result:
+                 abs_cfg=None, truth=False, flags=None) -> Result:
     """Run ``scenario`` in-process; ``controller`` overrides the scenario's controller field, the
     ``*_cfg`` dicts the default calibration files (for tuning and tests). ``truth``: the
     estimation-vs-control diagnostic mode: the controller gets the true slip angle, longitudinal
     speed and burst wheel (from the burst's start) of every period instead of its estimates
-    (``iesp_common.signals.Truth``); a ScenarioError for a controller that does not take them."""
+    (``iesp_common.signals.Truth``); a ScenarioError for a controller that does not take them.
+    ``flags``: the ``iesp_common.flags.FlagCollector`` to feed (default: a new one), fed the
+    controller's and the ABS's flags of every period as the scenario node is (no DDS here: no
+    message is ever dropped, no command missing); ``Result.flags`` lists them."""
     wall0 = time.perf_counter()
     params = scenario.vehicle_params()
     T = scenario.control_period
@@ -111,6 +116,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
     sensors_of = _positional(EcuSensors, "yaw_rate", "ax", "ay", "wheel_speeds", "road_wheel_angle")
     inputs_of = _positional(Inputs, "road_wheel_angle", "throttle", "clutch", "brake_torque")
     rows = []
+    collector = flags_.FlagCollector() if flags is None else flags
     k = 0
     while True:
         t = k * T
@@ -125,6 +131,10 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
         else:
             cmd, diag = esp.step(sensors, driver, T)
         act = abs_.step(sensors, driver, cmd, T)
+        if diag.flags:
+            collector.ecu_flags("controller", t, diag.flags)
+        if act.flags:
+            collector.ecu_flags("abs", t, act.flags)
         if record:
             rows.append((t, gt.x, gt.y, gt.yaw, m.beta, gt.yaw_rate, gt.speed, m.s, m.trajectory_error,
                          m.medium_error, m.yaw_rate_error, driver.road_wheel_angle, act.throttle,
@@ -139,7 +149,7 @@ def run_scenario(scenario: Scenario, controller=None, record=True, pilot_cfg=Non
         cols = list(zip(*rows))
         history = {name: np.array(col, dtype=float) for name, col in zip(HISTORY_FIELDS, cols)}
     return Result(scenario=scenario, summary=metrics.summary(), history=history,
-                  wall_time=time.perf_counter() - wall0, periods=k)
+                  wall_time=time.perf_counter() - wall0, periods=k, flags=collector.records())
 
 
 def check_truth(esp, name, source="<scenario>"):
@@ -221,15 +231,17 @@ def main(argv=None):
         return 2
     if a.json:
         d = res.summary.as_dict()
-        d.update(scenario=sc.name, controller=a.controller or sc.controller, truth=a.truth, wall_time=res.wall_time)
+        d.update(scenario=sc.name, controller=a.controller or sc.controller, truth=a.truth, wall_time=res.wall_time,
+                 flags=res.flags)
         print(json.dumps(d, indent=1))
     else:
         print(f"{sc.name} [{a.controller or sc.controller}{', truth' if a.truth else ''}]: {res.summary.format()}")
+        print(flags_.format_flags(res.flags))
         print(f"wall time {res.wall_time:.2f} s, real-time factor {res.real_time_factor:.1f}")
     if a.plot:
         plot(res, a.plot)
         print(f"plot: {a.plot}")
-    return 0
+    return flags_.exit_code(res.flags)   # 0, or 4 / 5 for a security alarm / a lost node (iesp_common.flags)
 
 
 if __name__ == "__main__":
