@@ -261,11 +261,14 @@ def test_a_recorded_run_replayed_into_a_controller_gives_the_recorded_commands(r
                                        "expected_subscribers": [f"{t}=1" for t in played[1:]]}},
         "recorder": {"ros__parameters": {"bag_path": str(tmp_path / "replayed"),
                                          "topics": ["/esp/command", "/esp/diagnostics"]}},
+        # no scenario node here (in the run it reads /esp/diagnostics for the run's flags)
+        "controller": {"ros__parameters": {"expected_subscribers": ["/esp/command=2", "/esp/diagnostics=1"]}},
     }
     pf = tmp_path / "replay.yaml"
     pf.write_text(yaml.safe_dump(params))
-    # the recorded run's own parameters for the controller: /esp/command=2 (replay, recorder), /esp/diagnostics=1
-    g = graph.start(f"iesp_controller controller --ros-args --params-file {run_dir / 'params.yaml'}",
+    # the recorded run's own parameters for the controller, its start gate of this graph: /esp/command=2
+    # (replay, recorder), /esp/diagnostics=1 (recorder)
+    g = graph.start(f"iesp_controller controller --ros-args --params-file {run_dir / 'params.yaml'} --params-file {pf}",
                     f"iesp_tools recorder --ros-args --params-file {pf}",
                     f"iesp_tools replay --ros-args --params-file {pf}")
     t0 = time.monotonic()

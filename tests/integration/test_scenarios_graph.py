@@ -32,8 +32,10 @@ def graph_run(tmp_path_factory, name, controller=None):
         sc = load_scenario(path)
         if controller:
             sc.controller = controller
-        inproc = run_scenario(sc, record=False).summary.as_dict()
+        res = run_scenario(sc, record=False)
+        inproc = res.summary.as_dict()
         graph = record["summary"]
+        assert record["flags"] == res.flags, f"{name}: graph flags {record['flags']} but in-process {res.flags}"
         for field, value in inproc.items():
             same = graph[field] == value or (graph[field] is None and math.isnan(value))
             assert same, f"{name}: graph {field} = {graph[field]!r} but in-process {value!r}"

@@ -20,8 +20,8 @@ def test_start_gates_count_every_subscriber_of_the_graph():
     # and recorder on ground truth
     assert graph.expected_subscribers("plant", graph.PLANT_GATED_TOPICS) == [
         "/vehicle/imu=3", "/vehicle/wheel_speeds=3", "/vehicle/steering=3", "/vehicle/ground_truth=3"]
-    assert graph.expected_subscribers("autopilot") == ["/driver/command=4"]
-    assert graph.expected_subscribers("controller") == ["/esp/command=2", "/esp/diagnostics=1"]
+    assert graph.expected_subscribers("autopilot") == ["/driver/command=5"]   # ... and the scenario (its flags)
+    assert graph.expected_subscribers("controller") == ["/esp/command=2", "/esp/diagnostics=2"]
     assert graph.expected_subscribers("abs", extra=1) == ["/abs/actuators=4"]   # plant, scenario, recorder + 1
     # without a recorder, one fewer everywhere
     present = tuple(n for n in graph.NODES if n != "recorder")

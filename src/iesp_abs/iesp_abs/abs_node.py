@@ -51,7 +51,8 @@ class AbsNode(LockstepEcu):
                              true_slip=None if truth is None else tuple(truth.slip_ratio))
         out = ActuatorCommand(brake_torque=list(act.brake_torque), throttle=act.throttle,
                               engine_torque_cut=esp.engine_torque_cut,
-                              abs_active=[f < 1.0 for f in self.core.diagnostics.factor])
+                              abs_active=[f < 1.0 for f in self.core.diagnostics.factor],
+                              flags=list(act.flags), dropped=self.join.dropped)
         out.header.stamp = stamp
         self.publish(self.pub, out)
 

@@ -11,3 +11,7 @@ float64 throttle
 float64 engine_torque_cut
 # true where the ABS is modulating that wheel's brake to avoid lock
 bool[4] abs_active
+# what the ABS substituted or saturated this period (``iesp_abs.abs.FLAG_TEXT``), empty when none
+string[] flags
+# messages this node's lockstep join has dropped so far (duplicates, a finished sample's, overflow)
+uint32 dropped

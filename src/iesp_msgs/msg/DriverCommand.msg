@@ -11,3 +11,5 @@ float64 throttle
 float64 brake_pedal
 # [1] clutch pedal: 0 = released (clutch engaged) .. 1 = fully pressed (disengaged)
 float64 clutch
+# messages this node's lockstep join has dropped so far (duplicates, a finished sample's, overflow)
+uint32 dropped

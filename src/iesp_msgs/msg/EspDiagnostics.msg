@@ -27,3 +27,5 @@ float64 psi_dot_target
 # what the controller substituted or saturated this period, e.g. "yaw_rate_nan", "command_zeroed",
 # "low_speed", "delta_m_yaw_saturated" (empty when every input was valid and nothing saturated)
 string[] flags
+# messages this node's lockstep join has dropped so far (duplicates, a finished sample's, overflow)
+uint32 dropped

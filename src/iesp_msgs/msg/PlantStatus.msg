@@ -25,3 +25,7 @@ uint32 timeouts
 # it applied are (0: they answer that very sample; the oldest of the driver's and the ABS's
 # command; before a command has arrived, counted from sample -1). Lockstep: always 0.
 uint32 command_age
+# commands dropped so far by the lockstep gate (a duplicate, or an answer to another sample than the awaited one)
+uint32 dropped
+# commands refused so far (non-finite or malformed values: treated as missing, the fail-safe applies)
+uint32 refused

@@ -7,6 +7,13 @@ in-process mode, and at the scenario's end condition (``iesp_common.run_end``; t
 sample after it), once the ABS has answered that sample (every message of the run is then out;
 at most END_ANSWER_TIMEOUT_S later), writes the summary (JSON) to ``summary_file``, logs it and
 exits 0, which ends the run.
+
+The run's flags (``iesp_common.flags``): the scenario node also reads the controller's
+``/esp/diagnostics`` (its flags, its join's dropped count), the ABS's ``/abs/actuators`` (the
+same), the driver's ``/driver/command`` (its dropped count) and the plant's ``/vehicle/status``
+(fail-safe state, dropped and refused commands) into the same ``FlagCollector`` as the in-process
+mode; the end waits for each of them (those that have a publisher) to reach the end sample, and
+the summary's ``flags`` lists them.
 """
 from __future__ import annotations
 
@@ -17,12 +24,13 @@ from typing import Annotated
 
 from pydantic import AfterValidator, Field
 
+from iesp_common import flags as flags_
 from iesp_common.events import TIME
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
                              drop_qos_event_handlers, nanoseconds, parse_counts, spin_node)
 from iesp_common.ros import startup_timeout_type, unmatched
 from iesp_common.schema import StrictModel, by_rule, required
-from iesp_msgs.msg import ActuatorCommand, ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
+from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspDiagnostics, PlantStatus, ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
 from rclpy.node import Node
 
 from .scenario import controller_problem, load_scenario
@@ -89,7 +97,14 @@ class ScenarioNode(Node):
         # the end: once the chain's last ECU (the ABS) has answered the end sample, every message of
         # the run is published (the plant sends nothing after it): the run ends there
         self.create_subscription(ActuatorCommand, "abs/actuators", self._on_actuators, CHAIN_QOS)
+        # the run's flags: the other ECUs' and the plant's reports of every period
+        self.flags = flags_.FlagCollector()
+        self.flag_subs = {
+            "diagnostics": self.create_subscription(EspDiagnostics, "esp/diagnostics", self._on_diagnostics, CHAIN_QOS),
+            "driver": self.create_subscription(DriverCommand, "driver/command", self._on_driver, CHAIN_QOS),
+            "status": self.create_subscription(PlantStatus, "vehicle/status", self._on_status, CHAIN_QOS)}
         self.answered = -1          # the newest sample the ABS has answered
+        self.reported = {name: -1 for name in self.flag_subs}   # ... and each flag source has reported
         self.end = None             # (k, t) of the end sample, once seen
         self.expected = parse_counts("expected_subscribers", p.expected_subscribers,
                                      ("/scenario/trajectory", "/scenario/events"))
@@ -122,16 +137,52 @@ class ScenarioNode(Node):
             self.create_timer(END_ANSWER_TIMEOUT_S, self._answer_timed_out)
             self._finish_if_answered()
 
+    def _k(self, msg) -> int:
+        return round(nanoseconds(msg.header.stamp) / self.period_ns)
+
     def _on_actuators(self, msg: ActuatorCommand):
-        self.answered = max(self.answered, round(nanoseconds(msg.header.stamp) / self.period_ns))
+        k = self._k(msg)
+        self.flags.ecu_flags("abs", k * self.T, msg.flags)
+        self.flags.counter("abs", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
+        self.answered = max(self.answered, k)
         self._finish_if_answered()
 
+    def _reported(self, name, k):
+        self.reported[name] = max(self.reported[name], k)
+        self._finish_if_answered()
+
+    def _on_diagnostics(self, msg: EspDiagnostics):
+        k = self._k(msg)
+        self.flags.ecu_flags("controller", k * self.T, msg.flags)
+        self.flags.counter("controller", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
+        self._reported("diagnostics", k)
+
+    def _on_driver(self, msg: DriverCommand):
+        k = self._k(msg)
+        self.flags.counter("driver", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
+        self._reported("driver", k)
+
+    def _on_status(self, msg: PlantStatus):
+        """Sample k's status: the fail-safe of the period [t_k-1, t_k] (dated t_k-1), the counts so far."""
+        k = self._k(msg)
+        self.flags.failsafe(max(k - 1, 0) * self.T, msg.failsafe)
+        self.flags.counter("plant", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
+        self.flags.counter("plant", flags_.COMMAND_REFUSED, flags_.INPUT_INVALID, k * self.T, msg.refused)
+        self._reported("status", k)
+
     def _finish_if_answered(self):
-        if self.end is not None and self.answered >= self.end[0]:
+        """The end, once the ABS has answered the end sample and every flag source that has a
+        publisher has reported it."""
+        if self.end is None or self.answered < self.end[0]:
+            return
+        if all(self.reported[name] >= self.end[0] or sub.get_publisher_count() == 0
+               for name, sub in self.flag_subs.items()):
             self._finish(self.end[1])
 
     def _answer_timed_out(self):
-        self.get_logger().warning(f"no answer of the ABS to the end sample within {END_ANSWER_TIMEOUT_S:g} s; "
+        late = (["/abs/actuators"] if self.answered < self.end[0] else []) + [
+            sub.topic_name for name, sub in self.flag_subs.items() if self.reported[name] < self.end[0]]
+        self.get_logger().warning(f"no end-sample message on {', '.join(late)} within {END_ANSWER_TIMEOUT_S:g} s; "
                                   f"ending the run without it")
         self._finish(self.end[1])
 
@@ -140,14 +191,15 @@ class ScenarioNode(Node):
         record = {"scenario": self.scenario.name, "file": str(self.scenario.source),
                   "controller": self.scenario.controller,
                   "summary": {k: (None if isinstance(v, float) and math.isnan(v) else v)
-                              for k, v in summary.as_dict().items()}}
+                              for k, v in summary.as_dict().items()},
+                  "flags": self.flags.records()}
         if self.summary_file:
             os.makedirs(os.path.dirname(os.path.abspath(self.summary_file)), exist_ok=True)
             tmp = f"{self.summary_file}.tmp"
             with open(tmp, "w") as f:
                 json.dump(record, f, indent=2)
             os.replace(tmp, self.summary_file)   # never a half-written summary
-        self.get_logger().info(f"run ended at t = {t:g} s\n{summary.format()}")
+        self.get_logger().info(f"run ended at t = {t:g} s\n{summary.format()}\n{flags_.format_flags(record['flags'])}")
         raise SystemExit(0)
 
 

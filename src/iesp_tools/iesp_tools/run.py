@@ -8,7 +8,8 @@ node by node with ``ros2 run ... --params-file``), ``logs/<node>.log``, ``summar
 At the scenario's end the chain is stopped head first (autopilot, then plant), so that nothing is
 in flight when the recorder is stopped; the recorder then closes the bag (SIGINT, drained).
 Exit code: 0 when the scenario ran to its end, 1 when a node failed or the run timed out, 2 for an
-invalid scenario, 130 on Ctrl-C.
+invalid scenario, 4 / 5 when it ran to its end with a security alarm / a lost node among its flags
+(``iesp_common.flags``: the codes, and the flags printed after the summary), 130 on Ctrl-C.
 """
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from pathlib import Path
 
 import yaml
 
-from iesp_common import graph
+from iesp_common import flags as flags_, graph
 from iesp_common.launch import DomainLease, Graph, LaunchError, describe, graph_env, parse_node
 
 from iesp_scenario.metrics import Summary
@@ -281,6 +282,9 @@ def main(argv=None) -> int:
         if summary is not None:
             records.append(summary)
             print(f"\n{summary['scenario']} ({summary['controller']}): {summary_of(summary).format()}")
+            print(flags_.format_flags(summary.get("flags", [])))
+            if code == 0:   # completed: 4 / 5 when its flags hold a security alarm / a lost node
+                code = flags_.exit_code(summary.get("flags", []))
         print(f"run files: {run_dir} (params.yaml, logs/, summary.json, bag/)", flush=True)
         if summary is not None and summary.get("bag"):
             print(f"bag: {summary['bag']}  (scripts/iesp-bag info|metrics|plot {summary['bag']})", flush=True)

@@ -299,6 +299,8 @@ class PlantNode(Node):
         self.status.failsafe = failsafe
         self.status.missing = list(missing)
         self.status.timeouts = self.gate.timeouts
+        self.status.dropped = self.gate.dropped
+        self.status.refused = self.invalid_commands
         self._publish_sample()
         if self.max_sim_time and self.vehicle.t >= self.max_sim_time - 1e-12:
             self.get_logger().info(f"max_sim_time {self.max_sim_time:g} s reached after {self.k} periods; exiting")

@@ -1,0 +1,72 @@
+"""The run's flags over DDS (issue 21 item 7): a NaN yaw rate injected between the plant and the
+ECUs (a relay node, nan_imu_relay.py) for ten samples reaches the scenario node's summary.json with
+the same flags, counts and first times as the same fault injected in-process, and the same metrics
+to the last bit."""
+from __future__ import annotations
+
+import json
+import math
+import time
+
+from conftest import HERE, python_cmd
+from iesp_common import flags
+from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
+from iesp_scenario.scenario import load_scenario
+from iesp_tools import inprocess, run as run_mod
+from test_recording import short_scenario
+
+NAN_FROM, NAN_N = 400, 10   # samples: t = 2.000 .. 2.045 s
+
+
+def in_process_with_nan_yaw_rate(sc, monkeypatch):
+    class NanYawRate(inprocess.SensorModel):
+        k = 0
+
+        def measure(self, s):
+            out = super().measure(s)
+            if NAN_FROM <= self.k < NAN_FROM + NAN_N:
+                out = out._replace(yaw_rate=math.nan)
+            self.k += 1
+            return out
+    monkeypatch.setattr(inprocess, "SensorModel", NanYawRate)
+    return inprocess.run_scenario(sc, record=False)
+
+
+def test_a_nan_yaw_rate_over_the_wire_is_listed_in_the_graph_summary_as_in_process(tmp_path, monkeypatch):
+    scen = short_scenario(tmp_path, 3.0, burst_time=2.5)   # the burst too: its status flags are not listed
+    sc, run_dir, params_file = run_mod.prepare(str(scen), tmp_path / "runs")
+    params = run_mod.node_parameters(sc)
+    # the plant's IMU goes to the relay only (its start gate: one reader); the relay waits for the IMU's
+    # three readers (controller, ABS, recorder) before it relays the first sample
+    plant = params["plant"]["ros__parameters"]
+    plant["expected_subscribers"] = ["/vehicle/imu=1" if e.startswith("/vehicle/imu=") else e
+                                     for e in plant["expected_subscribers"]]
+    params_file.write_text(json.dumps(params))   # JSON is YAML
+    nodes = [n + " -r vehicle/imu:=vehicle/imu_raw" if n.startswith("iesp_vehicle_sim plant") else n
+             for n in run_mod.graph_nodes(sc, params_file)]
+    nodes.append(python_cmd(HERE / "nan_imu_relay.py", NAN_FROM, NAN_N, 3, round(sc.control_period * 1e9)))
+    lease = DomainLease()
+    g = Graph([parse_node(n) for n in nodes], graph_env(lease.domain_id), tmp_path / "logs")
+    try:
+        g.start()
+        deadline = time.monotonic() + 300.0
+        while not g.wait(timeout=0.1):     # until a node exits: the scenario node, at the end
+            assert time.monotonic() < deadline, "the run did not end:\n" + "\n".join(
+                p.spec.name + ": " + "\n".join(p.lines[-10:]) for p in g.procs)
+    finally:
+        results = {r.name: r for r in g.stop(first=run_mod.CHAIN_HEAD)}
+        lease.release()
+    assert results["scenario"].returncode == 0 and results["scenario"].exited_by_itself, results
+    record = json.loads((run_dir / "summary.json").read_text())
+
+    expected = in_process_with_nan_yaw_rate(load_scenario(scen), monkeypatch)
+    t0 = NAN_FROM * sc.control_period
+    names = {(r["source"], r["name"]): r for r in expected.flags}
+    for key in (("controller", "yaw_rate_nan"), ("controller", "command_zeroed"), ("abs", "yaw_rate_nan")):
+        assert (names[key]["count"], names[key]["first_time"]) == (NAN_N, t0), expected.flags
+    assert record["flags"] == expected.flags
+    for field, value in expected.summary.as_dict().items():
+        graph = record["summary"][field]
+        assert graph == value or (graph is None and math.isnan(value)), (field, graph, value)
+    assert flags.exit_code(record["flags"]) == 0
+    print("\n" + flags.format_flags(record["flags"]))
