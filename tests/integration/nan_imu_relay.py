@@ -2,8 +2,9 @@
 /vehicle/imu_raw) onto /vehicle/imu, with a NaN yaw rate at samples FROM .. FROM + N - 1, the very
 fault the in-process test injects through the sensor model (tests/unit/test_flags.py).
 
-Usage: nan_imu_relay.py FROM N SUBSCRIBERS PERIOD_NS: holds the relayed messages until
-/vehicle/imu has SUBSCRIBERS matched readers (the ECUs' and the recorder's), then relays in order."""
+Usage: nan_imu_relay.py FROM N SUBSCRIBERS PERIOD_NS [DUP_FROM DUP_N]: holds the relayed messages
+until /vehicle/imu has SUBSCRIBERS matched readers (the ECUs' and the recorder's), then relays in
+order; samples DUP_FROM .. DUP_FROM + DUP_N - 1 are sent twice (the same message: a duplicate)."""
 import math
 import sys
 
@@ -16,9 +17,10 @@ from iesp_common.ros import CHAIN_QOS, nanoseconds
 
 
 class NanImuRelay(Node):
-    def __init__(self, first: int, n: int, subscribers: int, period_ns: int):
+    def __init__(self, first: int, n: int, subscribers: int, period_ns: int, dup_first: int = 0, dup_n: int = 0):
         super().__init__("nan_imu_relay")
         self.first, self.n, self.subscribers, self.period_ns = first, n, subscribers, period_ns
+        self.dup_first, self.dup_n = dup_first, dup_n
         self.held = []
         self.pub = self.create_publisher(Imu, "vehicle/imu", CHAIN_QOS)
         self.create_subscription(Imu, "vehicle/imu_raw", self._on_imu, CHAIN_QOS)
@@ -29,6 +31,8 @@ class NanImuRelay(Node):
         if self.first <= k < self.first + self.n:
             msg.angular_velocity.z = math.nan
         self.held.append(msg)
+        if self.dup_first <= k < self.dup_first + self.dup_n:
+            self.held.append(msg)
         self._flush()
 
     def _flush(self):
@@ -40,7 +44,7 @@ class NanImuRelay(Node):
 
 def main():
     rclpy.init()
-    node = NanImuRelay(*map(int, sys.argv[1:5]))
+    node = NanImuRelay(*map(int, sys.argv[1:7]))
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

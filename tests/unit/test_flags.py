@@ -167,3 +167,24 @@ def test_a_run_with_a_security_alarm_or_a_lost_node_exits_with_its_own_code(monk
         monkeypatch.setattr(inprocess, "run_scenario", seeded)
         assert inprocess.main([str(SCEN / "straight_side_wind_gust.yaml")]) == code
         assert f"test_{kind} ({flags.KIND_TEXT[kind]}): 1 x, first at t = 1.000 s" in capsys.readouterr().out
+
+
+def test_run_scenario_sh_prints_the_flags_and_exits_with_the_flags_code(monkeypatch, tmp_path, capsys):
+    """iesp_tools.run.main (run_scenario.sh) with the graph run replaced by its summary record."""
+    from iesp_scenario.scenario import load_scenario
+    from iesp_tools import inprocess, run as run_mod
+    path = SCEN / "straight_side_wind_gust.yaml"
+    summary = inprocess.run_scenario(load_scenario(path), record=False).summary.as_dict()
+    for kind, code in ((None, 0), (flags.SECURITY_ALARM, 4), (flags.LOST_NODE, 5)):
+        c = FlagCollector()
+        c.raise_flag("controller", "yaw_rate_nan", flags.INPUT_INVALID, 0.5, 3)
+        if kind:
+            c.raise_flag("run", "test_" + kind, kind, 1.0)
+        record = {"scenario": "x", "controller": "iesp", "summary": summary, "flags": c.records()}
+        monkeypatch.setattr(run_mod, "run", lambda *a, record=record, **kw: (0, tmp_path, record))
+        assert run_mod.main([str(path)]) == code
+        out = capsys.readouterr().out
+        assert "yaw_rate_nan (input invalid): 3 x, first at t = 0.500 s" in out
+    # a run that did not complete keeps its own code
+    monkeypatch.setattr(run_mod, "run", lambda *a, **kw: (1, tmp_path, record))
+    assert run_mod.main([str(path)]) == 1
