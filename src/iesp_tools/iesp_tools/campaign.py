@@ -72,7 +72,7 @@ from typing import Annotated, Literal, Optional, Union
 
 from pydantic import AfterValidator, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
 
-from iesp_common import limits
+from iesp_common import flags as flags_, limits
 from iesp_common.constants import G
 from iesp_common.config import excerpt, read_yaml
 from iesp_common.limits import Range
@@ -107,7 +107,7 @@ METRICS = ("duration", "max_abs_beta_deg", "spin", "spin_time", "max_trajectory_
            "road_departure", "departure_time", "max_departure")
 #: the METRICS that are verdicts (stored as 0 / 1)
 VERDICTS = ("spin", "heading_spin", "road_departure")
-COLUMNS = ("name",) + PARAMS + ("status", "exit_code", "mode") + METRICS + (
+COLUMNS = ("name",) + PARAMS + ("status", "exit_code", "mode") + METRICS + ("flags",) + (
     "error", "wall_time", "run_dir", "worker", "scenario_sha", "code_sha", "session", "finished_at", "params")
 #: a dotted-path axis: scenario keys, list items by index (road.mu, trajectory.segments.1.radius)
 PATH_AXIS = re.compile(r"^[a-z_][a-z0-9_]*(\.([a-z_][a-z0-9_]*|[0-9]+))*$")
@@ -706,16 +706,20 @@ def run_one(task: dict) -> dict:
     if task["mode"] == "inprocess":
         from .inprocess import run_scenario
         from iesp_scenario.scenario import load_scenario
-        s = run_scenario(load_scenario(task["path"]), record=False, truth=task.get("truth", False)).summary.as_dict()
+        res = run_scenario(load_scenario(task["path"]), record=False, truth=task.get("truth", False))
+        s, flag_records = res.summary.as_dict(), res.flags
         code, run_dir = 0, None
     else:
         from .run import run
         code, run_dir, rec = run(task["path"], Path(task["runs_dir"]), timeout=task["timeout"], quiet=True)
         s = (rec or {}).get("summary") or {}
+        flag_records = (rec or {}).get("flags")
         run_dir = str(run_dir)
     row = {k: None if isinstance(v := s.get(k), float) and math.isnan(v) else v for k in METRICS}
     row.update({k: None if row[k] is None else int(bool(row[k])) for k in VERDICTS})
     status = "ok" if code == 0 and s else ("interrupted" if code == 130 else "failed")
+    # flags: how many times the run's flags were raised (iesp_common.flags; None without a summary)
+    row["flags"] = None if flag_records is None else flags_.count(flag_records)
     row.update(exit_code=code, status=status, run_dir=run_dir, wall_time=time.perf_counter() - t0, worker=cluster.where(),
                error=None if status == "ok" else f"exit code {code}" + (f"; logs in {run_dir}/logs" if run_dir else ""))
     return row
