@@ -116,8 +116,8 @@ def nan_yaw_rate(monkeypatch):
     class NanYawRate(inprocess.SensorModel):
         k = 0
 
-        def measure(self, s):
-            out = super().measure(s)
+        def measure(self, s, vehicle=None):
+            out = super().measure(s, vehicle)
             if NAN_FROM <= self.k < NAN_FROM + NAN_N:
                 out = out._replace(yaw_rate=math.nan)
             self.k += 1
