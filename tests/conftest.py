@@ -40,6 +40,10 @@ import faulthandler  # noqa: E402
 
 import pytest  # noqa: E402
 
+import fuzz_support  # noqa: E402
+
+fuzz_support.register_profiles()
+
 #: after pytest-timeout's limit, how long the native-code watchdog waits before ending the run
 WATCHDOG_GRACE_S = 120.0
 
@@ -58,3 +62,13 @@ def pytest_runtest_protocol(item, nextitem):
     finally:
         if limit > 0:
             faulthandler.cancel_dump_traceback_later()
+
+
+def pytest_terminal_summary(terminalreporter):
+    """The number of generated cases each Hypothesis fuzz test ran (tests/fuzz_support.py), and the total."""
+    cases = fuzz_support.CASES
+    if cases:
+        terminalreporter.write_sep("-", f"hypothesis cases (profile {fuzz_support.PROFILE})")
+        for name, n in sorted(cases.items()):
+            terminalreporter.write_line(f"{n:8d}  {name}")
+        terminalreporter.write_line(f"{sum(cases.values()):8d}  total")

@@ -3,6 +3,7 @@ import math
 
 import pytest
 
+from iesp_common.constants import G
 from iesp_common.signals import DriverInput, EspCommand, Sensors
 from iesp_common.wheels import FL, FR, RL, RR
 from iesp_abs.abs import Abs, load_config
@@ -50,6 +51,16 @@ def test_nan_sensors_never_raise():
     assert {"ax_nan", "ay_nan", "wheel_speed_0_nan", "brake_delta_invalid", "dt_nan"} <= set(act.flags)
     act = a.step(Sensors(wheel_speeds="x"), DriverInput(), EspCommand(), 0.005)
     assert "wheel_speeds_invalid" in act.flags
+
+
+def test_a_huge_finite_lateral_acceleration_gives_finite_torques():
+    """Found by fuzzing (tests/unit/test_fuzz_abs.py): a_y = 3.4e305 m/s^2 made one wheel's load inf
+    (iesp_common.loads), the driver's share of it 0 * inf = NaN and that wheel's torque NaN."""
+    a = Abs(CFG)
+    for ay in (3.38e305, -1e308):
+        act = a.step(Sensors(ay=ay, wheel_speeds=(20.0 / RW,) * 4), DriverInput(brake_pedal=0.5), EspCommand(), 0.005)
+        assert all(math.isfinite(t) and 0.0 <= t <= m for t, m in zip(act.brake_torque, CFG["brakes"]["max_torque"]))
+        assert all(0.0 <= f <= CFG["vehicle"]["mass"] * G for f in a.diagnostics.loads)
 
 
 def test_locked_wheel_is_released():

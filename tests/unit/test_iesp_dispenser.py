@@ -1,6 +1,8 @@
 """Yaw-moment dispenser eq. 18-22: signs, wheel choice, realised moment."""
+import math
 import pytest
 
+from iesp_common.constants import G
 from iesp_common.loads import LoadParams, wheel_loads
 from iesp_common.wheels import FL, FR, RL, RR
 from iesp_controller.dispenser import dispense, yaw_moment
@@ -37,3 +39,16 @@ def test_braking_left_wheel_is_counter_clockwise():
     # ISO 8855: a brake force on a left wheel (y > 0) points to -x: M_z = -y F_x > 0
     assert yaw_moment([100.0, 0, 0, 0], TF, TR, RW) > 0
     assert yaw_moment([0, 100.0, 0, 0], TF, TR, RW) < 0
+
+
+@pytest.mark.parametrize("ax, ay", [(0.0, 3.38e305), (0.0, -1e308), (1e308, 0.0), (-1e308, 1e308)])
+def test_a_huge_finite_acceleration_gives_loads_within_the_weight_and_a_finite_command(ax, ay):
+    """Found by fuzzing (tests/unit/test_fuzz_controller.py): an a_y of 3.4e305 m/s^2 made the roll
+    transfer inf and the front split inf - inf = NaN; the rear brake deltas of any yaw moment were
+    NaN. Now a load is clipped to [0, m g] (a NaN one to 0)."""
+    loads = wheel_loads(ax, ay, LP)
+    assert all(0.0 <= f <= LP.mass * G for f in loads), loads
+    torques = dispense(-7443.7, loads, TF, TR, RW)
+    assert all(math.isfinite(t) for t in torques), torques
+    if sum(loads) > 0.0:     # (every load can be 0 here: then no command)
+        assert yaw_moment(torques, TF, TR, RW) == pytest.approx(-7443.7)

@@ -11,7 +11,10 @@ per-axle/per-wheel split implicit):
   axles by the roll stiffness ratio (eq. 7-8): dFroll_R = dFroll / (1 + K_rollF/K_rollR),
   dFroll_F = dFroll - dFroll_R; in a left bend (ay > 0) the right wheels gain dFroll_axle
   and the left wheels lose it (eq. 4);
-* a negative load (wheel lift) is clipped to 0 (then the sum is no longer m*g).
+* a negative load (wheel lift) is clipped to 0 (then the sum is no longer m*g), and so is a load
+  that is not a number; a load above the car's weight m*g is clipped to m*g (no wheel carries
+  more than the whole car; only a physically impossible finite a_x or a_y, say 1e300 m/s^2, gets
+  there, whose transfer overflows to inf, and the dispenser and the ABS then made NaN torques of it).
 
 Compiled with numba (:func:`loads_into`, called by the ECU ticks); :func:`wheel_loads` is its
 Python entry.
@@ -66,9 +69,12 @@ def loads_into(ax, ay, p, fz):
     fz[FR] = 0.5 * (fz_f - d_long) + d_roll_f
     fz[RL] = 0.5 * (fz_r + d_long) - d_roll_r
     fz[RR] = 0.5 * (fz_r + d_long) + d_roll_r
+    weight = mass * G
     for i in range(N_WHEELS):
         if not fz[i] > 0.0:
             fz[i] = 0.0
+        elif fz[i] > weight:       # no tyre carries more than the car: a huge finite ax or ay
+            fz[i] = weight         # (whose transfer overflows to inf, or inf - inf = NaN: 0 above)
 
 
 def wheel_loads(ax, ay, p):
