@@ -54,3 +54,91 @@ ANY_FLOAT = st.one_of(st.floats(), st.floats(-1e3, 1e3), st.sampled_from([math.n
 
 def finite(x) -> bool:
     return isinstance(x, float) and math.isfinite(x)
+
+
+# ------------------------------------------------------------------ YAML data and its mutations
+
+#: every scalar PyYAML's safe loader can produce (bytes from !!binary, dates, sets from !!set), with
+#: the floats above and short or numeric-looking text (an integer beyond Python's 4300-digit str
+#: limit cannot come out of the loader, which fails on it: ``mutated_text``'s digit runs try that)
+YAML_SCALARS = st.one_of(
+    st.none(), st.booleans(), st.integers(), st.sampled_from([2 ** 64, -(2 ** 63) - 1, 10 ** 400]),
+    ANY_FLOAT, st.text(max_size=12), st.sampled_from(["", "nan", ".inf", "1e999", "0x10", "RR", "iesp", "none", "~",
+                                                      "../../etc/passwd", "a" * 200, "b" * 300, "\x00", "\u202e", "null"]),
+    st.binary(max_size=8), st.dates(), st.datetimes())
+YAML_KEYS = st.one_of(st.text(max_size=12), st.integers(-3, 3), st.none(), st.booleans(), st.floats(allow_nan=False),
+                      st.dates())
+YAML_VALUES = st.recursive(
+    YAML_SCALARS,
+    lambda inner: st.one_of(st.lists(inner, max_size=4), st.dictionaries(YAML_KEYS, inner, max_size=4),
+                            st.sets(st.text(max_size=4), max_size=3)),
+    max_leaves=12)
+
+
+def tree_paths(node, path=()):
+    """Every path (a tuple of keys and list indexes) into a YAML tree, the root's () first."""
+    yield path
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from tree_paths(v, path + (k,))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from tree_paths(v, path + (i,))
+
+
+def _parent(tree, path):
+    for k in path[:-1]:
+        tree = tree[k]
+    return tree
+
+
+@st.composite
+def mutated(draw, base, extra_keys=(), n_max=3):
+    """A deep copy of the YAML tree ``base`` with 1 to ``n_max`` mutations, each at a node drawn from
+    the tree as it is then: replaced by an arbitrary YAML value, deleted, given a new key (one of
+    ``extra_keys`` or an arbitrary one) with an arbitrary value, or (a list) given an extra item."""
+    import copy
+    tree = copy.deepcopy(base)
+    for _ in range(draw(st.integers(1, n_max))):
+        paths = list(tree_paths(tree))
+        path = draw(st.sampled_from(paths))
+        op = draw(st.sampled_from(["replace", "delete", "add"]))
+        node = _parent(tree, path + (None,)) if path else tree
+        if op == "replace" and path:
+            _parent(tree, path)[path[-1]] = draw(YAML_VALUES)
+        elif op == "delete" and path:
+            del _parent(tree, path)[path[-1]]
+        elif op == "add" and isinstance(node, dict):
+            key = draw(st.sampled_from(extra_keys) | YAML_KEYS) if extra_keys else draw(YAML_KEYS)
+            node[key] = draw(YAML_VALUES)
+        elif op == "add" and isinstance(node, list):
+            node.insert(draw(st.integers(0, len(node))), draw(YAML_VALUES))
+        elif not path:
+            if draw(st.booleans()):
+                tree = draw(YAML_VALUES)       # the whole document: anything
+                break
+    return tree
+
+
+@st.composite
+def mutated_text(draw, text):
+    """YAML text ``text`` with 1 to 3 edits: a slice deleted, duplicated or replaced by arbitrary
+    text (YAML punctuation favoured), a run of digits, or a tab inserted."""
+    for _ in range(draw(st.integers(1, 3))):
+        n = len(text)
+        i = draw(st.integers(0, n))
+        j = draw(st.integers(i, min(n, i + 40)))
+        op = draw(st.sampled_from(["delete", "duplicate", "insert", "digits", "tab"]))
+        if op == "delete":
+            text = text[:i] + text[j:]
+        elif op == "duplicate":
+            text = text[:j] + text[i:j] + text[j:]
+        elif op == "insert":
+            piece = draw(st.text(alphabet=st.sampled_from(list(":-[]{},&*!|>'\"%@`#?\n ") + ["\t", "a", "1", "."])
+                                 | st.characters(), max_size=10))
+            text = text[:i] + piece + text[i:]
+        elif op == "digits":
+            text = text[:i] + "9" * draw(st.sampled_from([20, 400, 4301, 5000])) + text[j:]
+        else:
+            text = text[:i] + "\t" + text[i:]
+    return text

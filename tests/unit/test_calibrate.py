@@ -134,6 +134,8 @@ def test_sigterm_mid_trial_then_resume_loses_and_repeats_no_trial(tmp_path):
     ({"budget": 5, "colour": 1}, "colour", "1"),
     ({"training": "missing.yaml"}, "training", "'missing.yaml'"),
     ({"base": ["missing.yaml"]}, "base[0]", "'missing.yaml'"),
+    # a name the file system refuses (a part over 255 bytes) raised OSError (found by the fuzz tests' probing)
+    ({"base": ["b" * 300]}, "base[0]", "'" + "b" * 60 + "'... (300 characters): not a usable file name"),
 ])
 def test_bad_file_exits_2_naming_file_field_value_and_writes_nothing(tmp_path, capsys, change, field, value):
     p = write(tmp_path, **change)
@@ -142,6 +144,16 @@ def test_bad_file_exits_2_naming_file_field_value_and_writes_nothing(tmp_path, c
     err = capsys.readouterr().err
     assert str(p) in err and f"field '{field}' = {value}" in err, err
     assert not out.exists()
+
+
+def test_a_passive_constraint_scenario_without_a_name_is_named_by_its_file(tmp_path):
+    """Found by fuzzing (tests/unit/test_fuzz_loaders.py): a constraint scenario without ``name``
+    (optional: the file's stem) raised KeyError 'name'."""
+    data = yaml.safe_load((ROOT / "scenarios" / "bend100_no_burst.yaml").read_text())
+    del data["name"]
+    (tmp_path / "quiet.yaml").write_text(yaml.safe_dump(data))
+    cfg = cal.load_config(write(tmp_path, constraints={"passive": ["quiet.yaml"]}))
+    assert [it.key for it in cfg.passive] == ["quiet"] and cfg.passive[0].data["name"] == "quiet"
 
 
 def test_the_search_starts_from_its_base_files_not_from_the_shipped_calibration(tmp_path):

@@ -494,6 +494,25 @@ def test_a_bad_dotted_axis_is_refused_naming_it(tmp_path, vary, field, why):
     assert f"field '{field}'" in str(e.value) and why in str(e.value), str(e.value)
 
 
+@pytest.mark.parametrize("text, field, why", [
+    ("vary: {controller: [none], 0: [1]}", "vary.0", "unknown key: neither a named axis"),
+    ("vary: {road.mu: [2020-01-01]}", "vary.road.mu", "must hold plain values"),
+    ("vary: {road.mu: [!!binary aGk=]}", "vary.road.mu", "must hold plain values"),
+    ("vary: {road.mu: [{1: 2, a: 3}]}", "vary.road.mu", "must hold plain values"),
+    ("vary: {0: [1], controller: [iesp]}\ncases: [{0: [2], controller: [none]}]", "cases[0].0",
+     "is an axis of vary already"),
+])
+def test_a_key_or_value_of_no_scenario_field_is_a_campaign_error(tmp_path, text, field, why):
+    """Found by fuzzing (tests/unit/test_fuzz_loaders.py): a vary key that is not a string raised
+    TypeError (in the dotted-path match, or in sorting the keys a case shares with vary), a dotted
+    axis value that JSON cannot write (a date, bytes, a mapping with a number key) TypeError."""
+    p = tmp_path / "c.yaml"
+    p.write_text(f"name: t\nbase: {CAMPAIGNS / 'smoke_base.yaml'}\n{text}\n")
+    with pytest.raises(CampaignError) as e:
+        load_campaign(p)
+    assert str(e.value).startswith(str(p)) and f"field '{field}'" in str(e.value) and why in str(e.value), str(e.value)
+
+
 def test_a_dotted_value_the_scenario_refuses_names_the_scenario_and_the_field(tmp_path):
     with pytest.raises(CampaignError) as e:
         load_campaign(campaign(tmp_path, {"road.mu": [0.9, 7.0]}))

@@ -69,3 +69,13 @@ def _paper_dict():
     import yaml
     from hostile_scenarios import PAPER
     return yaml.safe_load(PAPER)
+
+
+def test_a_car_file_name_the_file_system_refuses_is_a_scenario_error(tmp_path):
+    """Found by fuzzing (tests/unit/test_fuzz_loaders.py): a car.params_file with a part longer
+    than the file system allows raised OSError (ENAMETOOLONG) out of the loader."""
+    data = {**_paper_dict(), "car": {"params_file": "9" * 400 + ".yaml"}}
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario(data, source="s.yaml", base_dir=tmp_path)
+    assert str(e.value).startswith("s.yaml: field 'car.params_file' = '999"), str(e.value)
+    assert "not a usable file name" in str(e.value) and len(str(e.value)) < 1000, str(e.value)

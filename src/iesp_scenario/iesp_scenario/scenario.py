@@ -246,7 +246,10 @@ class Car(StrictModel):
         base_dir = Path((info.context or {}).get("base_dir") or Path.cwd())
         p = Path(value)
         candidates = [p] if p.is_absolute() else [base_dir / p, config_file("iesp_vehicle_sim", value)]
-        found = next((c for c in candidates if c.is_file()), None)
+        try:
+            found = next((c for c in candidates if c.is_file()), None)
+        except OSError as e:   # a name the file system refuses, e.g. a part over 255 bytes (ENAMETOOLONG)
+            raise problem(f"not a usable file name: {e.strerror or e}", value) from None
         if found is None:
             raise problem("no such car parameter file (looked in " + ", ".join(str(c) for c in candidates) + ")",
                            value)

@@ -303,7 +303,11 @@ def load_config(path) -> Config:
     if (m.training is None) == (m.objective is None):
         _fail(src, "training", m.training, "give exactly one of training (a campaign file) and objective")
     for i, f in enumerate(m.base):
-        if not (path.parent / f).is_file():
+        try:
+            found = (path.parent / f).is_file()
+        except OSError as e:   # a name the file system refuses, e.g. a part over 255 bytes (ENAMETOOLONG)
+            _fail(src, f"base[{i}]", f, f"not a usable file name: {e.strerror or e}")
+        if not found:
             _fail(src, f"base[{i}]", f, f"no such file ({path.parent / f})")
     start = merge_yaml([path.parent / f for f in m.base], CalibrationError) if m.base else None
     base = controllers.calibration(m.controller, start)
@@ -373,9 +377,10 @@ def _scenario_item(src, where, f: Path, controller: str) -> TrainingItem:
     try:
         data = read_yaml(f, ScenarioError)
         data = {**data, "controller": controller}
-        parse_scenario(data, str(f), f.resolve().parent)
+        sc = parse_scenario(data, str(f), f.resolve().parent)
     except ScenarioError as e:
         _fail(src, where, str(f), f"invalid scenario: {e}")
+    data.setdefault("name", sc.name)    # a file without a name: its stem, as the loader names it
     return TrainingItem(data["name"], _group(data, "none"), data, str(f), str(f.resolve().parent), _sha(data))
 
 

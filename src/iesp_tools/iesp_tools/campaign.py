@@ -316,7 +316,7 @@ def load_campaign(path) -> tuple[dict, list[Item]]:
         data["vary"] = _split_axes(raw_vary)[0]
     if isinstance(raw_cases, list):
         for i, c in enumerate(raw_cases):
-            both = sorted(set(c) & set(raw_vary)) if isinstance(c, dict) and isinstance(raw_vary, dict) else []
+            both = sorted(set(c) & set(raw_vary), key=str) if isinstance(c, dict) and isinstance(raw_vary, dict) else []
             if both:
                 _fail(src, f"cases[{i}].{both[0]}", c[both[0]], "is an axis of vary already (vary: the axes every "
                       "case shares; give it in one place)")
@@ -429,7 +429,7 @@ def _path_axis(src, key, vary, base, where="vary"):
     """The values of the dotted-path axis ``key``, after checking that the field exists in the
     base scenario (write an optional field there to vary it: a typo must not become a new axis)
     and that no named axis of the same campaign writes that field."""
-    if not PATH_AXIS.match(key):
+    if not isinstance(key, str) or not PATH_AXIS.match(key):
         _fail(src, f"{where}.{key}", vary[key], f"unknown key: neither a named axis ({', '.join(VARY_KEYS)}) "
                                              "nor a dotted path of a scenario field (e.g. road.mu)")
     try:
@@ -444,7 +444,12 @@ def _path_axis(src, key, vary, base, where="vary"):
     values = vary[key]
     if not isinstance(values, list) or not values:
         _fail(src, f"{where}.{key}", values, "must be a non-empty list")
-    if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
+    try:   # (the values go into the scenario names and the results' JSON params column)
+        texts = {json.dumps(v, sort_keys=True) for v in values}
+    except (TypeError, ValueError):   # bytes, dates, sets, a mapping with non-string keys
+        _fail(src, f"{where}.{key}", values, "must hold plain values (numbers, strings, booleans, null, and lists "
+              "or mappings of them with string keys)")
+    if len(texts) != len(values):
         _fail(src, f"{where}.{key}", values, "has duplicate values")
     return values
 
