@@ -13,6 +13,7 @@ total (``hypothesis cases: ...``), which the issue asks to be at least 10,000 in
 import functools
 import math
 import os
+import re
 from collections import Counter
 
 from hypothesis import settings, strategies as st
@@ -120,6 +121,15 @@ def mutated(draw, base, extra_keys=(), n_max=3):
     return tree
 
 
+#: YAML's explicit tags of the safe loader's types
+TAGS = ["!!int", "!!float", "!!bool", "!!null", "!!str", "!!timestamp", "!!binary", "!!set", "!!omap", "!!pairs",
+        "!!seq", "!!map", "!!python/object", "!foo"]
+#: a number's replacements: impossible dates and times, huge or odd integers and floats
+ODD_NUMBERS = ["2020-13-45", "2020-02-30", "2001-12-14t21:59:43.10-99:00", "9" * 4301, "-" + "1" * 5000, "0x", "0o9",
+               "0b2", "1_0", "190:20:30", "1e999", "-.inf", ".nan", "0.", "1e", "~", "[]", "{}", "''", "!!int x",
+               "!!timestamp x", "!!bool maybe", "!!float ''"]
+
+
 @st.composite
 def mutated_text(draw, text):
     """YAML text ``text`` with 1 to 3 edits: a slice deleted, duplicated or replaced by arbitrary
@@ -128,7 +138,7 @@ def mutated_text(draw, text):
         n = len(text)
         i = draw(st.integers(0, n))
         j = draw(st.integers(i, min(n, i + 40)))
-        op = draw(st.sampled_from(["delete", "duplicate", "insert", "digits", "tab"]))
+        op = draw(st.sampled_from(["delete", "duplicate", "insert", "digits", "tab", "tag", "number"]))
         if op == "delete":
             text = text[:i] + text[j:]
         elif op == "duplicate":
@@ -139,6 +149,13 @@ def mutated_text(draw, text):
             text = text[:i] + piece + text[i:]
         elif op == "digits":
             text = text[:i] + "9" * draw(st.sampled_from([20, 400, 4301, 5000])) + text[j:]
+        elif op == "tag":     # an explicit tag before a value (or anywhere)
+            text = text[:i] + draw(st.sampled_from(TAGS)) + " " + text[i:]
+        elif op == "number":  # a number of the file (the n-th) replaced by a value of another shape
+            numbers = list(re.finditer(r"(?<![\w.])-?\d+(\.\d+)?(?![\w.])", text))
+            if numbers:
+                m = numbers[draw(st.integers(0, len(numbers) - 1))]
+                text = text[:m.start()] + draw(st.sampled_from(ODD_NUMBERS)) + text[m.end():]
         else:
             text = text[:i] + "\t" + text[i:]
     return text

@@ -79,3 +79,20 @@ def test_a_car_file_name_the_file_system_refuses_is_a_scenario_error(tmp_path):
         parse_scenario(data, source="s.yaml", base_dir=tmp_path)
     assert str(e.value).startswith("s.yaml: field 'car.params_file' = '999"), str(e.value)
     assert "not a usable file name" in str(e.value) and len(str(e.value)) < 1000, str(e.value)
+
+
+@pytest.mark.parametrize("value", ["2020-13-45", "2001-12-14t21:59:43.10-99:00", "9" * 5000, "!!int x",
+                                   "!!bool maybe", "!!float ''", "!!timestamp x", "!!int 1e5"])
+def test_a_value_yaml_cannot_make_is_a_scenario_error_with_its_line(tmp_path, value):
+    """Found by fuzzing (tests/unit/test_fuzz_loaders.py): PyYAML's constructors let ValueError
+    (an impossible date, an integer past Python's 4300-digit limit, !!int x), KeyError (!!bool maybe),
+    IndexError (!!float '') and AttributeError (!!timestamp x) out of the loader."""
+    from hostile_scenarios import PAPER
+    path = tmp_path / "s.yaml"
+    path.write_text(PAPER.replace("seed: 0\n", f"seed: {value}\n"))
+    line = PAPER.split("seed: 0\n")[0].count("\n") + 1
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path)
+    msg = str(e.value)
+    assert msg.startswith(f"{path}: not valid YAML: cannot make a value of "), msg
+    assert f"line {line}," in msg and len(msg) < 1000, msg

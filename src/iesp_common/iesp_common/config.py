@@ -96,7 +96,17 @@ def _limited_loader():
                 self._aliases += 1
                 if self._aliases > MAX_YAML_ALIASES:
                     raise YamlLimitError(f"more than {MAX_YAML_ALIASES} aliases ('*name')")
-            return super().construct_object(node, deep)
+            try:
+                return super().construct_object(node, deep)
+            except YamlLimitError:
+                raise
+            except (ValueError, LookupError, TypeError, AttributeError, OverflowError) as e:
+                # PyYAML's constructors let these out for a value they cannot make: an impossible
+                # date (2020-13-45), an integer of more than 4300 digits (Python's str limit), an
+                # explicit tag on a value not of its type (!!int x, !!bool x, !!float '', !!timestamp x)
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"cannot make a value of {excerpt(node.value) if isinstance(node.value, str) else 'a node'}"
+                    f" ({node.tag}): {type(e).__name__}: {e}", node.start_mark) from None
 
     return LimitedSafeLoader
 
