@@ -501,6 +501,11 @@ def test_a_bad_dotted_axis_is_refused_naming_it(tmp_path, vary, field, why):
     ("vary: {road.mu: [{1: 2, a: 3}]}", "vary.road.mu", "must hold plain values"),
     ("vary: {0: [1], controller: [iesp]}\ncases: [{0: [2], controller: [none]}]", "cases[0].0",
      "is an axis of vary already"),
+    # a bend preset at 0 km/h divided by the speed (ZeroDivisionError), a road.mu axis value that is no
+    # number reached float() in the bend-speed check first (ValueError, TypeError)
+    ("vary: {trajectory: [bend100], speed_kmh: [0]}", "vary.speed_kmh", "a bend preset needs a speed above 0"),
+    ("vary: {trajectory: [bend100], speed_kmh: [60], road.mu: [x]}", "road.mu", "'x'"),
+    ("vary: {trajectory: [bend100], speed_kmh: [60], road.mu: [null]}", "road.mu", "None"),
 ])
 def test_a_key_or_value_of_no_scenario_field_is_a_campaign_error(tmp_path, text, field, why):
     """Found by fuzzing (tests/unit/test_fuzz_loaders.py): a vary key that is not a string raised

@@ -411,7 +411,15 @@ def _check_bend_speed(src, where, it: Item):
     bend = bend_of(it.params["trajectory"])
     if bend is None:
         return
-    v, mu = it.params["speed_kmh"] / 3.6, float(it.data["road"]["mu"])
+    v = it.params["speed_kmh"] / 3.6
+    if v <= 0.0:
+        _fail(src, f"{where}.speed_kmh", it.params["speed_kmh"], f"scenario {it.name}: a bend preset needs a speed "
+              "above 0 (the car would never reach its arc)")
+    road = it.data.get("road")
+    mu = road.get("mu") if isinstance(road, dict) else None
+    if isinstance(mu, bool) or not isinstance(mu, (int, float)):
+        return          # a road.mu that is no number (a dotted axis): the scenario's validation names it
+    mu = float(mu)
     ay, limit = v * v / bend[0], LATERAL_LIMIT_PER_MU * mu * G
     if ay > BEND_MARGIN * limit:
         _fail(src, f"{where}.speed_kmh", it.params["speed_kmh"],
