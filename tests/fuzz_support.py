@@ -3,7 +3,8 @@
 The Hypothesis settings profile is registered and loaded by ``tests/conftest.py``: ``ci`` (the
 default) is deterministic (``derandomize=True``: the same cases on every run and machine) and writes
 no example database (``database=None``: nothing is written into the repository); no deadline (a
-case's wall time is not a property: the first call of a core compiles or loads it). A longer local
+case's wall time is not a property: the first call of a core compiles or loads it); Hypothesis's
+own cache goes to the temporary directory (``register_profiles``). A longer local
 search: ``HYPOTHESIS_PROFILE=long`` (ten times the cases, random, still no database).
 
 Each fuzz test's budget is ``examples(n)``; every case a test body runs is counted by the
@@ -14,9 +15,12 @@ import functools
 import math
 import os
 import re
+import tempfile
 from collections import Counter
+from pathlib import Path
 
 from hypothesis import settings, strategies as st
+from hypothesis.configuration import set_hypothesis_home_dir
 
 PROFILES = {"ci": 1, "long": 10}
 PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "ci")
@@ -28,6 +32,11 @@ CASES: Counter = Counter()
 
 
 def register_profiles():
+    """The profiles, the one of ``HYPOTHESIS_PROFILE`` loaded; Hypothesis's own files (its cache of
+    the constants in the code under test: even without a database it writes one) go to
+    ``$TMPDIR/iesp-hypothesis`` (or ``HYPOTHESIS_STORAGE_DIRECTORY``), not into the working tree."""
+    if not os.environ.get("HYPOTHESIS_STORAGE_DIRECTORY"):
+        set_hypothesis_home_dir(Path(tempfile.gettempdir()) / "iesp-hypothesis")
     settings.register_profile("ci", derandomize=True, database=None, deadline=None, print_blob=True)
     settings.register_profile("long", derandomize=False, database=None, deadline=None, print_blob=True)
     settings.load_profile(PROFILE if PROFILE in PROFILES else "ci")

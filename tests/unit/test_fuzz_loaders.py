@@ -4,6 +4,8 @@ added) and as text (slices deleted, duplicated, replaced; digit runs; tabs). Pro
 scenario (usable: its path and car build) or the project's error, ScenarioError / CampaignError,
 whose message names the file (and, for a field's problem, the field and its value); never a
 traceback of another exception type."""
+import atexit
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -20,6 +22,7 @@ SCEN = ROOT / "scenarios"
 BASES = {name: yaml.safe_load((SCEN / f"{name}.yaml").read_text()) for name in (
     "paper_bend100_rr_burst_iesp", "sine_with_dwell_80kmh_iesp", "straight_side_wind_gust", "straight_rr_burst_stop_aside")}
 TMP = Path(tempfile.mkdtemp(prefix="iesp-fuzz-"))
+atexit.register(shutil.rmtree, TMP, ignore_errors=True)
 
 
 def usable(sc):

@@ -96,3 +96,14 @@ def test_a_value_yaml_cannot_make_is_a_scenario_error_with_its_line(tmp_path, va
     msg = str(e.value)
     assert msg.startswith(f"{path}: not valid YAML: cannot make a value of "), msg
     assert f"line {line}," in msg and len(msg) < 1000, msg
+
+
+@pytest.mark.parametrize("big", [10 ** 400, -(10 ** 400)])
+def test_an_integer_beyond_the_floats_is_out_of_range(big):
+    """Found by fuzzing (tests/unit/test_fuzz_loaders.py, its long profile, through a campaign's
+    seeds): a range check (``limits.Range``, every bounded field of the scenario, campaign and node
+    schemas) converted the value to float and raised OverflowError for an integer past 1.8e308."""
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario({**_paper_dict(), "seed": big}, source="s.yaml")
+    assert str(e.value).startswith("s.yaml: field 'seed' = ") and "must be in [0, 4294967295]" in str(e.value), \
+        str(e.value)

@@ -37,7 +37,10 @@ class Range:
     def __contains__(self, value) -> bool:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             return False
-        v = float(value)
+        try:
+            v = float(value)
+        except OverflowError:       # an int beyond the floats (YAML reads 10**400 as one)
+            return False
         return (math.isfinite(v) and (self.lo < v if self.lo_open else self.lo <= v)
                 and (v < self.hi if self.hi_open else v <= self.hi))
 
