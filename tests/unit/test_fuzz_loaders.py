@@ -1,9 +1,10 @@
-"""Fuzzing the scenario and campaign loaders with arbitrary YAML (issue 21 item 8): shipped files
-mutated as data (a field replaced by any value PyYAML's safe loader can produce, deleted, or a key
-added) and as text (slices deleted, duplicated, replaced; digit runs; tabs). Property: a valid
-scenario (usable: its path and car build) or the project's error, ScenarioError / CampaignError,
-whose message names the file (and, for a field's problem, the field and its value); never a
-traceback of another exception type."""
+"""Fuzzing the scenario, campaign and calibration loaders with arbitrary YAML (issue 21 item 8):
+shipped files mutated as data (a field replaced by any value PyYAML's safe loader can produce,
+deleted, or a key added) and as text (slices deleted, duplicated, replaced; digit runs; explicit
+tags; numbers replaced by impossible dates and huge integers; tabs), and arbitrary documents.
+Property: a valid scenario (usable: its path and car build) or the project's error, ScenarioError /
+CampaignError / CalibrationError, whose message names the file (and, for a field's problem, the
+field and its value); never a traceback of another exception type."""
 import atexit
 import shutil
 import tempfile
