@@ -69,3 +69,41 @@ def _paper_dict():
     import yaml
     from hostile_scenarios import PAPER
     return yaml.safe_load(PAPER)
+
+
+def test_a_car_file_name_the_file_system_refuses_is_a_scenario_error(tmp_path):
+    """Found by fuzzing (tests/unit/test_fuzz_loaders.py): a car.params_file with a part longer
+    than the file system allows raised OSError (ENAMETOOLONG) out of the loader."""
+    data = {**_paper_dict(), "car": {"params_file": "9" * 400 + ".yaml"}}
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario(data, source="s.yaml", base_dir=tmp_path)
+    assert str(e.value).startswith("s.yaml: field 'car.params_file' = '999"), str(e.value)
+    assert "not a usable file name" in str(e.value) and len(str(e.value)) < 1000, str(e.value)
+
+
+@pytest.mark.parametrize("value", ["2020-13-45", "2001-12-14t21:59:43.10-99:00", "9" * 5000, "!!int x",
+                                   "!!bool maybe", "!!float ''", "!!timestamp x", "!!int 1e5"])
+def test_a_value_yaml_cannot_make_is_a_scenario_error_with_its_line(tmp_path, value):
+    """Found by fuzzing (tests/unit/test_fuzz_loaders.py): PyYAML's constructors let ValueError
+    (an impossible date, an integer past Python's 4300-digit limit, !!int x), KeyError (!!bool maybe),
+    IndexError (!!float '') and AttributeError (!!timestamp x) out of the loader."""
+    from hostile_scenarios import PAPER
+    path = tmp_path / "s.yaml"
+    path.write_text(PAPER.replace("seed: 0\n", f"seed: {value}\n"))
+    line = PAPER.split("seed: 0\n")[0].count("\n") + 1
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(path)
+    msg = str(e.value)
+    assert msg.startswith(f"{path}: not valid YAML: cannot make a value of "), msg
+    assert f"line {line}," in msg and len(msg) < 1000, msg
+
+
+@pytest.mark.parametrize("big", [10 ** 400, -(10 ** 400)])
+def test_an_integer_beyond_the_floats_is_out_of_range(big):
+    """Found by fuzzing (tests/unit/test_fuzz_loaders.py, its long profile, through a campaign's
+    seeds): a range check (``limits.Range``, every bounded field of the scenario, campaign and node
+    schemas) converted the value to float and raised OverflowError for an integer past 1.8e308."""
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario({**_paper_dict(), "seed": big}, source="s.yaml")
+    assert str(e.value).startswith("s.yaml: field 'seed' = ") and "must be in [0, 4294967295]" in str(e.value), \
+        str(e.value)
