@@ -9,20 +9,31 @@
 #   (bend100_95kmh_fl_mu0.6: 2.78 m against 0.29 m);
 # - the inner wheels of the same runs (FR, RR on the right bends), where the controller must not
 #   make things worse;
-# - three mu_burst values (0.6, 0.2, 0.05) of the paper's five.
-# 3 trajectories x 4 wheels x 3 mu = 36 scenarios. The no-burst bend (must stay passive) is the
-# calibration files' constraint (constraints.passive), not a training scenario. The controller
-# axis is replaced by the calibrated controller (and none for the reference runs).
+# - three mu_burst values (0.6, 0.2, 0.05) of the paper's five;
+# - fast deflations (added 2026-12-25, issue 17): the same three trajectories at mu_burst 0.2 with
+#   the literature's 0.1 s blowout and a 1 s deflation (shared/reference/anchors.md), every wheel.
+#   The paper's 3 s deflation alone let the calibration drift the parameters that matter only in
+#   the fault mode (estimator.fault_c_scale to 0.95, which left the slip-angle estimate 30 % low
+#   after a fast rear burst: campaigns/results/calibration/README.md); these points are on the
+#   paper matrix's own roads and speeds, none of them a validation point (other radii, speeds, roads).
+# 3 trajectories x 4 wheels x (3 mu + 2 fast deflations) = 60 scenarios. The no-burst bend (must
+# stay passive) and the FMVSS 126 sine with dwell (must pass) are the calibration files'
+# constraints, not training scenarios. The controller axis is replaced by the calibrated
+# controller (and none for the reference runs).
 # NEVER add a validation scenario here (issue 17 item 4: the validation campaign is held out).
 name: training
-description: calibration training set (issue 17), hard cases of the paper matrix
+description: calibration training set (issue 17), hard cases of the paper matrix and fast deflations on its roads
 base: ../scenarios/paper_bend100_rr_burst_iesp.yaml
 vary:
   burst_wheel: [FL, FR, RL, RR]
-  mu_burst: [0.6, 0.2, 0.05]
-  trajectory: [straight, bend100, bend50]
-  speed_kmh:
-    straight: [250]
-    bend100: [95]
-    bend50: [65]
   controller: [iesp]
+cases:
+  # the paper's 3 s deflation: 3 x 4 x 3 = 36
+  - trajectory: [straight, bend100, bend50]
+    speed_kmh: {straight: [250], bend100: [95], bend50: [65]}
+    mu_burst: [0.6, 0.2, 0.05]
+  # blowouts in 0.1 s and deflations in 1 s: 3 x 4 x 2 = 24
+  - trajectory: [straight, bend100, bend50]
+    speed_kmh: {straight: [250], bend100: [95], bend50: [65]}
+    mu_burst: [0.2]
+    burst.deflation_duration: [0.1, 1.0]

@@ -10,6 +10,9 @@ base: [../../src/iesp_controller/config/iesp.yaml]
 training: ../training.yaml
 constraints:
   passive: [../../scenarios/bend100_no_burst.yaml]   # no burst, 0.71 g: the IESP must not act
+  # FMVSS 126 (issue 18): both directions at 5A and 6.5A, A = 20.9 deg (the saloon's slowly
+  # increasing steer without control, campaigns/results/maneuvers/report.md): a failed run is a violation
+  sine_with_dwell: {car: saloon.yaml, A_deg: 20.9, amplitudes: [5.0, 6.5]}
 parameters:
   # activation dead bands (rad, rad/s) and their multiplier once a fault is latched
   - {path: activation.beta_err, low: 0.0, high: 0.04}
@@ -53,7 +56,7 @@ parameters:
   # 75 m bend until the car spun (with the hand value 0.02 the same calibration holds them). It stays
   # at the value set from the sound car's margin (config/iesp.yaml). Seen on the validation set:
   # this choice used what the validation set showed (stated in campaigns/results/calibration/README.md).
-budget: 150   # complete trials: about 35-40 min per calibration on the 2-core machine (README)
+budget: 150   # complete trials: 60 training runs + 1 passive + 4 sine-with-dwell each (README for the time)
 sampler: cmaes
 seed: 0
 workers: 2

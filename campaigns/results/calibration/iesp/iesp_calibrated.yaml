@@ -1,55 +1,55 @@
-# iesp calibration written by iesp-calibrate (iesp_tools 0.1.0) on 2026-12-15T10:15:12+0000
-# code 996f8385ee851717f76256209843f8622bf4975aa96173c7c89ca48c8b94e049
-# config /work/main/campaigns/calibration/iesp.yaml (sha256 9f000ec4ae5ba05e8b4d855bd47be3bf3be34347b145e22711d47e4ebfaf648b)
-# training /work/main/campaigns/training.yaml (sha256 a81484c74ac606056b59bd84962c0aec976eb8c859f077162b3c161f94c2cc6c; 36 scenarios)
-# constraints (passive): bend100_no_burst
+# iesp calibration written by iesp-calibrate (iesp_tools 0.1.0) on 2026-12-25T09:44:51+0000
+# code e3592a9a4cb2d897b56e5b1a1010d32fadb927ce5e6a542697ebf96355cf8315
+# config /work/main/campaigns/calibration/iesp.yaml (sha256 271dbac3447494fd8d14809fed047436e09c3b9076ed394d9335663462b1b830)
+# training /work/main/campaigns/training.yaml (sha256 9543a2a112d5dfdd30e42fc8e186693f14d5d07301665ef4fbd93e7c2821afd0; 60 scenarios)
+# constraints (passive, sine with dwell): bend100_no_burst, swd_iesp_104.5deg_left, swd_iesp_104.5deg_right, swd_iesp_135.8deg_left, swd_iesp_135.8deg_right
 # cost: mean_i c_i + w_constraint * violations; c_i = w_spin spin + w_departure departure + w_departure_m min(max_departure, departure_cap) + w_error min(e / max(e_none, error_floor), ratio_cap) + w_speed max(0, v_end_none - v_end) / v0
 # weights: {"spin": 100.0, "departure": 10.0, "departure_m": 2.0, "departure_cap": 10.0, "error": 1.0, "error_floor": 0.1, "ratio_cap": 10.0, "speed": 0.5, "constraint": 1000.0, "invalid": 1000000.0}
-# sampler cmaes, seed 0, 150 trials; best cost 1.01141 (trial 143), hand calibration 8.15573
-# tuned: activation.beta_err = 0.0240569, activation.psi_dot_err = 0.013803, activation.limit = 0.0941054, activation.fault_scale = 0.67053, *fuzzy.delta_m_yaw.inputs.BetaErr.terms = 1.91854, *fuzzy.delta_m_yaw.inputs.PsidotErr.terms = 0.377008, *fuzzy.engine_torque_cut.inputs.Limit.terms = 0.664977, *fuzzy.delta_m_yaw.output.terms = 1.62407, *fuzzy.engine_torque_cut.output.constants = 0.640736, control.delta_m_yaw_max = 8389.33, reference.mu_y_max = 0.838597, reference.mu_y_max_fault = 0.781848, estimator.fault_c_scale = 0.952079
+# sampler cmaes, seed 0, 150 trials; best cost 5.47234 (trial 139), hand calibration 15.5173
+# tuned: activation.beta_err = 0.0209871, activation.psi_dot_err = 0.0210325, activation.limit = 0.165094, activation.fault_scale = 0.595014, *fuzzy.delta_m_yaw.inputs.BetaErr.terms = 0.373779, *fuzzy.delta_m_yaw.inputs.PsidotErr.terms = 0.576105, *fuzzy.engine_torque_cut.inputs.Limit.terms = 1.30389, *fuzzy.delta_m_yaw.output.terms = 1.76095, *fuzzy.engine_torque_cut.output.constants = 0.829075, control.delta_m_yaw_max = 6439.92, reference.mu_y_max = 0.773529, reference.mu_y_max_fault = 0.676899, estimator.fault_c_scale = 0.710516
 # load: controller config_file (graph) or controllers.calibration('iesp', this)
 vehicle: {mass: 1500.0, lf: 1.084, lr: 1.625, track_front: 1.552, track_rear: 1.551, h_g: 0.55, wheel_radius: 0.31, k_roll_ratio: 1.705,
   cornering_stiffness_rear: 108000.0}
-reference: {k_us: 0.0012, k_ps: 0.0055, mu_y_max: 0.8385969325147442, v_min: 3.0, mu_y_max_fault: 0.7818479528694112}
+reference: {k_us: 0.0012, k_ps: 0.0055, mu_y_max: 0.7735291953255226, v_min: 3.0, mu_y_max_fault: 0.6768988399409841}
 estimator: {tau_linear: 0.7, tau_nonlinear: 3.0, ay_linear: 6.0, disagreement: 0.05, beta_max: 1.0, accel_tolerance: 0.5,
-  accel_select: 0.5, roll_gain: 0.095, fault_c_scale: 0.9520789400607172, wheel_outlier: 0.3}
-control: {dt_nominal: 0.005, delta_m_yaw_max: 8389.327895897091}
-activation: {beta_err: 0.024056879165691658, psi_dot_err: 0.013802993056852808, limit: 0.09410536296123402, fault_scale: 0.670529657612565}
+  accel_select: 0.5, roll_gain: 0.095, fault_c_scale: 0.7105155786965383, wheel_outlier: 0.3}
+control: {dt_nominal: 0.005, delta_m_yaw_max: 6439.918001289451}
+activation: {beta_err: 0.020987079064118494, psi_dot_err: 0.021032520254272685, limit: 0.16509427723685177, fault_scale: 0.5950137914784768}
 fuzzy:
   delta_m_yaw:
     type: mamdani
     inputs:
       BetaErr:
-        universe: [-0.38370713666024286, 0.38370713666024286, 401]
+        universe: [-0.07475578466229875, 0.07475578466229875, 401]
         terms:
-          NB: [trap, -0.38370713666024286, -0.38370713666024286, -0.15348285466409714, -0.057556070499036424]
-          NS: [tri, -0.15348285466409714, -0.057556070499036424, 0.0]
-          Z: [tri, -0.057556070499036424, 0.0, 0.057556070499036424]
-          PS: [tri, 0.0, 0.057556070499036424, 0.15348285466409714]
-          PB: [trap, 0.057556070499036424, 0.15348285466409714, 0.38370713666024286, 0.38370713666024286]
+          NB: [trap, -0.07475578466229875, -0.07475578466229875, -0.0299023138649195, -0.011213367699344813]
+          NS: [tri, -0.0299023138649195, -0.011213367699344813, 0.0]
+          Z: [tri, -0.011213367699344813, 0.0, 0.011213367699344813]
+          PS: [tri, 0.0, 0.011213367699344813, 0.0299023138649195]
+          PB: [trap, 0.011213367699344813, 0.0299023138649195, 0.07475578466229875, 0.07475578466229875]
       PsidotErr:
-        universe: [-0.37700831262259216, 0.37700831262259216, 401]
+        universe: [-0.576105268977022, 0.576105268977022, 401]
         terms:
-          NB: [trap, -0.37700831262259216, -0.37700831262259216, -0.09425207815564804, -0.030160665009807373]
-          NS: [tri, -0.09425207815564804, -0.030160665009807373, 0.0]
-          Z: [tri, -0.030160665009807373, 0.0, 0.030160665009807373]
-          PS: [tri, 0.0, 0.030160665009807373, 0.09425207815564804]
-          PB: [trap, 0.030160665009807373, 0.09425207815564804, 0.37700831262259216, 0.37700831262259216]
+          NB: [trap, -0.576105268977022, -0.576105268977022, -0.1440263172442555, -0.04608842151816176]
+          NS: [tri, -0.1440263172442555, -0.04608842151816176, 0.0]
+          Z: [tri, -0.04608842151816176, 0.0, 0.04608842151816176]
+          PS: [tri, 0.0, 0.04608842151816176, 0.1440263172442555]
+          PB: [trap, 0.04608842151816176, 0.1440263172442555, 0.576105268977022, 0.576105268977022]
     output:
       name: DeltaMyaw
-      universe: [-8120.37323600182, 8120.37323600182, 1001]
+      universe: [-8804.743489589477, 8804.743489589477, 1001]
       defuzzify: centroid
       safe_value: 0.0
       terms:
-        N4: [tri, -10150.466545002275, -8120.37323600182, -6090.279927001365]
-        N3: [tri, -8120.37323600182, -6090.279927001365, -4060.18661800091]
-        N2: [tri, -6090.279927001365, -4060.18661800091, -2030.093309000455]
-        N1: [tri, -4060.18661800091, -2030.093309000455, 0.0]
-        Z: [tri, -2030.093309000455, 0.0, 2030.093309000455]
-        P1: [tri, 0.0, 2030.093309000455, 4060.18661800091]
-        P2: [tri, 2030.093309000455, 4060.18661800091, 6090.279927001365]
-        P3: [tri, 4060.18661800091, 6090.279927001365, 8120.37323600182]
-        P4: [tri, 6090.279927001365, 8120.37323600182, 10150.466545002275]
+        N4: [tri, -11005.929361986846, -8804.743489589477, -6603.557617192107]
+        N3: [tri, -8804.743489589477, -6603.557617192107, -4402.371744794738]
+        N2: [tri, -6603.557617192107, -4402.371744794738, -2201.185872397369]
+        N1: [tri, -4402.371744794738, -2201.185872397369, 0.0]
+        Z: [tri, -2201.185872397369, 0.0, 2201.185872397369]
+        P1: [tri, 0.0, 2201.185872397369, 4402.371744794738]
+        P2: [tri, 2201.185872397369, 4402.371744794738, 6603.557617192107]
+        P3: [tri, 4402.371744794738, 6603.557617192107, 8804.743489589477]
+        P4: [tri, 6603.557617192107, 8804.743489589477, 11005.929361986846]
     rules:
     - [NB, NB, N2]
     - [NB, NS, N3]
@@ -80,16 +80,16 @@ fuzzy:
     type: sugeno
     inputs:
       Limit:
-        universe: [-0.33248870770701916, 0.33248870770701916, 201]
+        universe: [-0.6519445190757494, 0.6519445190757494, 201]
         terms:
-          N: [trap, -0.33248870770701916, -0.33248870770701916, 0.0, 0.03324887077070192]
-          S: [tri, 0.0, 0.03324887077070192, 0.0797972898496846]
-          M: [tri, 0.03324887077070192, 0.0797972898496846, 0.13299548308280768]
-          B: [trap, 0.0797972898496846, 0.13299548308280768, 0.33248870770701916, 0.33248870770701916]
+          N: [trap, -0.6519445190757494, -0.6519445190757494, 0.0, 0.06519445190757493]
+          S: [tri, 0.0, 0.06519445190757493, 0.15646668457817983]
+          M: [tri, 0.06519445190757493, 0.15646668457817983, 0.26077780763029973]
+          B: [trap, 0.15646668457817983, 0.26077780763029973, 0.6519445190757494, 0.6519445190757494]
     output:
       name: EngineTorqueCut
       safe_value: 0.0
-      constants: {Z: 0.0, S: 19.222075799683864, M: 38.44415159936773, B: 60.8699066989989}
+      constants: {Z: 0.0, S: 24.87226219692134, M: 49.74452439384268, B: 78.76216362358424}
     rules:
     - [N, Z]
     - [S, S]

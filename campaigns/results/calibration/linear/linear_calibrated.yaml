@@ -1,19 +1,19 @@
-# linear calibration written by iesp-calibrate (iesp_tools 0.1.0) on 2026-12-15T10:13:08+0000
-# code 996f8385ee851717f76256209843f8622bf4975aa96173c7c89ca48c8b94e049
-# config /work/main/campaigns/calibration/linear.yaml (sha256 2fa9a56b9a6a50a5bdd02778ddef927a4d21a0ef1123cb330dcc4de00796693b)
-# training /work/main/campaigns/training.yaml (sha256 a81484c74ac606056b59bd84962c0aec976eb8c859f077162b3c161f94c2cc6c; 36 scenarios)
-# constraints (passive): bend100_no_burst
+# linear calibration written by iesp-calibrate (iesp_tools 0.1.0) on 2026-12-25T09:41:50+0000
+# code e3592a9a4cb2d897b56e5b1a1010d32fadb927ce5e6a542697ebf96355cf8315
+# config /work/main/campaigns/calibration/linear.yaml (sha256 1dbd59fa5ecf4b586c12548a7154c2d71fe8e68b8c7f7c0747ac058ebde697c1)
+# training /work/main/campaigns/training.yaml (sha256 9543a2a112d5dfdd30e42fc8e186693f14d5d07301665ef4fbd93e7c2821afd0; 60 scenarios)
+# constraints (passive, sine with dwell): bend100_no_burst, swd_linear_104.5deg_left, swd_linear_104.5deg_right, swd_linear_135.8deg_left, swd_linear_135.8deg_right
 # cost: mean_i c_i + w_constraint * violations; c_i = w_spin spin + w_departure departure + w_departure_m min(max_departure, departure_cap) + w_error min(e / max(e_none, error_floor), ratio_cap) + w_speed max(0, v_end_none - v_end) / v0
 # weights: {"spin": 100.0, "departure": 10.0, "departure_m": 2.0, "departure_cap": 10.0, "error": 1.0, "error_floor": 0.1, "ratio_cap": 10.0, "speed": 0.5, "constraint": 1000.0, "invalid": 1000000.0}
-# sampler cmaes, seed 0, 150 trials; best cost 1.16022 (trial 140), hand calibration 1006.86
-# tuned: linear_esc.kp_psi_dot = 21627.7, linear_esc.ki_psi_dot = 54017.6, linear_esc.kd_psi_dot = 1159, linear_esc.kp_beta = 163563, linear_esc.ki_beta = 30985.9, linear_esc.deadband_psi_dot = 0.0247322, linear_esc.deadband_beta = 0.0118626, linear_esc.integrator_limit = 2332.76, linear_esc.cut_gain = 592.322, control.delta_m_yaw_max = 7257.28, reference.mu_y_max = 0.880886, reference.mu_y_max_fault = 0.745351, estimator.fault_c_scale = 0.819092
+# sampler cmaes, seed 0, 150 trials; best cost 5.92077 (trial 147), hand calibration 1014.43
+# tuned: linear_esc.kp_psi_dot = 31513.9, linear_esc.ki_psi_dot = 41682.1, linear_esc.kd_psi_dot = 952.161, linear_esc.kp_beta = 121061, linear_esc.ki_beta = 32416.9, linear_esc.deadband_psi_dot = 0.0268757, linear_esc.deadband_beta = 0.0176981, linear_esc.integrator_limit = 1452.63, linear_esc.cut_gain = 764.234, control.delta_m_yaw_max = 6350.6, reference.mu_y_max = 0.888717, reference.mu_y_max_fault = 0.524107, estimator.fault_c_scale = 0.660477
 # load: controller config_file (graph) or controllers.calibration('linear', this)
 vehicle: {mass: 1500.0, lf: 1.084, lr: 1.625, track_front: 1.552, track_rear: 1.551, h_g: 0.55, wheel_radius: 0.31, k_roll_ratio: 1.705,
   cornering_stiffness_rear: 108000.0}
-reference: {k_us: 0.0012, k_ps: 0.0055, mu_y_max: 0.8808859673664694, v_min: 3.0, mu_y_max_fault: 0.7453509650422382}
+reference: {k_us: 0.0012, k_ps: 0.0055, mu_y_max: 0.8887165425293052, v_min: 3.0, mu_y_max_fault: 0.5241070853445461}
 estimator: {tau_linear: 0.7, tau_nonlinear: 3.0, ay_linear: 6.0, disagreement: 0.05, beta_max: 1.0, accel_tolerance: 0.5,
-  accel_select: 0.5, roll_gain: 0.095, fault_c_scale: 0.8190916463163838, wheel_outlier: 0.3}
-control: {dt_nominal: 0.005, delta_m_yaw_max: 7257.282881826772}
+  accel_select: 0.5, roll_gain: 0.095, fault_c_scale: 0.6604767203619266, wheel_outlier: 0.3}
+control: {dt_nominal: 0.005, delta_m_yaw_max: 6350.595414760584}
 activation: {beta_err: 0.01, psi_dot_err: 0.04, limit: 0.1, fault_scale: 0.0}
 fuzzy:
   delta_m_yaw:
@@ -97,6 +97,6 @@ fuzzy:
     - [B, B]
 fault_detector: {over_read: 0.02, over_read_driven: 0.12, over_read_max: 0.25, under_read: 0.3, tau: 0.2, confirm: 0.1, ax_max: 2.5,
   v_min: 5.0, v_clear: 0.5, brake_gate: 250.0}
-linear_esc: {kp_psi_dot: 21627.669097862374, ki_psi_dot: 54017.554968898396, kd_psi_dot: 1159.0009837466598, kp_beta: 163562.8158706712,
-  ki_beta: 30985.880011182697, deadband_psi_dot: 0.024732198241131452, deadband_beta: 0.011862612240236601, integrator_limit: 2332.7578250916213,
-  cut_gain: 592.321884620595, cut_max: 95.0}
+linear_esc: {kp_psi_dot: 31513.909100441033, ki_psi_dot: 41682.05428862565, kd_psi_dot: 952.160868750122, kp_beta: 121060.77692250062,
+  ki_beta: 32416.942529683907, deadband_psi_dot: 0.02687566148508673, deadband_beta: 0.017698095877514412, integrator_limit: 1452.6270440988358,
+  cut_gain: 764.233901193461, cut_max: 95.0}
