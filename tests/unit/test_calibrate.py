@@ -290,3 +290,24 @@ def test_a_bad_sine_with_dwell_constraint_is_refused(tmp_path, capsys, swd, fiel
     err = capsys.readouterr().err
     assert str(p) in err and f"field '{field}'" in err, err
     assert not (tmp_path / "out").exists()
+
+
+def test_no_validation_point_is_a_training_point():
+    """Issue 17 item 4: the validation campaign is held out. Every training scenario (with its
+    controller, name and description set aside: what the car, road, path, burst and driver are)
+    differs from every validation scenario, and the shipped calibration files train on
+    campaigns/training.yaml."""
+    from iesp_tools.campaign import load_campaign
+
+    def points(path):
+        out = set()
+        for item in load_campaign(path)[1]:
+            data = {k: v for k, v in item.data.items() if k not in ("name", "description", "controller")}
+            out.add(json.dumps(data, sort_keys=True))
+        return out
+    training, validation = points(ROOT / "campaigns" / "training.yaml"), points(ROOT / "campaigns" / "validation.yaml")
+    assert len(training) == 60 and len(validation) == 64
+    assert not training & validation
+    for name in ("iesp", "linear"):
+        cfg = read_yaml(ROOT / "campaigns" / "calibration" / f"{name}.yaml", ValueError)
+        assert (ROOT / "campaigns" / "calibration" / cfg["training"]).resolve() == (ROOT / "campaigns" / "training.yaml")
