@@ -13,22 +13,14 @@ from iesp_common import flags
 from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
 from iesp_scenario.scenario import load_scenario
 from iesp_tools import inprocess, run as run_mod
+from nan_sensor import nan_yaw_rate_model
 from test_recording import short_scenario
 
 NAN_FROM, NAN_N = 400, 10   # samples: t = 2.000 .. 2.045 s
 
 
 def in_process_with_nan_yaw_rate(sc, monkeypatch):
-    class NanYawRate(inprocess.SensorModel):
-        k = 0
-
-        def measure(self, s, vehicle=None):
-            out = super().measure(s, vehicle)
-            if NAN_FROM <= self.k < NAN_FROM + NAN_N:
-                out = out._replace(yaw_rate=math.nan)
-            self.k += 1
-            return out
-    monkeypatch.setattr(inprocess, "SensorModel", NanYawRate)
+    monkeypatch.setattr(inprocess, "SensorModel", nan_yaw_rate_model(inprocess.SensorModel, NAN_FROM, NAN_N))
     return inprocess.run_scenario(sc, record=False)
 
 

@@ -1,7 +1,6 @@
 """The run's flags (iesp_common.flags): the collector, the listing, the exit codes, and a real
 flag raised in a closed-loop in-process run reaching its summary and printed output."""
 import json
-import math
 from pathlib import Path
 
 import pytest
@@ -112,17 +111,8 @@ NAN_FROM, NAN_N = 400, 10
 def nan_yaw_rate(monkeypatch):
     """The in-process run's sensors with a NaN yaw rate at samples NAN_FROM .. NAN_FROM + NAN_N - 1."""
     from iesp_tools import inprocess
-
-    class NanYawRate(inprocess.SensorModel):
-        k = 0
-
-        def measure(self, s, vehicle=None):
-            out = super().measure(s, vehicle)
-            if NAN_FROM <= self.k < NAN_FROM + NAN_N:
-                out = out._replace(yaw_rate=math.nan)
-            self.k += 1
-            return out
-    monkeypatch.setattr(inprocess, "SensorModel", NanYawRate)
+    from nan_sensor import nan_yaw_rate_model
+    monkeypatch.setattr(inprocess, "SensorModel", nan_yaw_rate_model(inprocess.SensorModel, NAN_FROM, NAN_N))
 
 
 def test_a_nan_yaw_rate_reaches_the_in_process_summary_with_its_count_and_first_time(nan_yaw_rate):

@@ -47,6 +47,7 @@ from rclpy.waitable import NumberOfEntities
 
 from . import limits, schema
 from .config import excerpt
+from .flags import EXIT_STARTUP_TIMEOUT   # a node that gave up waiting for its graph at start-up
 from .launch import watch_launcher
 from .signals import DriverInput, EspCommand, Sensors
 from .stampjoin import StampJoin
@@ -335,12 +336,9 @@ def parse_counts(parameter: str, items, topics) -> dict:
     return counts
 
 
-#: exit code of a node that gave up waiting for its graph at start-up (``startup_timeout``)
-EXIT_STARTUP_TIMEOUT = 3
 #: s between two "waiting for" lines of a node's start-up wait
 STARTUP_REPORT_S = 5.0
-#: the default of every node's ``startup_timeout`` parameter [s]
-STARTUP_TIMEOUT_DEFAULT = 120.0
+STARTUP_TIMEOUT_DEFAULT = limits.STARTUP_TIMEOUT_DEFAULT   # every node's startup_timeout default [s]
 
 
 def startup_timeout_type(what: str):
