@@ -1,5 +1,7 @@
 """The graph supervisor's pieces that need no DDS: domain leases and node resolution."""
 
+from pathlib import Path
+
 import pytest
 
 from iesp_common.launch import DomainLease, LaunchError, find_executable, graph_env, parse_node
@@ -197,3 +199,47 @@ def test_startup_gate_phrases_name_each_unmatched_topic():
     for bad in (["/other=2"], ["/vehicle/imu=two"], ["/vehicle/imu"]):
         with pytest.raises(ValueError, match="expected_subscribers"):
             parse_counts("expected_subscribers", bad, ("/vehicle/imu",))
+
+
+def test_a_run_whose_graph_never_ends_stops_at_its_default_wall_clock_limit(tmp_path, monkeypatch, capsys):
+    """Issue 21 item 3: a run has a wall-clock limit derived from its duration (a frozen node must
+    not hang it for ever). A graph that never ends (a fake: no process) is stopped once the default
+    limit of the scenario's duration has passed: exit 1, the time-out and the default named, the
+    graph stopped once; with --timeout the given limit is used instead."""
+    import time as time_mod
+    from iesp_common.launch import NodeResult
+    from iesp_tools import run as run_mod
+    scen = Path(__file__).resolve().parents[2] / "scenarios" / "bend100_no_burst.yaml"
+    durations, stopped = [], []
+
+    class NeverEnds:
+        def __init__(self, specs, env, log_dir, echo=None):
+            self.names = [s.name for s in specs]
+            Path(log_dir).mkdir(parents=True, exist_ok=True)   # as the real one makes it
+
+        def start(self):
+            pass
+
+        def wait(self, timeout=None):
+            time_mod.sleep(0.01)
+            return False
+
+        def stop(self, first=()):
+            stopped.append(True)
+            return [NodeResult(n, 0, None, False) for n in self.names]
+
+    def tiny_default(duration):
+        durations.append(duration)
+        return 0.2
+    real_default = run_mod.default_timeout
+    monkeypatch.setattr(run_mod, "Graph", NeverEnds)
+    monkeypatch.setattr(run_mod, "default_timeout", tiny_default)
+    t0 = time_mod.monotonic()
+    code, _, summary = run_mod.run(str(scen), tmp_path / "default", quiet=True)
+    assert code == 1 and summary is None and stopped == [True] and durations == [20.0]
+    assert 0.2 <= time_mod.monotonic() - t0
+    err = capsys.readouterr().err
+    assert "timed out after 0.2 s (the default: 20 s per simulated second + 120 s)" in err
+    code, _, _ = run_mod.run(str(scen), tmp_path / "given", quiet=True, timeout=0.1)
+    assert code == 1 and durations == [20.0] and "timed out after 0.1 s (--timeout)" in capsys.readouterr().err
+    assert real_default(20.0) == 520.0   # the README's figure for a 20 s scenario

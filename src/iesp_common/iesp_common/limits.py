@@ -79,6 +79,8 @@ INTEGRATION_STEP = Range(1e-5, 0.01, "s")
 CONTROL_PERIOD = Range(1e-4, 0.1, "s")
 #: a node's start-up wait for its graph (subscribers, publishers, the scenario's events), wall time
 STARTUP_TIMEOUT = Range(0.1, 86400.0, "s")
+#: the default of every node's ``startup_timeout`` parameter [s]
+STARTUP_TIMEOUT_DEFAULT = 120.0
 #: peak friction coefficient of the undamaged tyres
 ROAD_MU = Range(0.05, 1.5)
 #: initial forward speed of the car

@@ -730,7 +730,7 @@ def run_one(task: dict) -> dict:
         run_dir = str(run_dir)
     row = {k: None if isinstance(v := s.get(k), float) and math.isnan(v) else v for k in METRICS}
     row.update({k: None if row[k] is None else int(bool(row[k])) for k in VERDICTS})
-    status = "ok" if code == 0 and s else ("interrupted" if code == 130 else "failed")
+    status = "ok" if code == 0 and s else ("interrupted" if code == flags_.EXIT_INTERRUPTED else "failed")
     # flags: how many times the run's flags were raised (iesp_common.flags; None without a summary)
     row["flags"] = None if flag_records is None else flags_.count(flag_records)
     row.update(exit_code=code, status=status, run_dir=run_dir, wall_time=time.perf_counter() - t0, worker=cluster.where(),
@@ -829,6 +829,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
     todo = [it for it in items if it.name not in skip]
     session = f"{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
     timeout = meta["timeout"] or None
+    from .run import default_timeout
     stream.write(f"campaign {meta['name']}: {len(items)} scenarios in {out} ({label}); "
                  f"{len(skip)} already done, {len(todo)} to run\n")
     if other:
@@ -845,7 +846,7 @@ def run_campaign(campaign_file, out: Path | None = None, workers: int = 1, mode:
             # joining later too; event 'start': submitted); a stop cancels what has not finished
             for it in todo:
                 task = {"mode": mode, "truth": truth, "path": str(it.path), "runs_dir": str(out / "runs"),
-                        "timeout": timeout or 20.0 * it.data["end"]["duration"] + 120.0}
+                        "timeout": timeout or default_timeout(it.data["end"]["duration"])}
                 running[ex.submit(run_one, task)] = it
             db.executemany("INSERT INTO events VALUES (?, ?, 'start', ?, NULL)",
                            [(it.name, session, time.time()) for it in todo])

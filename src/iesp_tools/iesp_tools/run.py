@@ -26,6 +26,7 @@ from pathlib import Path
 import yaml
 
 from iesp_common import flags as flags_, graph
+from iesp_common.limits import STARTUP_TIMEOUT_DEFAULT
 from iesp_common.launch import DomainLease, Graph, LaunchError, describe, graph_env, parse_node
 
 from iesp_scenario.metrics import Summary
@@ -127,6 +128,17 @@ def graph_nodes(sc: Scenario, params_file: Path, namespace: str | None = None) -
             + ns for pkg, exe, extra in node_commands(sc, params_file)]
 
 
+#: the wall-clock limit of a graph run when none is given: this many seconds of wall time per
+#: simulated second, plus every node's start-up allowance (a frozen node, SIGSTOP or a deadlock,
+#: must not hang a run for ever: the plant would wait ``command_timeout`` every period)
+WALL_PER_SIM_S = 20.0
+
+
+def default_timeout(duration: float) -> float:
+    """The default wall-clock limit [s] of a graph run of a scenario lasting ``duration`` [s]."""
+    return WALL_PER_SIM_S * duration + STARTUP_TIMEOUT_DEFAULT
+
+
 def prepare(scenario_path: str, out: Path, controller: str | None = None, mode: str = "lockstep",
             namespace: str | None = None) -> tuple[Scenario, Path, Path]:
     """A run's start: the scenario loaded (ScenarioError naming file, field and value), the
@@ -153,8 +165,13 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
     ``lockstep`` (deterministic, as fast as the nodes answer) or ``realtime`` (paced to the wall
     clock with whatever commands have arrived: an ECU test bench; not bit-reproducible).
     ``namespace`` ("/car1"): every node under it; graphs under different namespaces may share a
-    ``domain`` (several cars in one DDS domain, ``DomainLease``)."""
+    ``domain`` (several cars in one DDS domain, ``DomainLease``). ``timeout``: the wall-clock
+    limit [s], by default :func:`default_timeout` of the scenario's duration."""
     sc, run_dir, params_file = prepare(scenario_path, out, controller, mode, namespace)
+    limit = "--timeout"
+    if timeout is None:
+        timeout = default_timeout(sc.duration)
+        limit = f"the default: {WALL_PER_SIM_S:g} s per simulated second + {STARTUP_TIMEOUT_DEFAULT:g} s"
     summary_file = run_dir / "summary.json"
     lease = DomainLease(domain, namespace=namespace)
     specs = [parse_node(n) for n in graph_nodes(sc, params_file, namespace)]
@@ -167,16 +184,17 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
     if not quiet:
         print(f"run_scenario: {sc.name} ({sc.controller}) on ROS_DOMAIN_ID={lease.domain_id}, files in {run_dir}",
               flush=True)
-    deadline = None if timeout is None else time.monotonic() + timeout
+    deadline = time.monotonic() + timeout
     code = 0
     try:
         graph.start()
         while not graph.wait(timeout=0.1):
             if stop.is_set():
-                code = 130
+                code = flags_.EXIT_INTERRUPTED
                 break
-            if deadline is not None and time.monotonic() > deadline:
-                print(f"run_scenario: timed out after {timeout:g} s", file=sys.stderr)
+            if time.monotonic() > deadline:
+                print(f"run_scenario: timed out after {timeout:g} s ({limit}): the nodes below did not end the run",
+                      file=sys.stderr)
                 code = 1
                 break
     finally:
@@ -252,7 +270,9 @@ def main(argv=None) -> int:
                     help="scenario YAML (scenarios/*.yaml); several are run one after the other and compared")
     ap.add_argument("--controller", help="override the scenario's controller: a registered one (iesp, linear, none, plug-ins) or PKG/EXE")
     ap.add_argument("--out", type=Path, default=Path("runs"), help="where run directories go (default: runs/)")
-    ap.add_argument("--timeout", type=float, default=None, help="wall-clock limit of the run in seconds")
+    ap.add_argument("--timeout", type=float, default=None,
+                    help=f"wall-clock limit of the run in seconds (default: {WALL_PER_SIM_S:g} s per simulated second "
+                         f"of the scenario + {STARTUP_TIMEOUT_DEFAULT:g} s)")
     ap.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default: a free one, leased)")
     ap.add_argument("--namespace", default=None, help="start every node under this namespace (/car1): several cars "
                     "in one domain, each its own graph (give them the same --domain)")
@@ -289,7 +309,7 @@ def main(argv=None) -> int:
         if summary is not None and summary.get("bag"):
             print(f"bag: {summary['bag']}  (scripts/iesp-bag info|metrics|plot {summary['bag']})", flush=True)
         worst = worst or code
-        if code == 130:
+        if code == flags_.EXIT_INTERRUPTED:
             break
     if len(records) > 1:
         print("\n" + comparison(records))
