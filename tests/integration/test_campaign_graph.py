@@ -7,6 +7,7 @@ import signal
 import sqlite3
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import yaml
@@ -95,6 +96,13 @@ def test_graph_campaign_killed_mid_way_resumes(tmp_path):
     assert not {e["name"] for e in events if e["session"] == second} & first    # nothing run twice
     ends = [e["name"] for e in events if e["event"] == "end"]
     assert sorted(ends) == sorted(set(ends))                                     # each finished once
-    # no node left running from the killed campaign
-    left = subprocess.run(["pgrep", "-f", str(out / "runs")], capture_output=True, text=True, timeout=30).stdout.split()
+    # no node left running from the killed campaign: its nodes stop themselves once their launcher
+    # (the killed campaign's worker) is gone (launch.watch_launcher), within 30 s as in test_cluster
+    deadline = time.monotonic() + 30
+    while True:
+        left = subprocess.run(["pgrep", "-af", str(out / "runs")], capture_output=True, text=True,
+                              timeout=30).stdout.splitlines()
+        if not left or time.monotonic() > deadline:
+            break
+        time.sleep(0.5)
     assert not left, left

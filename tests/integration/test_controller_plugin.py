@@ -77,7 +77,9 @@ def test_a_plugin_controller_runs_in_process_and_through_the_graph_alike(plugin_
     graph = json.loads((run_dir / "summary.json").read_text())
     assert graph["controller"] == "bangbang"     # the label is the controller that ran, not the file's
     assert f"{graph['scenario']} (bangbang): " in g.stdout, g.stdout[-2000:]
+    flags = mine.pop("flags")     # summary.json keeps them beside the summary
     assert graph["summary"] == mine, (graph["summary"], mine)
+    assert graph["flags"] == flags, (graph["flags"], flags)
     log = (run_dir / "logs" / "controller.log").read_text()
     assert "bangbang controller" in log, log[-2000:]
 
