@@ -126,7 +126,7 @@ class ScenarioNode(Node):
 
     def _on_truth(self, gt: VehicleState):
         drop_qos_event_handlers(self)   # the chain runs: discovery is over
-        k = round(nanoseconds(gt.header.stamp) / self.period_ns)
+        k = self._k(gt)
         t = k * self.T
         self.metrics.update(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed, gt.beta)
         if t >= self.next_progress:
@@ -140,11 +140,15 @@ class ScenarioNode(Node):
     def _k(self, msg) -> int:
         return round(nanoseconds(msg.header.stamp) / self.period_ns)
 
-    def _on_actuators(self, msg: ActuatorCommand):
+    def _ecu_report(self, source: str, msg) -> int:
+        """An ECU's flags and its join's dropped count of the sample ``msg`` answers; its index."""
         k = self._k(msg)
-        self.flags.ecu_flags("abs", k * self.T, msg.flags)
-        self.flags.counter("abs", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
-        self.answered = max(self.answered, k)
+        self.flags.ecu_flags(source, k * self.T, msg.flags)
+        self.flags.counter(source, flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
+        return k
+
+    def _on_actuators(self, msg: ActuatorCommand):
+        self.answered = max(self.answered, self._ecu_report("abs", msg))
         self._finish_if_answered()
 
     def _reported(self, name, k):
@@ -152,10 +156,7 @@ class ScenarioNode(Node):
         self._finish_if_answered()
 
     def _on_diagnostics(self, msg: EspDiagnostics):
-        k = self._k(msg)
-        self.flags.ecu_flags("controller", k * self.T, msg.flags)
-        self.flags.counter("controller", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
-        self._reported("diagnostics", k)
+        self._reported("diagnostics", self._ecu_report("controller", msg))
 
     def _on_driver(self, msg: DriverCommand):
         k = self._k(msg)
