@@ -93,6 +93,17 @@ def test_the_exit_code_of_a_run_by_its_flags():
     assert len(set(codes)) == len(codes)
 
 
+def test_a_node_lost_report_is_a_lost_node_flag_from_any_source():
+    c = FlagCollector()
+    c.ecu_flags("abs", 2.0, [flags.node_lost("controller"), "brake_0_capped"])   # a cap is operating state
+    c.ecu_flags("abs", 2.005, [flags.node_lost("controller")])
+    assert flags.flag_kind("plant", flags.node_lost("abs")) == flags.LOST_NODE
+    assert c.records() == [{"source": "abs", "name": "node_lost:controller", "kind": flags.LOST_NODE, "count": 2,
+                            "first_time": 2.0}]
+    assert flags.exit_code(c.records()) == flags.EXIT_LOST_NODE
+    assert "node_lost:controller (NODE LOST): 2 x, first at t = 2.000 s" in flags.format_flags(c.records())
+
+
 def test_the_listing_names_each_flag_with_its_count_and_first_time():
     c = FlagCollector()
     c.raise_flag("controller", "yaw_rate_nan", flags.INPUT_INVALID, 2.0, 10)

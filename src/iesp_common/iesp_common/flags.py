@@ -13,8 +13,9 @@ driving (``low_speed``, ``*_saturated`` of a fuzzy output, ``tyre_fault_{i}`` of
 detection, ``wheel_{i}_rejected``, ``brake_{i}_capped``, ...): those are its operating state, not
 flags. The flags are the names of :data:`INVALID_INPUT` (an input that was NaN or out of range and
 was substituted), the dropped duplicate / late messages of each node's lockstep join, the plant's
-refused commands and fail-safe periods, and the security alarms and lost nodes (kinds reserved
-here; issue 21 items 3 and 5 raise them).
+refused commands and fail-safe periods, the lost nodes (``node_lost:<node>``: a node going on
+without another's input, issue 21 item 3; ``node_exited:<node>``: the harness saw the process end
+before the run) and the security alarms (kind reserved here; issue 21 item 5 raises them).
 """
 from __future__ import annotations
 
@@ -59,8 +60,23 @@ EXIT_LOST_NODE = 5          # the run completed with a lost (killed, frozen) nod
 EXIT_INTERRUPTED = 130      # Ctrl-C
 
 
+#: a node's report that it goes on without another node's input (issue 21 item 3: the ABS without
+#: the controller's command, the plant without the ABS's or the driver's), raised in every period
+#: it does; ``{}`` = the lost node's name (``iesp_common.graph.NODES``)
+NODE_LOST = "node_lost:{}"
+#: the harness's record of a node process that ended before the run did (``{}``: its name)
+NODE_EXITED = "node_exited:{}"
+
+
+def node_lost(node: str) -> str:
+    """The flag name of a lost ``node``."""
+    return NODE_LOST.format(node)
+
+
 def flag_kind(source: str, name: str) -> str | None:
     """The kind of ECU ``source``'s diagnostics flag ``name``, None when it is operating state."""
+    if name.startswith(NODE_LOST.format("")):
+        return LOST_NODE
     pattern = _PATTERNS.get(source)
     return INPUT_INVALID if pattern is not None and pattern.match(name) else None
 

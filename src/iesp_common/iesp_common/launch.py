@@ -311,11 +311,11 @@ class Graph:
     def running(self) -> list[_Proc]:
         return [p for p in self.procs if p.popen.poll() is None]
 
-    def wait(self, timeout: float | None = None, poll: float = 0.05) -> bool:
-        """Block until a node exits (True) or the timeout passes (False); then the caller stops."""
+    def wait(self, timeout: float | None = None, poll: float = 0.05, ignore=()) -> bool:
+        """Block until a node not named in ``ignore`` exits (True) or the timeout passes (False)."""
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
-            exited = [p for p in self.procs if p.popen.poll() is not None]
+            exited = [p for p in self.procs if p.popen.poll() is not None and p.spec.name not in ignore]
             if exited:
                 for p in exited:
                     p.exited_by_itself = p.exited_by_itself or not self._stopping
@@ -323,6 +323,11 @@ class Graph:
             if deadline is not None and time.monotonic() >= deadline:
                 return False
             time.sleep(poll)
+
+    def exited(self, ignore=()) -> list[tuple[str, int]]:
+        """(name, exit code) of every node that has exited, those named in ``ignore`` left out."""
+        return [(p.spec.name, p.popen.poll()) for p in self.procs
+                if p.popen.poll() is not None and p.spec.name not in ignore]
 
     def output(self, name: str) -> str:
         return "\n".join(next(p for p in self.procs if p.spec.name == name).lines)

@@ -81,6 +81,9 @@ CONTROL_PERIOD = Range(1e-4, 0.1, "s")
 STARTUP_TIMEOUT = Range(0.1, 86400.0, "s")
 #: the default of every node's ``startup_timeout`` parameter [s]
 STARTUP_TIMEOUT_DEFAULT = 120.0
+#: a lockstep node's wall-clock wait for a period's command before it goes on without it (the
+#: plant's ``command_timeout``, the ABS's ``esp_command_timeout``)
+COMMAND_TIMEOUT = Range(1e-3, 600.0, "s")
 #: peak friction coefficient of the undamaged tyres
 ROAD_MU = Range(0.05, 1.5)
 #: initial forward speed of the car

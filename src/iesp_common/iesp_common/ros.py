@@ -413,6 +413,7 @@ class LockstepEcu(Node):
         self.startup = StartupWait(self, p.startup_timeout)
         self.expected = {**outputs, **parse_counts("expected_subscribers", p.expected_subscribers, tuple(outputs))}
         self.join = StampJoin(())
+        self.input_topics: dict = {}   # input key -> its topic
         self._held: list = []  # (publisher, message) waiting for subscribers, in order
         self._released: set = set()  # output topics whose start-up gate has opened
         self._hold_timer = None
@@ -421,11 +422,49 @@ class LockstepEcu(Node):
 
     def add_input(self, key, msg_type, topic):
         """One more input of the join (only at construction, before any message arrives)."""
-        self.join = StampJoin(self.join.names + (key,))
+        self.join = StampJoin(self.join.names + (key,), optional=self.join.optional)
         self.create_subscription(msg_type, topic, partial(self._on_input, key), CHAIN_QOS)
+        self.input_topics[key] = topic
+
+    def make_optional(self, key, timeout: float):
+        """Input ``key`` may be given up on (issue 21 item 3: its node lost or frozen): a sample
+        that holds every other input but not this one ``timeout`` s of wall time after it was
+        first seen so (``startup_timeout`` for the first sample: the cores' start) is answered
+        without it (``on_sample`` gets no ``key``), and the input is *lost*: the next samples are
+        answered without waiting for it, until it sends again (StampJoin)."""
+        self.join = StampJoin(self.join.names, optional=self.join.optional | {key})
+        self.optional_timeout = timeout
+        self._waiting_since = None       # (stamp, wall time) of the sample that lacks optional inputs only
+        self.create_timer(min(0.02, timeout / 10), self._expire_optional)
+
+    def lost_inputs(self) -> set:
+        """The optional inputs given up on (see make_optional)."""
+        return set(self.join.lost)
+
+    def _expire_optional(self):
+        waiting = self.join.waiting()
+        if waiting is None:
+            self._waiting_since = None
+            return
+        now = time.monotonic()
+        if self._waiting_since is None or self._waiting_since[0] != waiting[0]:
+            self._waiting_since = (waiting[0], now)
+            return
+        timeout = self.optional_timeout if self.join.last is not None else self.startup.timeout
+        if now - self._waiting_since[1] < timeout:
+            return
+        self._waiting_since = None
+        topics = ", ".join(self.input_topics[k] for k in waiting[1])
+        self.get_logger().error(f"no {topics} for sample t = {waiting[0] * 1e-9:.3f} s within {timeout:g} s: its "
+                                f"node is lost; going on without it until it sends again")
+        for _stamp, msgs in self.join.expire(waiting[0]):
+            self.on_sample(next(iter(msgs.values())).header.stamp, msgs)
 
     def _on_input(self, key, msg):
+        back = key in self.join.lost
         full = self.join.offer(key, nanoseconds(msg.header.stamp), msg)
+        if back:
+            self.get_logger().warning(f"{self.input_topics[key]} is back (t = {seconds_of(msg.header.stamp):.3f} s)")
         if full is not None:
             self.on_sample(msg.header.stamp, full)
 

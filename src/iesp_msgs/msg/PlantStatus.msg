@@ -17,8 +17,11 @@ uint64 step
 uint8 mode
 # FAILSAFE_*
 uint8 failsafe
-# names of the inputs (topics) that were missing at the last timeout, empty when none
+# names of the inputs that were missing at the last timeout, empty when none
 string[] missing
+# the inputs (topics) the plant goes on without since they missed a timeout (their node lost or
+# frozen), until they answer again; empty when none
+string[] lost
 # number of control periods so far that hit the timeout
 uint32 timeouts
 # [periods] real-time mode: how many samples older than the one the plant stepped from the commands

@@ -26,6 +26,7 @@ from pydantic import AfterValidator, Field
 
 from iesp_common import flags as flags_
 from iesp_common.events import TIME
+from iesp_common.graph import BY_NAME
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
                              drop_qos_event_handlers, nanoseconds, parse_counts, spin_node)
 from iesp_common.ros import startup_timeout_type, unmatched
@@ -169,6 +170,9 @@ class ScenarioNode(Node):
         self.flags.failsafe(max(k - 1, 0) * self.T, msg.failsafe)
         self.flags.counter("plant", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
         self.flags.counter("plant", flags_.COMMAND_REFUSED, flags_.INPUT_INVALID, k * self.T, msg.refused)
+        for topic in msg.lost:    # the plant went on without that node's command in the period
+            self.flags.raise_flag("plant", flags_.node_lost(BY_NAME[topic].publisher), flags_.LOST_NODE,
+                                  max(k - 1, 0) * self.T)
         self._reported("status", k)
 
     def _finish_if_answered(self):

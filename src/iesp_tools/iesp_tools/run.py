@@ -10,6 +10,11 @@ in flight when the recorder is stopped; the recorder then closes the bag (SIGINT
 Exit code: 0 when the scenario ran to its end, 1 when a node failed or the run timed out, 2 for an
 invalid scenario, 4 / 5 when it ran to its end with a security alarm / a lost node among its flags
 (``iesp_common.flags``: the codes, and the flags printed after the summary), 130 on Ctrl-C.
+A node other than the scenario node and the plant that ends during the run (killed, crashed) is
+lost, not the run's end: the run goes on without it (the ABS without the controller's command, the
+plant on its fail-safe without the ABS's), and the summary names it (``lost_nodes``, and the
+``node_exited:<node>`` flag beside the nodes' own ``node_lost:<node>``, which date it in simulated
+time); the run's wall-clock limit (``--timeout``) still applies.
 """
 from __future__ import annotations
 
@@ -184,11 +189,22 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
     if not quiet:
         print(f"run_scenario: {sc.name} ({sc.controller}) on ROS_DOMAIN_ID={lease.domain_id}, files in {run_dir}",
               flush=True)
-    deadline = time.monotonic() + timeout
+    started = time.monotonic()
+    deadline = started + timeout
     code = 0
+    lost: dict = {}    # node -> (exit code, wall s into the run) of a node that ended before the run
     try:
         graph.start()
-        while not graph.wait(timeout=0.1):
+        while True:
+            if graph.wait(timeout=0.1, ignore=lost):
+                gone = graph.exited(ignore=lost)
+                if any(name in RUN_ENDERS for name, _ in gone):
+                    break
+                for name, rc in gone:   # an ECU, the driver or the recorder lost: the run goes on
+                    lost[name] = (rc, time.monotonic() - started)
+                    print(f"run_scenario: node {name} ended (exit code {rc}) {lost[name][1]:.1f} s into the run; "
+                          f"the run goes on without it", file=sys.stderr, flush=True)
+                continue
             if stop.is_set():
                 code = flags_.EXIT_INTERRUPTED
                 break
@@ -206,8 +222,13 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
     scen = by_name["scenario"]
     if code == 0 and not (scen.exited_by_itself and scen.returncode == 0 and summary_file.exists()):
         code = 1
+    summary = json.loads(summary_file.read_text()) if summary_file.exists() else None
+    # lost: ended during the run, or reported lost by the others (a frozen node, forced at the stop)
+    lost_names = set(lost) | {r["name"].split(":", 1)[1] for r in (summary or {}).get("flags", [])
+                              if r["kind"] == flags_.LOST_NODE}
     if code == 0:
-        others = [r for r in results if r.name != "scenario" and (r.exited_by_itself or r.failed)]
+        others = [r for r in results if r.name != "scenario" and r.name not in lost_names
+                  and (r.exited_by_itself or r.failed)]
         if others:
             code = 1
     if code != 0:   # also kept with the node logs, for a quiet (campaign) run
@@ -215,9 +236,15 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
         (run_dir / "logs" / "graph.txt").write_text(why + "\n")
         if not quiet:
             print(why, file=sys.stderr)
-    summary = json.loads(summary_file.read_text()) if summary_file.exists() else None
     if summary is not None and (run_dir / "bag" / "metadata.yaml").exists():
         summary["bag"] = str(run_dir / "bag")
+    if summary is not None and lost_names:   # the harness's record, beside the nodes' node_lost flags
+        summary["lost_nodes"] = [{"node": n, "returncode": by_name[n].returncode if n in by_name else None,
+                                  "ended_during_run": n in lost,
+                                  "wall_time": round(lost[n][1], 3) if n in lost else None} for n in sorted(lost_names)]
+        summary["flags"] = summary.get("flags", []) + [
+            {"source": "run", "name": flags_.NODE_EXITED.format(n), "kind": flags_.LOST_NODE, "count": 1,
+             "first_time": None} for n in lost]
     if summary is not None:
         summary["processes"] = [{"name": r.name, "returncode": r.returncode, "peak_rss_kb": r.peak_rss_kb,
                                  "cpu_s": r.cpu_s}
@@ -225,6 +252,9 @@ def run(scenario_path: str, out: Path, controller: str | None = None, timeout: f
     return code, run_dir, summary
 
 
+#: the nodes whose end ends the run (the scenario node's, normally; the plant's on an error); any
+#: other node that ends before the run is lost, and the run goes on without it (issue 21 item 3)
+RUN_ENDERS = ("scenario", "plant")
 #: stopped first, in this order: the chain's head, then the plant (nothing is in flight when the
 #: recorder is stopped after them, so its bag holds every message published)
 CHAIN_HEAD = ("autopilot", "plant")

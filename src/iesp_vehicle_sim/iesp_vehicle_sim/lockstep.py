@@ -13,7 +13,12 @@ triggers the fail-safe for that period:
   released and throttle closed for the ABS command; steering held, throttle closed, brake pedal
   released for the driver command.
 
-The run goes on either way; every period that hit the timeout is counted and reported.
+The run goes on either way; every period that hit the timeout is counted and reported. An input
+that missed a timeout is *lost* (its node killed or frozen: issue 21 item 3): the next periods do
+not wait for it (the fail-safe applies at once, as above) until a command on it arrives again
+(any sample's: a late one is still dropped), after which it is awaited again. So a lost ABS costs
+one ``timeout``, not one per period, and a restarted one rejoins. The first period (sample 0)
+waits ``first_timeout`` (the ECUs' start: loading their compiled cores), the others ``timeout``.
 A command stamped for another sample than the one awaited (late, after a timeout) is dropped and
 counted; a command whose values are not finite is refused by the caller before it gets here.
 """
@@ -36,7 +41,8 @@ class Decision:
 
     commands: dict               # input name -> command dict actually applied
     failsafe: int = FAILSAFE_NONE
-    missing: tuple = ()          # inputs that had not arrived at the timeout
+    missing: tuple = ()          # inputs that had not arrived at the timeout (or were not awaited: lost)
+    lost: tuple = ()             # inputs not awaited since they missed a timeout
 
 
 @dataclass
@@ -47,11 +53,16 @@ class LockstepGate:
     timeout: float = 1.0          # s, wall clock, per period
     release_after: int = 100      # consecutive missing periods held before RELEASE (integer: no rounding)
     initial: dict = field(default_factory=dict)  # input -> command used for HOLD before any arrived
+    first_timeout: float | None = None           # s, the first period's (None: ``timeout``)
 
     def __post_init__(self):
-        if self.timeout <= 0.0 or int(self.release_after) != self.release_after or self.release_after < 0:
-            raise ValueError(f"timeout must be > 0 and release_after a whole number of periods >= 0, "
-                             f"got {self.timeout}, {self.release_after}")
+        if self.first_timeout is None:
+            self.first_timeout = self.timeout
+        if min(self.timeout, self.first_timeout) <= 0.0 or int(self.release_after) != self.release_after \
+                or self.release_after < 0:
+            raise ValueError(f"timeout and first_timeout must be > 0 and release_after a whole number of periods "
+                             f">= 0, got {self.timeout}, {self.first_timeout}, {self.release_after}")
+        self.lost: set = set()
         self.k = None
         self._published_at = None
         self._got: dict = {}
@@ -69,6 +80,7 @@ class LockstepGate:
         """A command on input ``name`` answering sample k. False (and counted) if not awaited."""
         if name not in self.required:
             raise KeyError(f"unknown lockstep input {name!r}; expected one of {self.required}")
+        self.lost.discard(name)     # its node answers again: awaited from now on
         if k != self.k or name in self._got:
             self.dropped += 1
             return False
@@ -76,22 +88,20 @@ class LockstepGate:
         return True
 
     def ready(self) -> bool:
-        return self.k is not None and all(n in self._got for n in self.required)
+        """Every input that is awaited (not lost) has answered the current sample."""
+        return self.k is not None and all(n in self._got or n in self.lost for n in self.required)
 
     def poll(self, wall_now: float) -> Decision | None:
         """The decision for this period, or None while still waiting within the timeout."""
         if self.k is None:
             return None
-        if self.ready():
-            for name in self.required:
-                self._last[name] = self._got[name]
-                self._missing_since[name] = None
-            return Decision(commands=dict(self._got))
-        if wall_now - self._published_at < self.timeout:
-            return None
-        self.timeouts += 1
+        if not self.ready():
+            if wall_now - self._published_at < (self.first_timeout if self.k == 0 else self.timeout):
+                return None
+            self.timeouts += 1
+            self.lost.update(n for n in self.required if n not in self._got)
         missing = tuple(n for n in self.required if n not in self._got)
-        commands, failsafe = {}, FAILSAFE_HOLD
+        commands, failsafe = {}, FAILSAFE_HOLD if missing else FAILSAFE_NONE
         for name in self.required:
             if name in self._got:
                 self._last[name] = commands[name] = self._got[name]
@@ -105,4 +115,4 @@ class LockstepGate:
                 held.update(SAFE.get(name, {}))
                 failsafe = FAILSAFE_RELEASE
             commands[name] = held
-        return Decision(commands=commands, failsafe=failsafe, missing=missing)
+        return Decision(commands=commands, failsafe=failsafe, missing=missing, lost=tuple(sorted(self.lost)))

@@ -16,7 +16,7 @@ from sensor_msgs.msg import Imu
 
 from iesp_common import limits
 from iesp_common.config import config_file
-from iesp_common.graph import PLANT_GATED_TOPICS
+from iesp_common.graph import BY_NAME, PLANT_GATED_TOPICS
 from iesp_common.run_end import run_finished
 from iesp_common.events import TIME, events_from
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
@@ -35,10 +35,12 @@ from .sensors import SensorModel, SensorNoise
 from .tyre import DEFAULT_TYRE_MODEL, TYRE_MODELS, tyre_model_problem
 
 SENSOR_TOPICS = PLANT_GATED_TOPICS   # the start gate counts their subscribers (iesp_common.graph)
+#: the lockstep gate's inputs (LockstepGate.required) and their topics (as iesp_common.graph names them)
+INPUT_TOPICS = {"driver": BY_NAME["/driver/command"].name, "actuators": BY_NAME["/abs/actuators"].name}
 MAX_ROAD_WHEEL_ANGLE = limits.MAX_ROAD_WHEEL_ANGLE  # rad: beyond any car's steering lock; a larger command is refused
 # the plant's own parameters (those a scenario sets too are in iesp_common.limits)
 STEERING_RATIO = limits.STEERING_RATIO
-COMMAND_TIMEOUT = limits.Range(1e-3, 600.0, "s")
+COMMAND_TIMEOUT = limits.COMMAND_TIMEOUT
 END_PERIODS = limits.Range(0, 10**9, "periods")
 END_BELOW_SPEED = limits.Range(-1.0, limits.INITIAL_SPEED.hi, "m/s")
 FAILSAFE_RELEASE_AFTER = limits.Range(0.0, 60.0, "s")
@@ -172,7 +174,7 @@ class PlantNode(Node):
         self.end = (p["end_periods"] or math.inf, None if p["end_below_speed"] < 0 else p["end_below_speed"])
         self.ended = False
         self.startup = StartupWait(self, p["startup_timeout"])
-        self.gate = LockstepGate(timeout=p["command_timeout"],
+        self.gate = LockstepGate(timeout=p["command_timeout"], first_timeout=max(p["command_timeout"], p["startup_timeout"]),
                                  release_after=math.ceil(p["failsafe_release_after"] / self.T - 1e-9),
                                  initial={"driver": {"road_wheel_angle": 0.0, "throttle": 0.0, "brake_pedal": 0.0, "clutch": 0.0},
                                           "actuators": {"brake_torque": (0.0,) * 4, "throttle": 0.0}})
@@ -268,9 +270,10 @@ class PlantNode(Node):
         if self.realtime:
             self._advance_with(self.latest, FAILSAFE_NONE, ())
             return
+        timeouts = self.gate.timeouts
         decision = self.gate.poll(time.monotonic())
         if decision is not None:
-            if decision.missing:
+            if self.gate.timeouts > timeouts:
                 self.get_logger().warning(f"t = {self.vehicle.t:.3f} s: no {', '.join(decision.missing)} command within "
                                           f"{self.gate.timeout:g} s: fail-safe {'hold' if decision.failsafe == 1 else 'release'}",
                                           throttle_duration_sec=1.0)
@@ -286,9 +289,9 @@ class PlantNode(Node):
         return missing + unmatched({t: pubs[t] for t in self.expected}, self.expected)
 
     def _advance(self, decision):
-        self._advance_with(decision.commands, decision.failsafe, decision.missing)
+        self._advance_with(decision.commands, decision.failsafe, decision.missing, decision.lost)
 
-    def _advance_with(self, commands, failsafe, missing):
+    def _advance_with(self, commands, failsafe, missing, lost=()):
         drv, act = commands["driver"], commands["actuators"]
         if self.realtime:
             self.status.command_age = self.k - min(self.latest_k.values())
@@ -298,6 +301,11 @@ class PlantNode(Node):
         self.k += 1
         self.status.failsafe = failsafe
         self.status.missing = list(missing)
+        if tuple(self.status.lost) != tuple(INPUT_TOPICS[n] for n in lost):
+            self.status.lost = [INPUT_TOPICS[n] for n in lost]
+            self.get_logger().warning(f"t = {self.vehicle.t:.3f} s: " + (
+                f"going on without {', '.join(self.status.lost)} (fail-safe) until it answers again" if lost
+                else "every command is awaited again"))
         self.status.timeouts = self.gate.timeouts
         self.status.dropped = self.gate.dropped
         self.status.refused = self.invalid_commands
