@@ -14,7 +14,9 @@ run and every metric of a non-spinning run within 1e-6 relative (``iesp-campaign
 Issue 19's ratios, in the same run: the paper campaign's runs one after another in this process
 (no Dask; measured before and after the Dask runs, to show the machine's noise) against the
 embedded Dask cluster with 1 worker (target: >= 95 % of the plain loop's runs/min), 1 -> 2
-workers (target >= 1.8x), and 2 workers behind an external ``dask scheduler``.
+workers (target >= 1.8x), and 2 workers behind an external ``dask scheduler``; and the machine's
+own ceiling for two workers without Dask: two plain processes at once, each half the runs (what
+1 -> 2 workers can give at most here, whatever the scheduler).
 
 Run inside the workspace environment: source scripts/env.sh; python bench/bench_campaign.py
 """
@@ -59,6 +61,31 @@ def plain_loop(items, out: Path) -> float:
     for it in items:
         run_one({"mode": "inprocess", "truth": False, "path": str(it.path), "runs_dir": str(out), "timeout": None})
     return 60 * len(items) / (time.perf_counter() - t0)
+
+
+def plain_processes(items, out: Path, n: int = 2) -> float:
+    """The machine's own ceiling for n workers, no Dask: n plain processes at once, each running
+    every n-th of the runs one after another (``--plain-part``, as :func:`plain_loop`); runs per
+    minute from the first start to the last end (each process's imports and compiled-core loading
+    included, as a Dask worker's are)."""
+    from iesp_tools.campaign import write_scenarios
+
+    write_scenarios(items, out)
+    parts = [[str(it.path) for it in items[i::n]] for i in range(n)]
+    t0 = time.perf_counter()
+    procs = [subprocess.Popen([sys.executable, __file__, "--plain-part", str(out), *part]) for part in parts]
+    for p in procs:
+        if p.wait(timeout=3600) != 0:
+            raise SystemExit(f"bench_campaign: a plain process failed (code {p.returncode})")
+    return 60 * len(items) / (time.perf_counter() - t0)
+
+
+def plain_part(out: str, paths: list) -> None:
+    """One of :func:`plain_processes`'s processes."""
+    from iesp_tools.campaign import run_one
+
+    for path in paths:
+        run_one({"mode": "inprocess", "truth": False, "path": path, "runs_dir": out, "timeout": None})
 
 
 @contextmanager
@@ -123,15 +150,22 @@ def main():
             print(f"the same through an external scheduler (dask scheduler + 2 dask workers on 127.0.0.1): {n} runs "
                   f"in {wall:.1f} s")
         plain.append(plain_loop(paper_items, tmp / "plain"))
+        ceiling = plain_processes(paper_items, tmp / "plain-2")
         p = sum(plain) / 2
         print(f"issue 19: one plain process, the runs one after another (run_one, no Dask): {plain[0]:.0f} and "
               f"{plain[1]:.0f} runs/min (before and after the Dask runs: the machine's noise); embedded Dask, 1 "
               f"worker: {per_min[1]:.0f} runs/min = {per_min[1] / p:.1%} of the plain loop (target >= 95 %); "
               f"1 -> 2 workers x{per_min[2] / per_min[1]:.2f} (target >= 1.8); external scheduler, 2 workers: "
               f"x{per_min['ext'] / per_min[1]:.2f} of 1 embedded worker")
+        print(f"issue 19, the machine's own ceiling: two plain processes at once (no Dask, each half the runs): "
+              f"{ceiling:.0f} runs/min = x{ceiling / p:.2f} of one plain process (Dask 1 -> 2 workers: "
+              f"x{per_min[2] / per_min[1]:.2f}; Dask 2 workers = {per_min[2] / ceiling:.1%} of the two plain processes)")
         print("against the kept results (iesp-campaign compare --rtol 1e-6 campaigns/results/paper): ", end="")
         compare(ROOT / "campaigns" / "results" / "paper", tmp / "paper-2", rtol=1e-6)
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:2] == ["--plain-part"]:
+        plain_part(sys.argv[2], sys.argv[3:])
+    else:
+        main()
