@@ -43,14 +43,23 @@ def children_of(pid: int) -> list[tuple[int, str]]:
     return out
 
 
-def run_and_hit(tmp_path, node: str, sig: int, duration: float = 4.0):
+def launch_line(pid: int) -> tuple[list, dict]:
+    """(argv, environment) of the running process ``pid``."""
+    argv = Path(f"/proc/{pid}/cmdline").read_bytes().rstrip(b"\0").split(b"\0")
+    env = dict(kv.split(b"=", 1) for kv in Path(f"/proc/{pid}/environ").read_bytes().rstrip(b"\0").split(b"\0")
+               if b"=" in kv)
+    return argv, env
+
+
+def run_and_hit(tmp_path, node: str, sig: int, duration: float = 4.0, restart: bool = False):
     """Run the short headline scenario through the harness; once the run is past KILL_AFTER_S of
-    simulated time, send ``sig`` to the ``node`` process. (exit code, printed output, summary.json)."""
+    simulated time, send ``sig`` to the ``node`` process (and with ``restart`` start it again at
+    once, with its command line and environment). (exit code, printed output, summary.json)."""
     scen = short_scenario(tmp_path, duration, burst_time=2.0)
     out = tmp_path / "runs"
     proc = subprocess.Popen([sys.executable, "-m", "iesp_tools.run", str(scen), "--out", str(out),
                              "--timeout", "300"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    lines, victim = [], None
+    lines, victim, again = [], None, None
     try:
         deadline = time.monotonic() + RUN_LIMIT_S
         for line in proc.stdout:     # the nodes' output, echoed with their names
@@ -61,7 +70,12 @@ def run_and_hit(tmp_path, node: str, sig: int, duration: float = 4.0):
                 found = [p for p, cmd in children_of(proc.pid) if EXECUTABLE[node] in cmd]
                 assert len(found) == 1, (node, children_of(proc.pid))
                 victim = found[0]
+                argv, env = launch_line(victim)
                 os.killpg(victim, sig)
+                if restart:
+                    again = subprocess.Popen(argv, env=env, stdin=subprocess.DEVNULL, start_new_session=True,
+                                             stdout=(tmp_path / f"{node}-restarted.log").open("wb"),
+                                             stderr=subprocess.STDOUT)
         code = proc.wait(timeout=60)
     finally:
         if proc.poll() is None:
@@ -72,6 +86,9 @@ def run_and_hit(tmp_path, node: str, sig: int, duration: float = 4.0):
                 os.killpg(victim, signal.SIGKILL)
             except ProcessLookupError:
                 pass
+        if again is not None:
+            os.killpg(again.pid, signal.SIGKILL)
+            again.wait(timeout=30)
     text = "".join(lines)
     assert victim is not None, "the run never got past the kill time:\n" + text[-4000:]
     summary = json.loads(next(out.glob("*/summary.json")).read_text())
@@ -109,3 +126,16 @@ def test_a_lost_abs_leaves_the_plant_on_its_fail_safe_and_the_run_completes(tmp_
     assert hold["first_time"] <= release["first_time"]
     assert summary["summary"]["duration"] == pytest.approx(4.0)
     assert "node abs ended" in text and "node_exited:abs" in text
+
+
+def test_a_restarted_controller_rejoins_the_running_graph(tmp_path):
+    """The controller SIGKILLed at 1 s of a 20 s run and started again at once as it was: the ABS
+    takes its commands again ("is back"), so the controller is missing for only part of the run."""
+    code, text, summary = run_and_hit(tmp_path, "controller", signal.SIGKILL, duration=20.0, restart=True)
+    assert code == flags.EXIT_LOST_NODE, text[-4000:]
+    lost = flag(summary, "abs", flags.node_lost("controller"))
+    assert lost is not None and KILL_AFTER_S <= lost["first_time"], summary["flags"]
+    after = (summary["summary"]["duration"] - lost["first_time"]) / 0.005
+    assert "/esp/command is back" in text or "esp/command is back" in text, text[-4000:]
+    assert lost["count"] < after - 100, (lost, after)        # answered again for 100 periods at least
+    assert not [r for r in summary["flags"] if r["kind"] == flags.SECURITY_ALARM], summary["flags"]
