@@ -14,7 +14,7 @@ import yaml
 
 from iesp_tools.campaign import (CampaignError, Item, compare, export_csv, finished, load_campaign, main, open_db,
                                        read_results, record, write_scenarios)
-from iesp_tools.campaign_report import conclusions, gated_out, write_report
+from iesp_tools.campaign_report import axis_tables, conclusions, gated_out, write_report
 from iesp_scenario.scenario import load_scenario, parse_scenario
 from campaign_waits import kill_after_first_result
 
@@ -322,6 +322,32 @@ def test_front_pairs_match_on_the_path_axes_too():
             rows.append(r)
     big = next(c for c in conclusions(rows) if c["claim"].endswith("(pairs where the no-IESP error exceeds 1 m)"))
     assert big["verdict"] == "PASS" and big["measured"].startswith("halved in 2/2 pairs"), big
+
+
+def test_a_whole_event_as_an_axis_names_its_scenarios_by_its_values_and_gets_a_table_in_the_report(tmp_path):
+    """The fault campaign's axis (campaigns/faults.yaml): events.0 replaced by each fault."""
+    faults = [{"type": "sensor_offset", "time": 4.0, "sensor": "yaw_rate", "offset": 0.0, "duration": 10.0},
+              {"type": "sensor_stuck", "time": 4.0, "sensor": "ay", "duration": 10.0}]
+    base = ROOT / "scenarios" / "paper_bend100_rr_burst_yaw_drift_iesp.yaml"
+    _, items = load_campaign(campaign(tmp_path, {"controller": ["iesp", "none"], "events.0": faults}, base=str(base)))
+    names = sorted(it.name for it in items)
+    # the values by key, type first: the name does not depend on the order a file writes them in
+    assert names[0] == "paper_bend100_rr_burst_yaw_drift_iesp_95kmh_rr_mu0.05_iesp_events.0-sensor_offset-10-0-yaw_rate-4"
+    assert [it.data["events"] for it in items if it.name.endswith("sensor_stuck-10-ay-4")][0] == [faults[1]]
+    rows = []
+    for it in items:
+        r = row(it.name, "h", controller=it.params["controller"], max_trajectory_error=0.3,
+                road_departure=int("stuck" in it.name and it.params["controller"] == "iesp"),
+                flags=int("stuck" in it.name))
+        r["events.0"] = it.params["events.0"]
+        rows.append(r)
+    text = "\n".join(axis_tables(rows))
+    assert "### `events.0`" in text
+    offset, stuck = ("`{duration: 10.0, offset: 0.0, sensor: yaw_rate, time: 4.0, type: sensor_offset}`",
+                     "`{duration: 10.0, sensor: ay, time: 4.0, type: sensor_stuck}`")   # as the file (sorted here)
+    assert f"| {offset} | 0 / 0 / 0 of 1, 0.30 m, flagged 0 | 0 / 0 / 0 of 1, 0.30 m, flagged 0 |" in text
+    assert f"| {stuck} | 0 / 0 / 1 of 1, 0.30 m, flagged 1 | 0 / 0 / 0 of 1, 0.30 m, flagged 1 |" in text
+    assert axis_tables([r for r in rows if "offset" in r["name"]]) == []      # one value: no table
 
 
 def test_conclusions_ignore_250kmh_on_the_straight_failed_runs_and_say_na():

@@ -287,9 +287,22 @@ def scenario_name(p: dict, base_name: str) -> str:
     name += f"_s{p['seed']}" if p["seed"] else ""
     name += f"_tb{p['burst_time']:g}" if p.get("burst_time") is not None else ""
     for k, v in path_axes(p).items():   # road.mu = 0.6 -> _road.mu0.6
-        text = f"{v:g}" if isinstance(v, float) else json.dumps(v, separators=(",", ":")).strip('"')
-        name += "_" + re.sub(r"[^A-Za-z0-9_.+-]", "-", f"{k}{text}")
+        name += "_" + re.sub(r"[^A-Za-z0-9_.+-]", "-", f"{k}{'-' if isinstance(v, dict) else ''}{axis_label(v)}")
     return name
+
+
+def axis_label(v, sep: str = "-") -> str:
+    """A dotted-path axis value as a scenario name's suffix: a number with %g, a mapping (a whole
+    event, say) as its values joined by ``sep``, its ``type`` first and the others by key, so that
+    the name does not depend on the order the file writes them in (``{type: sensor_drift, sensor:
+    yaw_rate, rate: 0.02, time: 4, duration: 10}`` -> ``sensor_drift-10-0.02-yaw_rate-4``),
+    anything else as JSON."""
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, dict):
+        keys = sorted(v, key=lambda k: (k != "type", k))
+        return sep.join(axis_label(v[k], sep) for k in keys)
+    return json.dumps(v, separators=(",", ":")).strip('"')
 
 
 def _split_axes(raw):

@@ -17,11 +17,13 @@ import sqlite3
 from collections import defaultdict
 from pathlib import Path
 
+import yaml
+
 from iesp_common.wheels import WHEEL_NAMES
 
 from iesp_scenario.metrics import SPIN_MIN_SPEED
 
-from .campaign import CampaignError, open_db, read_results, export_csv
+from .campaign import COLUMNS, CampaignError, export_csv, open_db, read_results
 
 FRONT, REAR = ("FL", "FR"), ("RL", "RR")
 AXLES = (("front", FRONT), ("rear", REAR))
@@ -146,6 +148,41 @@ def verdict_table(rows) -> str:
                          f"{_count(sel, 'road_departure')} of {len(sel)}" if sel else "")
         lines.append((label, *cells))
     return _table(("group", *ctrls), lines)
+
+
+def _value_text(v) -> str:
+    """An axis value for a table: a number with %g, a mapping in YAML's flow style (as written)."""
+    return f"{v:g}" if isinstance(v, float) else yaml.safe_dump(v, default_flow_style=True, sort_keys=False,
+                                                                width=1000).strip().removesuffix("...").strip()
+
+
+def axis_tables(rows) -> list[str]:
+    """Per dotted-path axis of more than one value (``road.mu``, ``burst.deflation_duration``, a
+    whole event ``events.0``: the fault campaign's faults): per value (rows) and controller
+    (columns), the beta spins / heading spins / road departures of its runs, the median max error,
+    and how many runs raised a flag (``flags`` > 0). Markdown lines, empty without such an axis."""
+    axes = list(dict.fromkeys(k for r in rows for k in r if k not in COLUMNS))
+    ctrls = _ctrls(rows)
+    out = []
+    for axis in axes:
+        values = list(dict.fromkeys(json.dumps(r[axis], sort_keys=False) for r in rows if axis in r))
+        if len(values) < 2:
+            continue
+        lines = []
+        for v in values:
+            cells = []
+            for c in ctrls:
+                sel = [r for r in rows if r["controller"] == c and axis in r and json.dumps(r[axis]) == v]
+                med = sorted(r["max_trajectory_error"] for r in sel)[len(sel) // 2] if sel else None
+                cells.append(f"{_count(sel, 'spin')} / {_count(sel, 'heading_spin')} / {_count(sel, 'road_departure')} "
+                             f"of {len(sel)}, {med:.2f} m, flagged {sum(1 for r in sel if r.get('flags'))}"
+                             if sel else "")
+            lines.append((f"`{_value_text(json.loads(v))}`", *cells))
+        out += [f"### `{axis}`", "",
+                "Per value: beta spins / heading spins / road departures of its runs, their median max trajectory "
+                "error, and how many raised a flag (invalid input, dropped message, fail-safe, lost node, alarm).", "",
+                _table((axis, *ctrls), lines), ""]
+    return out
 
 
 # ------------------------------------------------------------------------------------ figures
@@ -332,6 +369,9 @@ def write_report(campaign_dir) -> Path:
           "## Spins and road departures per group", "",
           "beta spins / heading spins / road departures of the group's runs, per controller.", "",
           verdict_table(ok), ""]
+    per_axis = axis_tables(ok)
+    if per_axis:
+        L += ["## Per value of the campaign's other axes", "", *per_axis]
     low = gated_out(ok)
     L += [f"## Runs whose |beta| passed 90 deg only below {v}", "",
           "Not spins (the speed gate); every |beta| > 90 deg counted before issue 17." if low else
