@@ -46,6 +46,17 @@ def test_timeout_holds_then_releases_the_missing_input():
     assert g.poll(100.0).failsafe == FAILSAFE_NONE
 
 
+def test_the_first_period_waits_first_timeout_the_others_timeout():
+    """The ECUs' start-up may delay their first answer by seconds: sample 0 waits ``first_timeout``."""
+    g = LockstepGate(timeout=0.5, first_timeout=30.0)
+    g.begin(0, 0.0)
+    assert g.poll(29.9) is None                    # a short timeout would have failed it by now
+    assert g.poll(30.0).missing == ("driver", "actuators")
+    g.begin(1, 40.0)
+    assert g.poll(40.49) is None and g.poll(40.5).missing == ("driver", "actuators")
+    assert g.timeouts == 2 and LockstepGate(timeout=0.5).first_timeout is None
+
+
 def test_unknown_input_and_bad_settings_are_refused():
     g = LockstepGate()
     g.begin(0, 0.0)

@@ -13,7 +13,10 @@ triggers the fail-safe for that period:
   released and throttle closed for the ABS command; steering held, throttle closed, brake pedal
   released for the driver command.
 
-The run goes on either way; every period that hit the timeout is counted and reported.
+The run goes on either way; every period that hit the timeout is counted and reported. The first
+period awaited waits ``first_timeout`` instead, when given (the ECUs' start-up: their first answer
+may come seconds late, loading their compiled cores; a short ``timeout`` must not put sample 0 on
+the fail-safe).
 A command stamped for another sample than the one awaited (late, after a timeout) is dropped and
 counted; a command whose values are not finite is refused by the caller before it gets here.
 """
@@ -47,6 +50,7 @@ class LockstepGate:
     timeout: float = 1.0          # s, wall clock, per period
     release_after: int = 100      # consecutive missing periods held before RELEASE (integer: no rounding)
     initial: dict = field(default_factory=dict)  # input -> command used for HOLD before any arrived
+    first_timeout: float | None = None   # s, the first period's timeout (None: ``timeout``)
 
     def __post_init__(self):
         if self.timeout <= 0.0 or int(self.release_after) != self.release_after or self.release_after < 0:
@@ -59,10 +63,13 @@ class LockstepGate:
         self._missing_since: dict = {name: None for name in self.required}
         self.timeouts = 0
         self.dropped = 0
+        self._first_k = None
 
     def begin(self, k: int, wall_now: float):
         """Sample k has just been published (at wall-clock time wall_now)."""
         self.k, self._published_at = k, wall_now
+        if self._first_k is None:
+            self._first_k = k
         self._got = {}
 
     def offer(self, name: str, k: int, command: dict) -> bool:
@@ -87,7 +94,8 @@ class LockstepGate:
                 self._last[name] = self._got[name]
                 self._missing_since[name] = None
             return Decision(commands=dict(self._got))
-        if wall_now - self._published_at < self.timeout:
+        timeout = self.first_timeout if self.first_timeout is not None and self.k == self._first_k else self.timeout
+        if wall_now - self._published_at < timeout:
             return None
         self.timeouts += 1
         missing = tuple(n for n in self.required if n not in self._got)

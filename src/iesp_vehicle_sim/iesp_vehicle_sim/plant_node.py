@@ -172,7 +172,7 @@ class PlantNode(Node):
         self.end = (p["end_periods"] or math.inf, None if p["end_below_speed"] < 0 else p["end_below_speed"])
         self.ended = False
         self.startup = StartupWait(self, p["startup_timeout"])
-        self.gate = LockstepGate(timeout=p["command_timeout"],
+        self.gate = LockstepGate(timeout=p["command_timeout"], first_timeout=max(p["startup_timeout"], p["command_timeout"]),
                                  release_after=math.ceil(p["failsafe_release_after"] / self.T - 1e-9),
                                  initial={"driver": {"road_wheel_angle": 0.0, "throttle": 0.0, "brake_pedal": 0.0, "clutch": 0.0},
                                           "actuators": {"brake_torque": (0.0,) * 4, "throttle": 0.0}})
