@@ -13,8 +13,9 @@ driving (``low_speed``, ``*_saturated`` of a fuzzy output, ``tyre_fault_{i}`` of
 detection, ``wheel_{i}_rejected``, ``brake_{i}_capped``, ...): those are its operating state, not
 flags. The flags are the names of :data:`INVALID_INPUT` (an input that was NaN or out of range and
 was substituted), the dropped duplicate / late messages of each node's lockstep join, the plant's
-refused commands and fail-safe periods, and the security alarms and lost nodes (kinds reserved
-here; issue 21 items 3 and 5 raise them).
+refused commands and fail-safe periods, the wire's faults as a receiver sees them (``WIRE_FLAGS``:
+a message missing from a topic's sequence of samples, a duplicate or late one, a malformed one),
+and the security alarms and lost nodes (kinds reserved here; issue 21 items 3 and 5 raise them).
 """
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ KINDS = (INPUT_INVALID, DROPPED, FAILSAFE, SECURITY_ALARM, LOST_NODE)
 KIND_TEXT = {INPUT_INVALID: "input invalid", DROPPED: "messages dropped", FAILSAFE: "fail-safe",
              SECURITY_ALARM: "SECURITY ALARM", LOST_NODE: "NODE LOST"}
 #: the sources, in the order a listing names flags raised at the same time
-SOURCES = ("run", "plant", "driver", "controller", "abs")
+SOURCES = ("run", "plant", "driver", "controller", "abs", "scenario")
 
 #: an ECU's diagnostics flag names that are flags (invalid inputs; ``{}`` = a wheel index or any
 #: number); every other name of its diagnostics is its operating state
@@ -47,6 +48,20 @@ _PATTERNS = {src: re.compile("|".join(re.escape(n).replace(r"\{\}", r"\d+") for 
 DROPPED_MESSAGES = "duplicate_or_late_dropped"     # a lockstep join's / the plant's gate's dropped count
 COMMAND_REFUSED = "command_refused"                # the plant: a command with non-finite values
 FAILSAFE_NAMES = {1: "failsafe_hold", 2: "failsafe_release"}   # = iesp_msgs/PlantStatus FAILSAFE_*
+#: a receiver's flags of what it saw on one wire, ``<name>:<topic>`` (any source; kind DROPPED):
+#: samples missing from the topic's sequence (a message lost or undeliverable: dropped on the way,
+#: malformed and discarded by the DDS layer, or never sent), a second copy of a sample, a sample
+#: older than one already received, a message that could not be deserialized
+MISSING, DUPLICATE, LATE, MALFORMED = "message_missing", "dropped_duplicate", "dropped_late", "dropped_malformed"
+WIRE_FLAGS = (MISSING, DUPLICATE, LATE, MALFORMED)
+_WIRE = re.compile("(" + "|".join(WIRE_FLAGS) + r"):/\S+\Z")
+
+
+def wire_flag(name: str, topic: str) -> str:
+    """The flag ``name`` (one of :data:`WIRE_FLAGS`) of ``topic``: "message_missing:/vehicle/imu"."""
+    if name not in WIRE_FLAGS:
+        raise ValueError(f"unknown wire flag {name!r}; expected one of {WIRE_FLAGS}")
+    return f"{name}:{topic}"
 
 #: the exit codes of a run (``run_scenario.sh``, ``python -m iesp_tools.inprocess``); 0-3 and 130
 #: are the graph's own (README, "Exit codes"), 4 and 5 come from the run's flags
@@ -61,6 +76,8 @@ EXIT_INTERRUPTED = 130      # Ctrl-C
 
 def flag_kind(source: str, name: str) -> str | None:
     """The kind of ECU ``source``'s diagnostics flag ``name``, None when it is operating state."""
+    if _WIRE.match(name):
+        return DROPPED
     pattern = _PATTERNS.get(source)
     return INPUT_INVALID if pattern is not None and pattern.match(name) else None
 
