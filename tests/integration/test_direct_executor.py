@@ -68,6 +68,40 @@ def test_subscriptions_timers_and_qos_handlers(context):
     sender.destroy_node()
 
 
+def test_a_message_that_cannot_be_taken_is_dropped_and_reported_not_the_nodes_end(context, monkeypatch):
+    """A take that raises (rclpy's "failed to deserialize" on a message of a wrong length, which
+    the Fast DDS of the wheels discards before the take, but another rmw may not): that message is
+    dropped and the subscription's ``on_malformed`` handler told; the next message is taken."""
+    from iesp_common import ros
+    node = Node("direct_malformed", context=context)
+    sender = Node("direct_malformed_sender", context=context)
+    got, malformed = [], []
+    sub = node.create_subscription(WheelSpeeds, "/t/m", got.append, RELIABLE)
+    ros.on_malformed(sub, malformed.append)
+    unhandled = node.create_subscription(WheelSpeeds, "/t/m", lambda m: None, RELIABLE)   # logged only
+    pub = sender.create_publisher(WheelSpeeds, "/t/m", RELIABLE)
+    real, spoiled = ros._take, {sub: [1], unhandled: [1]}   # each subscription's first take raises
+
+    def take(subscription):
+        taken = real(subscription)
+        if taken is not None and spoiled.get(subscription) and spoiled[subscription].pop():
+            raise ros._rclpy.RMWError("failed to deserialize ROS message")   # that message is gone
+        return taken
+    monkeypatch.setattr(ros, "_take", take)
+    ex = DirectExecutor(context=context)
+    ex.add_node(node)
+    ex.add_node(sender)
+    spin_until(ex, lambda: pub.get_subscription_count() == 2)
+    for i in range(3):
+        pub.publish(WheelSpeeds(omega=[float(i)] * 4))
+    spin_until(ex, lambda: len(got) == 2)
+    assert [m.omega[0] for m in got] == [1.0, 2.0] and len(malformed) == 1
+    assert "failed to deserialize" in str(malformed[0])
+    ex.shutdown()
+    node.destroy_node()
+    sender.destroy_node()
+
+
 def test_a_wait_without_work_ends_so_that_a_missed_shutdown_wake_up_cannot_hang_a_node(context):
     node = Node("direct_idle", context=context)
     ex = DirectExecutor(context=context)

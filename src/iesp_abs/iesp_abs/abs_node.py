@@ -52,7 +52,7 @@ class AbsNode(LockstepEcu):
         out = ActuatorCommand(brake_torque=list(act.brake_torque), throttle=act.throttle,
                               engine_torque_cut=esp.engine_torque_cut,
                               abs_active=[f < 1.0 for f in self.core.diagnostics.factor],
-                              flags=list(act.flags), dropped=self.join.dropped)
+                              flags=list(act.flags) + self.wire_flags(), dropped=self.join.dropped)
         out.header.stamp = stamp
         self.publish(self.pub, out)
 

@@ -101,7 +101,8 @@ def answer(node, driver, stamp, gt):
     t = round(nanoseconds(stamp) / round(T * 1e9)) * T
     drv = driver.step(View(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed), T)
     out = DriverCommand(road_wheel_angle=drv.road_wheel_angle, throttle=drv.throttle,
-                        brake_pedal=drv.brake_pedal, clutch=drv.clutch, dropped=node.join.dropped)
+                        brake_pedal=drv.brake_pedal, clutch=drv.clutch, dropped=node.join.dropped,
+                        flags=node.wire_flags())
     out.header.stamp = stamp
     node.publish(node.pub, out)
 

@@ -48,9 +48,11 @@ from rclpy.waitable import NumberOfEntities
 from . import limits, schema
 from .config import excerpt
 from .flags import EXIT_STARTUP_TIMEOUT   # a node that gave up waiting for its graph at start-up
+from .flags import MALFORMED, MISSING, wire_flag
 from .launch import watch_launcher
 from .signals import DriverInput, EspCommand, Sensors
 from .stampjoin import StampJoin
+from .wire import SampleOrder
 
 CHAIN_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_ALL, reliability=QoSReliabilityPolicy.RELIABLE,
                        durability=QoSDurabilityPolicy.VOLATILE)
@@ -114,11 +116,39 @@ def make_executor(context=None):
 STOP_POLL_S = 0.05
 #: DirectExecutor's longest wait: how late, at worst, a node sees that its context was shut down
 MAX_WAIT_NS = 100_000_000
+#: the errors a subscription's take raises for a message that cannot be deserialized
+TAKE_ERRORS = (_rclpy.RCLError, _rclpy.RMWError)
+_MALFORMED_HANDLER = "_iesp_on_malformed"
+
+
+def on_malformed(subscription, handler) -> None:
+    """``handler(error)`` is called (by ``DirectExecutor``) for each message of ``subscription``
+    that could not be taken (deserialized): the message is dropped, the node goes on."""
+    setattr(subscription, _MALFORMED_HANDLER, handler)
+
+
+def _take(subscription):
+    """The next message of a ready subscription, (message, info) or None."""
+    return subscription.handle.take_message(subscription.msg_type, subscription.raw)
+
+
+def _malformed(subscription, error) -> None:
+    handler = getattr(subscription, _MALFORMED_HANDLER, None)
+    if handler is not None:
+        handler(error)
+    else:
+        rclpy.logging.get_logger("direct_executor").error(
+            f"{subscription.topic_name}: a message that could not be taken was dropped: {error}")
 
 
 class DirectExecutor(Executor):
     """Single-threaded executor: one wait, then every ready callback called directly, in the
     order timers, subscriptions, services, guard conditions, other waitables (QoS events).
+    A message whose take raises (it cannot be deserialized: a wrong length, say; rclpy's executor
+    would end the node with the error) is dropped and the subscription's ``on_malformed`` handler
+    told; the Fast DDS of the PyPI wheels discards such a message itself (a line on stderr), so
+    the receiver sees nothing at all: a receiver of the lockstep chain sees the gap in the topic's
+    samples instead (``LockstepEcu``, the scenario node).
 
     Why: rclpy's SingleThreadedExecutor wraps each callback in a Task, rebuilds the wait set in
     Python from every entity with a context manager per handle, and triggers its guard condition
@@ -183,7 +213,11 @@ class DirectExecutor(Executor):
         ready = ws.get_ready_entities("subscription")
         for e in subs:
             if e.handle.pointer in ready:
-                taken = e.handle.take_message(e.msg_type, e.raw)
+                try:
+                    taken = _take(e)
+                except TAKE_ERRORS as error:   # malformed (wrong length, ...): dropped, not the node's end
+                    _malformed(e, error)
+                    continue
                 if taken is not None:
                     if e._callback_type is Subscription.CallbackType.MessageOnly:
                         e.callback(taken[0])
@@ -413,6 +447,11 @@ class LockstepEcu(Node):
         self.startup = StartupWait(self, p.startup_timeout)
         self.expected = {**outputs, **parse_counts("expected_subscribers", p.expected_subscribers, tuple(outputs))}
         self.join = StampJoin(())
+        self.period_ns = round(self.control_period * 1e9)
+        self.order = SampleOrder()   # per input: the samples received since the newest complete one
+        self._completed = -1         # the newest complete sample
+        self._topics: dict = {}      # input -> its graph topic name
+        self._wire: list = []        # wire flags (iesp_common.flags.WIRE_FLAGS) since the last output
         self._held: list = []  # (publisher, message) waiting for subscribers, in order
         self._released: set = set()  # output topics whose start-up gate has opened
         self._hold_timer = None
@@ -422,12 +461,42 @@ class LockstepEcu(Node):
     def add_input(self, key, msg_type, topic):
         """One more input of the join (only at construction, before any message arrives)."""
         self.join = StampJoin(self.join.names + (key,))
-        self.create_subscription(msg_type, topic, partial(self._on_input, key), CHAIN_QOS)
+        sub = self.create_subscription(msg_type, topic, partial(self._on_input, key), CHAIN_QOS)
+        self._topics[key] = graph_name(self, sub.topic_name)
+        on_malformed(sub, partial(self._on_malformed, self._topics[key]))
+
+    def _on_malformed(self, topic, error):
+        self.get_logger().error(f"{topic}: a malformed message dropped: {error}", throttle_duration_sec=1.0)
+        self._wire.append(wire_flag(MALFORMED, topic))
+
+    def wire_flags(self) -> list:
+        """The wire flags seen since the last call, each once (an output's ``flags`` carry them): an
+        input that never came for a sample skipped between two complete ones
+        (``message_missing:<topic>``: lost on the wire, discarded by the DDS layer as malformed, or
+        never sent), a malformed message dropped (``dropped_malformed:<topic>``). Duplicates and late
+        messages are the join's dropped count."""
+        names, self._wire = list(dict.fromkeys(self._wire)), []
+        return names
 
     def _on_input(self, key, msg):
-        full = self.join.offer(key, nanoseconds(msg.header.stamp), msg)
+        stamp = nanoseconds(msg.header.stamp)
+        k = round(stamp / self.period_ns)
+        self.order.arrive(key, k)
+        full = self.join.offer(key, stamp, msg)
         if full is not None:
+            self._note_skipped(k)
             self.on_sample(msg.header.stamp, full)
+
+    def _note_skipped(self, k):
+        """Sample k is complete: the inputs missing from the samples skipped since the last one."""
+        previous, self._completed = self._completed, k
+        for key in self.join.names:
+            lost = [j for j in range(previous + 1, k) if not self.order.seen(key, j)]
+            if lost:
+                self.get_logger().warning(f"{self._topics[key]}: no message for {len(lost)} sample(s) from "
+                                          f"t = {lost[0] * self.period_ns * 1e-9:.3f} s", throttle_duration_sec=1.0)
+                self._wire.append(wire_flag(MISSING, self._topics[key]))
+        self.order.forget_below(k)
 
     def on_sample(self, stamp, msgs: dict):
         raise NotImplementedError

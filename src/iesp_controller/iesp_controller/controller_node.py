@@ -64,7 +64,7 @@ class ControllerNode(LockstepEcu):
         d = EspDiagnostics(beta_est=diag.beta_est, beta_ref=diag.beta_ref, psi_dot_ref=diag.psi_dot_ref,
                            psi_dot_limit=diag.psi_dot_limit, psi_dot_target=diag.psi_dot_target, e_beta=diag.e_beta,
                            e_psi_dot=diag.e_psi_dot, limit=diag.limit, delta_m_yaw=diag.delta_m_yaw,
-                           engine_torque_cut=diag.engine_torque_cut, speed_est=diag.v_est, flags=list(diag.flags),
+                           engine_torque_cut=diag.engine_torque_cut, speed_est=diag.v_est, flags=list(diag.flags) + self.wire_flags(),
                            dropped=self.join.dropped)
         d.header.stamp = stamp
         if diag.flags and "command_zeroed" in diag.flags:

@@ -13,3 +13,6 @@ float64 brake_pedal
 float64 clutch
 # messages this node's lockstep join has dropped so far (duplicates, a finished sample's, overflow)
 uint32 dropped
+# what it saw on its input's wire this period (iesp_common.flags.WIRE_FLAGS: a sample missing,
+# a malformed message), empty when nothing
+string[] flags

@@ -20,7 +20,7 @@ from iesp_common.graph import PLANT_GATED_TOPICS
 from iesp_common.run_end import run_finished
 from iesp_common.events import TIME, events_from
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
-                             drop_qos_event_handlers, parse_counts, seconds_of, spin_node, stamp_of)
+                             drop_qos_event_handlers, on_malformed, parse_counts, seconds_of, spin_node, stamp_of)
 from iesp_common.ros import startup_timeout_type, unmatched
 from iesp_common.schema import StrictModel, by_rule, integer, number, problem
 from iesp_msgs.msg import (ActuatorCommand, DriverCommand, PlantStatus, ScenarioEvents, Steering, VehicleState,
@@ -192,6 +192,8 @@ class PlantNode(Node):
                                                    lambda m: self._on_command("driver", driver_command, m), CHAIN_QOS)
         self.sub_act = self.create_subscription(ActuatorCommand, "abs/actuators",
                                                 lambda m: self._on_command("actuators", actuator_command, m), CHAIN_QOS)
+        for sub in (self.sub_driver, self.sub_act):   # a malformed command: refused (fail-safe applies)
+            on_malformed(sub, lambda error, topic=sub.topic_name: self._on_malformed(topic, error))
         self.create_subscription(ScenarioEvents, "scenario/events", self._on_events, LATCHED_QOS)
         self.started = False
         # lockstep: poll the start conditions every 2 ms, then only the command timeout (a sample
@@ -232,6 +234,11 @@ class PlantNode(Node):
             return
         if self.gate.offer(name, k, command) and self.gate.ready():
             self._advance(self.gate.poll(time.monotonic()))
+
+    def _on_malformed(self, topic, error):
+        self.invalid_commands += 1
+        self.get_logger().error(f"refused: {topic}: a malformed message ({error}; treated as missing: fail-safe "
+                                f"applies)", throttle_duration_sec=1.0)
 
     def _on_events(self, msg: ScenarioEvents):
         """The scenario's events, all or none: a malformed or inapplicable one ends the plant with
