@@ -14,6 +14,13 @@ same), the driver's ``/driver/command`` (its dropped count) and the plant's ``/v
 (fail-safe state, dropped and refused commands) into the same ``FlagCollector`` as the in-process
 mode; the end waits for each of them (those that have a publisher) to reach the end sample, and
 the summary's ``flags`` lists them.
+
+What the scenario node sees on its own wires (``iesp_common.wire.SampleOrder``, flags of source
+``scenario``): a second copy of a sample (``dropped_duplicate:<topic>``) or a sample older than
+one already received (``dropped_late:<topic>``) is dropped (a ground truth is scored once, in
+order; an ECU's report of a period counted once); at the end, the samples up to the end sample
+that never came on a topic (``message_missing:<topic>``, one count per sample) and any message
+that could not be deserialized (``dropped_malformed:<topic>``).
 """
 from __future__ import annotations
 
@@ -27,7 +34,8 @@ from pydantic import AfterValidator, Field
 from iesp_common import flags as flags_
 from iesp_common.events import TIME
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
-                             drop_qos_event_handlers, nanoseconds, parse_counts, spin_node)
+                             drop_qos_event_handlers, graph_name, nanoseconds, on_malformed, parse_counts, spin_node)
+from iesp_common.wire import SampleOrder
 from iesp_common.ros import startup_timeout_type, unmatched
 from iesp_common.schema import StrictModel, by_rule, required
 from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspDiagnostics, PlantStatus, ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
@@ -93,16 +101,22 @@ class ScenarioNode(Node):
         self.next_progress = PROGRESS_EVERY
         self.pub_traj = self.create_publisher(Trajectory, "scenario/trajectory", LATCHED_QOS)
         self.pub_events = self.create_publisher(ScenarioEvents, "scenario/events", LATCHED_QOS)
-        self.create_subscription(VehicleState, "vehicle/ground_truth", self._on_truth, CHAIN_QOS)
+        self.flags = flags_.FlagCollector()
+        self.order = SampleOrder()    # per topic, the samples received (duplicates, late ones, gaps)
+        self.t_newest = 0.0           # the newest ground truth's time (dates a malformed message)
+        sub_truth = self.create_subscription(VehicleState, "vehicle/ground_truth", self._on_truth, CHAIN_QOS)
         # the end: once the chain's last ECU (the ABS) has answered the end sample, every message of
         # the run is published (the plant sends nothing after it): the run ends there
-        self.create_subscription(ActuatorCommand, "abs/actuators", self._on_actuators, CHAIN_QOS)
+        sub_act = self.create_subscription(ActuatorCommand, "abs/actuators", self._on_actuators, CHAIN_QOS)
         # the run's flags: the other ECUs' and the plant's reports of every period
-        self.flags = flags_.FlagCollector()
         self.flag_subs = {
             "diagnostics": self.create_subscription(EspDiagnostics, "esp/diagnostics", self._on_diagnostics, CHAIN_QOS),
             "driver": self.create_subscription(DriverCommand, "driver/command", self._on_driver, CHAIN_QOS),
             "status": self.create_subscription(PlantStatus, "vehicle/status", self._on_status, CHAIN_QOS)}
+        self.wire_topics = {}         # subscription's topic name -> its graph name
+        for sub in (sub_truth, sub_act, *self.flag_subs.values()):
+            self.wire_topics[sub.topic_name] = graph_name(self, sub.topic_name)
+            on_malformed(sub, lambda error, topic=self.wire_topics[sub.topic_name]: self._on_malformed(topic, error))
         self.answered = -1          # the newest sample the ABS has answered
         self.reported = {name: -1 for name in self.flag_subs}   # ... and each flag source has reported
         self.end = None             # (k, t) of the end sample, once seen
@@ -124,10 +138,28 @@ class ScenarioNode(Node):
             pub.publish(msg)
         self.destroy_timer(self._publish_timer)
 
+    def _arrived(self, topic: str, msg) -> int | None:
+        """The sample index of ``msg`` on ``topic``, or None for a duplicate or late one (dropped, flagged)."""
+        k = self._k(msg)
+        verdict = self.order.arrive(topic, k).verdict
+        if verdict is None:
+            return k
+        self.flags.raise_flag("scenario", flags_.wire_flag(verdict, topic), flags_.DROPPED, k * self.T)
+        self.get_logger().warning(f"{topic}: sample {k} (t = {k * self.T:.3f} s) dropped: "
+                                  f"{'a second copy' if verdict == flags_.DUPLICATE else 'late'}",
+                                  throttle_duration_sec=1.0)
+        return None
+
+    def _on_malformed(self, topic, error):
+        self.flags.raise_flag("scenario", flags_.wire_flag(flags_.MALFORMED, topic), flags_.DROPPED, self.t_newest)
+        self.get_logger().error(f"{topic}: a malformed message dropped: {error}", throttle_duration_sec=1.0)
+
     def _on_truth(self, gt: VehicleState):
         drop_qos_event_handlers(self)   # the chain runs: discovery is over
-        k = self._k(gt)
-        t = k * self.T
+        k = self._arrived("/vehicle/ground_truth", gt)
+        if k is None:
+            return
+        t = self.t_newest = k * self.T
         self.metrics.update(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed, gt.beta)
         if t >= self.next_progress:
             self.get_logger().info(f"t = {t:5.1f} s of {self.scenario.duration:g} s, speed {gt.speed * 3.6:5.1f} km/h")
@@ -148,6 +180,8 @@ class ScenarioNode(Node):
         return k
 
     def _on_actuators(self, msg: ActuatorCommand):
+        if self._arrived("/abs/actuators", msg) is None:
+            return
         self.answered = max(self.answered, self._ecu_report("abs", msg))
         self._finish_if_answered()
 
@@ -156,16 +190,23 @@ class ScenarioNode(Node):
         self._finish_if_answered()
 
     def _on_diagnostics(self, msg: EspDiagnostics):
+        if self._arrived("/esp/diagnostics", msg) is None:
+            return
         self._reported("diagnostics", self._ecu_report("controller", msg))
 
     def _on_driver(self, msg: DriverCommand):
-        k = self._k(msg)
+        k = self._arrived("/driver/command", msg)
+        if k is None:
+            return
+        self.flags.ecu_flags("driver", k * self.T, msg.flags)
         self.flags.counter("driver", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
         self._reported("driver", k)
 
     def _on_status(self, msg: PlantStatus):
         """Sample k's status: the fail-safe of the period [t_k-1, t_k] (dated t_k-1), the counts so far."""
-        k = self._k(msg)
+        k = self._arrived("/vehicle/status", msg)
+        if k is None:
+            return
         self.flags.failsafe(max(k - 1, 0) * self.T, msg.failsafe)
         self.flags.counter("plant", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
         self.flags.counter("plant", flags_.COMMAND_REFUSED, flags_.INPUT_INVALID, k * self.T, msg.refused)
@@ -188,6 +229,12 @@ class ScenarioNode(Node):
         self._finish(self.end[1])
 
     def _finish(self, t):
+        for topic in self.wire_topics.values():   # the samples to the end that never came
+            if topic in self.order.newest:        # (a topic without a publisher: none expected)
+                lost = self.order.missing(topic, self.end[0])
+                if lost:
+                    self.flags.raise_flag("scenario", flags_.wire_flag(flags_.MISSING, topic), flags_.DROPPED,
+                                          lost[0] * self.T, len(lost))
         summary = self.metrics.summary()
         record = {"scenario": self.scenario.name, "file": str(self.scenario.source),
                   "controller": self.scenario.controller,
