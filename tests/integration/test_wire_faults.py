@@ -94,11 +94,13 @@ def test_abs_to_plant_and_scenario(tmp_path):
 
 def test_plant_imu_to_controller_and_abs(tmp_path):
     """/vehicle/imu: duplicates dropped by both ECUs' joins; an infinite and a NaN yaw rate are
-    invalid inputs at both (the controller's command zeroed); a dropped and a truncated sample:
+    invalid inputs at both (the controller's command zeroed); a finite but impossible one (10 rad/s,
+    one sample) is not detected: no range check (asserted as it is); a dropped and a truncated sample:
     neither ECU answers it (the plant's fail-safe), both flag the sample missing, the ABS the
     controller's command missing too, the scenario node the ABS's and the controller's answers."""
     t = "/vehicle/imu"
-    _, record, got = wire_run(tmp_path, t, "duplicate:100:2", "inf:200", "nan:220", "drop:260", "truncated:280")
+    _, record, got = wire_run(tmp_path, t, "duplicate:100:2", "inf:200", "nan:220", "out_of_range:240",
+                              "drop:260", "truncated:280")
     assert got == {("controller", DROPPED): 2, ("abs", DROPPED): 2,
                    ("controller", "yaw_rate_nan"): 2, ("controller", "command_zeroed"): 2, ("abs", "yaw_rate_nan"): 2,
                    ("controller", wire(MISSING, t)): 2, ("abs", wire(MISSING, t)): 2,
@@ -123,14 +125,16 @@ def test_controller_to_abs(tmp_path):
 def test_plant_ground_truth_to_driver_and_scenario(tmp_path):
     """/vehicle/ground_truth: duplicates dropped by the driver's join and by the scenario node; a
     dropped and a truncated sample: the driver does not answer it (the plant's fail-safe, and no
-    ECU answers it either), the driver flags it missing, the scenario node every sample it lost."""
+    ECU answers it either), the driver flags it missing, the scenario node every sample it lost;
+    a NaN x: flagged invalid by the driver and by the scenario node (which does not score it)."""
     t = "/vehicle/ground_truth"
-    _, record, got = wire_run(tmp_path, t, "duplicate:100:2", "drop:150", "truncated:200")
+    _, record, got = wire_run(tmp_path, t, "duplicate:100:2", "drop:150", "truncated:200", "nan:250")
     two = {wire(MISSING, x) for x in (t, "/abs/actuators", "/esp/diagnostics", "/driver/command")}
     assert got == {("driver", DROPPED): 2, ("scenario", wire(DUP, t)): 2, ("driver", wire(MISSING, t)): 2,
                    ("plant", "failsafe_hold"): 2,
                    ("controller", wire(MISSING, "/driver/command")): 2, ("abs", wire(MISSING, "/driver/command")): 2,
-                   ("abs", wire(MISSING, "/esp/command")): 2, **{("scenario", n): 2 for n in two}}, record["flags"]
+                   ("abs", wire(MISSING, "/esp/command")): 2, **{("scenario", n): 2 for n in two},
+                   ("driver", flags.GROUND_TRUTH_INVALID): 1, ("scenario", flags.GROUND_TRUTH_INVALID): 1}, record["flags"]
 
 
 def test_a_delay_within_the_timeouts_changes_nothing(tmp_path):

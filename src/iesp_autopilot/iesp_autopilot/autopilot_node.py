@@ -9,12 +9,15 @@ speed holder.
 """
 from __future__ import annotations
 
+import math
+
 from typing import Annotated, Literal
 
 from pydantic import AfterValidator, Field
 
 from iesp_common import limits
 from iesp_common.config import config_file, read_yaml
+from iesp_common.flags import GROUND_TRUTH_INVALID
 from iesp_common.ros import CHAIN_QOS, LATCHED_QOS, LockstepEcu, declare_parameters, nanoseconds, spin_node
 from iesp_common.schema import StrictModel, number, problem
 from iesp_msgs.msg import DriverCommand, Trajectory as TrajectoryMsg, VehicleState
@@ -99,10 +102,13 @@ def answer(node, driver, stamp, gt):
     and its DriverInput goes out as the ``DriverCommand`` stamped ``stamp`` on ``node.pub``."""
     T = node.control_period
     t = round(nanoseconds(stamp) / round(T * 1e9)) * T
-    drv = driver.step(View(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed), T)
+    view = View(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed)
+    drv = driver.step(view, T)
+    # a non-finite value of what it reads: flagged (the driver core gives a finite command anyway)
+    invalid = [] if all(math.isfinite(v) for v in view[1:]) else [GROUND_TRUTH_INVALID]
     out = DriverCommand(road_wheel_angle=drv.road_wheel_angle, throttle=drv.throttle,
                         brake_pedal=drv.brake_pedal, clutch=drv.clutch, dropped=node.join.dropped,
-                        flags=node.wire_flags())
+                        flags=invalid + node.wire_flags())
     out.header.stamp = stamp
     node.publish(node.pub, out)
 

@@ -33,7 +33,10 @@ SOURCES = ("run", "plant", "driver", "controller", "abs", "scenario")
 
 #: an ECU's diagnostics flag names that are flags (invalid inputs; ``{}`` = a wheel index or any
 #: number); every other name of its diagnostics is its operating state
+#: the driver's and the scenario node's flag: a ground truth with a non-finite value they read
+GROUND_TRUTH_INVALID = "ground_truth_invalid"
 INVALID_INPUT = {
+    "driver": (GROUND_TRUTH_INVALID,),
     "controller": ("dt_nan", "dt_nonpositive", "yaw_rate_nan", "ay_nan", "ax_nan", "road_wheel_angle_meas_nan",
                    "road_wheel_angle_cmd_nan", "wheel_speeds_invalid", "brake_pedal_nan", "command_zeroed"),
     "abs": ("dt_nan", "dt_nonpositive", "brake_pedal_nan", "brake_pedal_saturated", "throttle_nan",

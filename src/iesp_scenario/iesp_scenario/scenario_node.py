@@ -160,7 +160,13 @@ class ScenarioNode(Node):
         if k is None:
             return
         t = self.t_newest = k * self.T
-        self.metrics.update(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed, gt.beta)
+        scored = (gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed, gt.beta)
+        if all(math.isfinite(v) for v in scored):
+            self.metrics.update(t, *scored)
+        else:   # not scored (a NaN would end in every metric), flagged
+            self.flags.raise_flag("scenario", flags_.GROUND_TRUTH_INVALID, flags_.INPUT_INVALID, t)
+            self.get_logger().warning(f"t = {t:.3f} s: a ground truth with a non-finite value, not scored",
+                                      throttle_duration_sec=1.0)
         if t >= self.next_progress:
             self.get_logger().info(f"t = {t:5.1f} s of {self.scenario.duration:g} s, speed {gt.speed * 3.6:5.1f} km/h")
             self.next_progress += PROGRESS_EVERY
