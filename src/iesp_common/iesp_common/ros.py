@@ -146,8 +146,8 @@ class DirectExecutor(Executor):
     order timers, subscriptions, services, guard conditions, other waitables (QoS events).
     A message whose take raises (it cannot be deserialized: a wrong length, say; rclpy's executor
     would end the node with the error) is dropped and the subscription's ``on_malformed`` handler
-    told; the Fast DDS of the PyPI wheels discards such a message itself (a line on stderr), so
-    the receiver sees nothing at all: a receiver of the lockstep chain sees the gap in the topic's
+    told; the Fast DDS of the PyPI wheels discards such a message itself (a line on stderr for a
+    message with a sequence, nothing for one of fixed size), so the receiver sees nothing at all: a receiver of the lockstep chain sees the gap in the topic's
     samples instead (``LockstepEcu``, the scenario node).
 
     Why: rclpy's SingleThreadedExecutor wraps each callback in a Task, rebuilds the wait set in
@@ -449,7 +449,8 @@ class LockstepEcu(Node):
         self.join = StampJoin(())
         self.period_ns = round(self.control_period * 1e9)
         self.order = SampleOrder()   # per input: the samples received since the newest complete one
-        self._completed = -1         # the newest complete sample
+        self._completed = None       # the newest complete sample (None: none yet; a node started or
+        #                              restarted mid-run counts no gap before its first sample)
         self._topics: dict = {}      # input -> its graph topic name
         self._wire: list = []        # wire flags (iesp_common.flags.WIRE_FLAGS) since the last output
         self._held: list = []  # (publisher, message) waiting for subscribers, in order
@@ -490,6 +491,8 @@ class LockstepEcu(Node):
     def _note_skipped(self, k):
         """Sample k is complete: the inputs missing from the samples skipped since the last one."""
         previous, self._completed = self._completed, k
+        if previous is None:
+            previous = k - 1
         for key in self.join.names:
             lost = [j for j in range(previous + 1, k) if not self.order.seen(key, j)]
             if lost:
