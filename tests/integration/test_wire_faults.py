@@ -29,7 +29,8 @@ RUN_LIMIT_S = 300.0        # s: a run that does not end by then failed
 
 def wire_run(tmp_path, topic: str, *faults: str, duration: float = 2.0):
     """The graph run of the bend with wire_fault_node.py on ``topic`` (its sender's output remapped
-    to ``<topic>_raw``); (scenario, summary record, {(source, name): count} of its flags)."""
+    to ``<topic>_raw``); (scenario, summary record, {(source, name): count} of its flags, the
+    injector's log)."""
     scen = short_scenario(tmp_path, duration, burst_time=duration, name="wire")   # the bend; no burst in it
     sc, run_dir, params_file = run_mod.prepare(str(scen), tmp_path / "runs")
     params = run_mod.node_parameters(sc)
@@ -68,7 +69,7 @@ def wire_run(tmp_path, topic: str, *faults: str, duration: float = 2.0):
     assert not bad, (bad, {r.name: logs[r.name][-3000:] for r in bad})
     record = json.loads((run_dir / "summary.json").read_text())
     print("\n" + flags.format_flags(record["flags"]))
-    return sc, record, {(r["source"], r["name"]): r["count"] for r in record["flags"]}
+    return sc, record, {(r["source"], r["name"]): r["count"] for r in record["flags"]}, logs["wire_fault"]
 
 
 def wire(name: str, topic: str) -> str:
@@ -85,7 +86,7 @@ def test_abs_to_plant_and_scenario(tmp_path):
     scenario node; a dropped and a truncated message (discarded by the DDS layer) missing: a
     fail-safe period each, and a sample missing at the scenario node."""
     t = "/abs/actuators"
-    _, record, got = wire_run(tmp_path, t, "nan:100", "inf:120", "out_of_range:140", "duplicate:160:2",
+    _, record, got, _ = wire_run(tmp_path, t, "nan:100", "inf:120", "out_of_range:140", "duplicate:160:2",
                               "reorder:200", "drop:220", "truncated:240")
     assert got == {("plant", REFUSED): 3, ("plant", "failsafe_hold"): 6, ("plant", DROPPED): 3,
                    ("scenario", wire(DUP, t)): 2, ("scenario", wire(LATE, t)): 1,
@@ -99,7 +100,7 @@ def test_plant_imu_to_controller_and_abs(tmp_path):
     neither ECU answers it (the plant's fail-safe), both flag the sample missing, the ABS the
     controller's command missing too, the scenario node the ABS's and the controller's answers."""
     t = "/vehicle/imu"
-    _, record, got = wire_run(tmp_path, t, "duplicate:100:2", "inf:200", "nan:220", "out_of_range:240",
+    _, record, got, _ = wire_run(tmp_path, t, "duplicate:100:2", "inf:200", "nan:220", "out_of_range:240",
                               "drop:260", "truncated:280")
     assert got == {("controller", DROPPED): 2, ("abs", DROPPED): 2,
                    ("controller", "yaw_rate_nan"): 2, ("controller", "command_zeroed"): 2, ("abs", "yaw_rate_nan"): 2,
@@ -115,7 +116,7 @@ def test_controller_to_abs(tmp_path):
     saturated); the reordered, the dropped and the truncated sample: the ABS does not answer it
     (the plant's fail-safe) and flags the controller's command missing."""
     t = "/esp/command"
-    _, record, got = wire_run(tmp_path, t, "duplicate:100:2", "reorder:150", "nan:200", "inf:210",
+    _, record, got, _ = wire_run(tmp_path, t, "duplicate:100:2", "reorder:150", "nan:200", "inf:210",
                               "out_of_range:220", "drop:260", "truncated:280")
     assert got == {("abs", DROPPED): 3, ("abs", wire(MISSING, t)): 3, ("plant", "failsafe_hold"): 3,
                    ("abs", "brake_delta_0_nan"): 2, ("abs", "engine_torque_cut_saturated"): 1,
@@ -128,7 +129,7 @@ def test_plant_ground_truth_to_driver_and_scenario(tmp_path):
     ECU answers it either), the driver flags it missing, the scenario node every sample it lost;
     a NaN x: flagged invalid by the driver and by the scenario node (which does not score it)."""
     t = "/vehicle/ground_truth"
-    _, record, got = wire_run(tmp_path, t, "duplicate:100:2", "drop:150", "truncated:200", "nan:250")
+    _, record, got, _ = wire_run(tmp_path, t, "duplicate:100:2", "drop:150", "truncated:200", "nan:250")
     two = {wire(MISSING, x) for x in (t, "/abs/actuators", "/esp/diagnostics", "/driver/command")}
     assert got == {("driver", DROPPED): 2, ("scenario", wire(DUP, t)): 2, ("driver", wire(MISSING, t)): 2,
                    ("plant", "failsafe_hold"): 2,
@@ -140,7 +141,8 @@ def test_plant_ground_truth_to_driver_and_scenario(tmp_path):
 def test_a_delay_within_the_timeouts_changes_nothing(tmp_path):
     """/vehicle/imu, 20 samples each 0.3 s late (the plant waits 2 s): nothing flagged, and the run's
     summary is the in-process run's to the last bit."""
-    sc, record, got = wire_run(tmp_path, "/vehicle/imu", "delay:100:20:0.3")
+    sc, record, got, log = wire_run(tmp_path, "/vehicle/imu", "delay:100:20:0.3")
+    assert [f"sample {k}: delay" in log for k in range(99, 121)] == [False] + [True] * 20 + [False], log
     expected = inprocess.run_scenario(load_scenario(sc.source), record=False)
     assert got == {} and expected.flags == []
     assert record["summary"] == {k: (None if isinstance(v, float) and math.isnan(v) else v)
