@@ -55,14 +55,15 @@ def test_timeout_holds_then_releases_the_missing_input_which_is_lost_until_it_an
     assert d.failsafe == FAILSAFE_NONE and d.lost == () and d.missing == ()
 
 
-def test_the_first_period_waits_its_own_timeout():
+def test_the_first_period_waits_first_timeout_the_others_timeout():
+    """The ECUs' start-up may delay their first answer by seconds: sample 0 waits ``first_timeout``."""
     g = LockstepGate(timeout=0.5, first_timeout=30.0)
     g.begin(0, 0.0)
-    g.offer("driver", 0, DRV)
-    assert g.poll(29.9) is None and g.poll(30.0).missing == ("actuators",)
-    g.begin(1, 40.0)
-    g.offer("actuators", 1, ACT)
-    assert g.poll(40.5).missing == ("driver",)
+    assert g.poll(29.9) is None                    # a short timeout would have failed it by now
+    assert g.poll(30.0).missing == ("driver", "actuators")
+    g.begin(1, 40.0)     # both lost after that timeout: not awaited, decided at once
+    assert g.poll(40.0).missing == ("driver", "actuators")
+    assert g.timeouts == 1 and LockstepGate(timeout=0.5).first_timeout == 0.5
 
 
 def test_unknown_input_and_bad_settings_are_refused():

@@ -72,7 +72,8 @@ class AbsNode(LockstepEcu):
         out = ActuatorCommand(brake_torque=list(act.brake_torque), throttle=act.throttle,
                               engine_torque_cut=esp.engine_torque_cut,
                               abs_active=[f < 1.0 for f in self.core.diagnostics.factor],
-                              flags=list(act.flags) + ([CONTROLLER_LOST] if lost else []), dropped=self.join.dropped)
+                              flags=list(act.flags) + self.wire_flags() + ([CONTROLLER_LOST] if lost else []),
+                              dropped=self.join.dropped)
         out.header.stamp = stamp
         self.publish(self.pub, out)
 

@@ -17,8 +17,9 @@ The run goes on either way; every period that hit the timeout is counted and rep
 that missed a timeout is *lost* (its node killed or frozen: issue 21 item 3): the next periods do
 not wait for it (the fail-safe applies at once, as above) until a command on it arrives again
 (any sample's: a late one is still dropped), after which it is awaited again. So a lost ABS costs
-one ``timeout``, not one per period, and a restarted one rejoins. The first period (sample 0)
-waits ``first_timeout`` (the ECUs' start: loading their compiled cores), the others ``timeout``.
+one ``timeout``, not one per period, and a restarted one rejoins. The first period awaited waits
+``first_timeout`` instead (the ECUs' start-up: their first answer may come seconds late, loading
+their compiled cores; a short ``timeout`` must not put sample 0 on the fail-safe).
 A command stamped for another sample than the one awaited (late, after a timeout) is dropped and
 counted; a command whose values are not finite is refused by the caller before it gets here.
 """
@@ -70,10 +71,13 @@ class LockstepGate:
         self._missing_since: dict = {name: None for name in self.required}
         self.timeouts = 0
         self.dropped = 0
+        self._first_k = None
 
     def begin(self, k: int, wall_now: float):
         """Sample k has just been published (at wall-clock time wall_now)."""
         self.k, self._published_at = k, wall_now
+        if self._first_k is None:
+            self._first_k = k
         self._got = {}
 
     def offer(self, name: str, k: int, command: dict) -> bool:
@@ -96,7 +100,7 @@ class LockstepGate:
         if self.k is None:
             return None
         if not self.ready():
-            if wall_now - self._published_at < (self.first_timeout if self.k == 0 else self.timeout):
+            if wall_now - self._published_at < (self.first_timeout if self.k == self._first_k else self.timeout):
                 return None
             self.timeouts += 1
             self.lost.update(n for n in self.required if n not in self._got)
