@@ -92,10 +92,10 @@ def test_missing_or_invalid_commands_trigger_hold_then_release(graph, probe):
     held = [k for k in range(21, 71) if by_step[k].failsafe == PlantStatus.FAILSAFE_HOLD]
     released = [k for k in range(21, 71) if by_step[k].failsafe == PlantStatus.FAILSAFE_RELEASE]
     assert held == list(range(21, 31)) and released == list(range(31, 71)), (held, released)
-    # sample 20's refused command cost one timeout; the ABS is lost from then on (a refused command
-    # is no answer): the next periods go on the fail-safe at once, without waiting
+    # the refused commands of samples 20 and 21 cost a timeout each; two in a row: the ABS is lost
+    # (a refused command is no answer), the next periods go on the fail-safe at once, without waiting
     assert by_step[40].missing == ["actuators"] and by_step[40].lost == ["/abs/actuators"], by_step[40]
-    assert 1 <= by_step[40].timeouts - by_step[20].timeouts <= 1 + len([k for k in stalled if k >= 20]), \
+    assert 2 <= by_step[40].timeouts - by_step[20].timeouts <= 2 + len([k for k in stalled if k >= 20]), \
         (by_step[20], by_step[40], stalled)
     # brakes hold their demand during HOLD, then the hydraulics release them
     assert min(drv.truths[30].brake_torque) > 100.0

@@ -22,7 +22,7 @@ def test_waits_for_every_input_of_the_same_sample_in_any_order():
 
 
 def test_timeout_holds_then_releases_the_missing_input_which_is_lost_until_it_answers_again():
-    g = LockstepGate(timeout=0.5, release_after=3)
+    g = LockstepGate(timeout=0.5, release_after=3, lost_after=1)
     g.begin(0, 0.0)
     g.offer("driver", 0, DRV), g.offer("actuators", 0, ACT)
     assert g.poll(0.0).failsafe == FAILSAFE_NONE
@@ -57,7 +57,7 @@ def test_timeout_holds_then_releases_the_missing_input_which_is_lost_until_it_an
 
 def test_the_first_period_waits_first_timeout_the_others_timeout():
     """The ECUs' start-up may delay their first answer by seconds: sample 0 waits ``first_timeout``."""
-    g = LockstepGate(timeout=0.5, first_timeout=30.0)
+    g = LockstepGate(timeout=0.5, first_timeout=30.0, lost_after=1)
     g.begin(0, 0.0)
     assert g.poll(29.9) is None                    # a short timeout would have failed it by now
     assert g.poll(30.0).missing == ("driver", "actuators")
@@ -75,3 +75,17 @@ def test_unknown_input_and_bad_settings_are_refused():
         LockstepGate(timeout=0.0)
     with pytest.raises(ValueError, match="whole number of periods"):
         LockstepGate(release_after=2.5)
+
+
+def test_one_missing_command_is_not_a_lost_input_two_timeouts_in_a_row_are():
+    g = LockstepGate(timeout=0.5)                  # lost_after=2
+    for k, abs_answers in enumerate((True, False, True, False, False, False)):
+        g.begin(k, 10.0 * k)
+        g.offer("driver", k, DRV)
+        if abs_answers:
+            g.offer("actuators", k, ACT)
+        d = g.poll(10.0 * k) or g.poll(10.0 * k + 0.5)
+        assert d.missing == (() if abs_answers else ("actuators",)), k
+        # sample 1: one miss, awaited again at 2; samples 3, 4: two in a row, lost; 5: not awaited
+        assert d.lost == (("actuators",) if k >= 4 else ()), (k, d)
+    assert g.timeouts == 3

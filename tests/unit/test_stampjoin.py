@@ -33,7 +33,7 @@ def test_pending_sets_are_bounded_and_names_checked():
 
 def test_an_optional_input_given_up_on_is_lost_until_it_sends_again():
     """Issue 21 item 3: the ABS's /esp/command (optional) of a lost controller."""
-    j = StampJoin(("imu", "driver", "esp"), optional=("esp",))
+    j = StampJoin(("imu", "driver", "esp"), optional=("esp",), lost_after=1)
     j.offer("imu", 0, "i0")
     assert j.waiting() is None                       # a required input is still missing
     with pytest.raises(KeyError, match="lacks required"):
@@ -52,9 +52,23 @@ def test_an_optional_input_given_up_on_is_lost_until_it_sends_again():
 
 
 def test_expiring_completes_newer_sets_that_only_lacked_the_lost_input():
-    j = StampJoin(("imu", "esp"), optional=("esp",))
+    j = StampJoin(("imu", "esp"), optional=("esp",), lost_after=1)
     j.offer("imu", 0, "i0")
     j.offer("imu", 1, "i1")
     assert j.expire(0) == [(0, {"imu": "i0"}), (1, {"imu": "i1"})] and j.last == 1
     with pytest.raises(KeyError, match="not among the inputs"):
         StampJoin(("imu",), optional=("esp",))
+
+
+def test_one_missing_message_is_not_a_lost_input_two_in_a_row_are():
+    j = StampJoin(("imu", "esp"), optional=("esp",))          # lost_after=2
+    j.offer("imu", 0, "i0")
+    assert j.expire(0) == [(0, {"imu": "i0"})] and j.lost == set()   # answered without it, still awaited
+    j.offer("imu", 1, "i1")
+    assert j.waiting() == (1, ("esp",))
+    assert j.offer("esp", 1, "e1") == {"imu": "i1", "esp": "e1"}    # it came: the count starts again
+    for k in (2, 3):
+        j.offer("imu", k, f"i{k}")
+        j.expire(k)
+    assert j.lost == {"esp"}
+    assert j.offer("imu", 4, "i4") == {"imu": "i4"}                  # lost: not awaited

@@ -6,10 +6,11 @@ after the torque cut) stamped t_k out, to the plant. With ``use_true_slip`` (the
 simplification, off by default) the ground truth's slip is read as well.
 
 Degraded mode (issue 21 item 3): when the controller's command of a sample has not come
-``esp_command_timeout`` s after every other input of it, the controller is lost: the ABS answers
-with the driver's brake alone (no corrective torque, no torque cut) and the flag
-``node_lost:controller``, and answers the next samples without waiting for it, until the
-controller's commands come back (a restarted controller rejoins).
+``esp_command_timeout`` s after every other input of it, the ABS answers that sample with the
+driver's brake alone (no corrective torque, no torque cut; flag ``message_missing:/esp/command``);
+after two such samples in a row the controller is lost (flag ``node_lost:controller``): the ABS
+answers the next samples without waiting for it, until the controller's commands come back (a
+restarted controller rejoins).
 """
 from __future__ import annotations
 
@@ -31,8 +32,9 @@ INPUTS = {"imu": (Imu, "vehicle/imu"), "wheels": (WheelSpeeds, "vehicle/wheel_sp
           "esp": (EspCommand, "esp/command")}
 
 
+ESP_TOPIC = "/esp/command"
 #: the flag of the ABS's degraded mode: it brakes with the driver's pedal alone, the controller lost
-CONTROLLER_LOST = flags_.node_lost(BY_NAME["/esp/command"].publisher)
+CONTROLLER_LOST = flags_.node_lost(BY_NAME[ESP_TOPIC].publisher)
 
 
 class AbsParameters(StrictModel):
@@ -64,15 +66,19 @@ class AbsNode(LockstepEcu):
 
     def on_sample(self, stamp, msgs):
         sensors = sensors_from(msgs["imu"], msgs["wheels"], msgs["steering"])
-        lost = "esp" not in msgs     # degraded: the controller lost, no corrective command
-        esp = esp_from(EspCommand() if lost else msgs["esp"])
+        # without the controller's command (degraded: no corrective torque): one sample missed
+        # (message_missing), or the controller lost (node_lost: missed lost_after samples in a row)
+        missed = "esp" not in msgs
+        lost = missed and "esp" in self.join.lost
+        esp = esp_from(EspCommand() if missed else msgs["esp"])
+        state = [CONTROLLER_LOST] if lost else [flags_.wire_flag(flags_.MISSING, ESP_TOPIC)] if missed else []
         truth = msgs.get("truth")
         act = self.core.step(sensors, driver_from(msgs["driver"]), esp, self.control_period,
                              true_slip=None if truth is None else tuple(truth.slip_ratio))
         out = ActuatorCommand(brake_torque=list(act.brake_torque), throttle=act.throttle,
                               engine_torque_cut=esp.engine_torque_cut,
                               abs_active=[f < 1.0 for f in self.core.diagnostics.factor],
-                              flags=list(act.flags) + self.wire_flags() + ([CONTROLLER_LOST] if lost else []),
+                              flags=list(dict.fromkeys(list(act.flags) + self.wire_flags() + state)),
                               dropped=self.join.dropped)
         out.header.stamp = stamp
         self.publish(self.pub, out)

@@ -5,14 +5,16 @@ complete (the plant moved on after a timeout) are discarded as soon as a newer s
 
 An ``optional`` input (the ABS's stability-controller command: issue 21 item 3, a lost or frozen
 controller) can be given up on: :meth:`StampJoin.expire` completes a set that holds every other
-input without it, and the input is then *lost*: the next sets complete without waiting for it.
-A lost input that sends again (any stamp, a late one too) is *back*: awaited again from the next
-set on. Which sets to expire, and when, is the caller's (a wall-clock timeout: ``LockstepEcu``).
+input without it. After ``lost_after`` sets in a row expired so, the input is *lost*: the next
+sets complete without waiting for it (one missing message, a transient fault on the wire, is
+not a lost node: the next set waits for it again). A lost input that sends again (any stamp, a
+late one too) is *back*: awaited again from the next set on. Which sets to expire, and when, is
+the caller's (a wall-clock timeout: ``LockstepEcu``).
 """
 
 
 class StampJoin:
-    def __init__(self, names, max_pending: int = 64, optional=()):
+    def __init__(self, names, max_pending: int = 64, optional=(), lost_after: int = 2):
         self.names = tuple(names)
         unknown = [n for n in optional if n not in self.names]
         if unknown:
@@ -23,12 +25,15 @@ class StampJoin:
         self.last = None           # stamp of the newest completed set
         self.dropped = 0           # messages for a finished stamp, duplicates, overflow
         self.lost: set = set()     # optional inputs given up on (not awaited until they send again)
+        self.lost_after = lost_after
+        self._misses: dict = {}    # optional input -> sets expired without it in a row
 
     def offer(self, name, stamp, message):
         """Add one message; return the complete {name: message} set for ``stamp``, or None."""
         if name not in self.names:
             raise KeyError(f"unknown input {name!r}; expected one of {self.names}")
         self.lost.discard(name)    # it sends: awaited again (from this set on, if it is still open)
+        self._misses.pop(name, None)
         if self.last is not None and stamp <= self.last:
             self.dropped += 1
             return None
@@ -43,14 +48,20 @@ class StampJoin:
             self.dropped += len(self._pending.pop(min(self._pending)))
         return None
 
+    def _take(self, stamp) -> dict:
+        """The open set of ``stamp``, taken as it is (with every older one)."""
+        slot = self._pending[stamp]
+        for s in [s for s in self._pending if s <= stamp]:
+            del self._pending[s]
+        self.last = stamp
+        return slot
+
     def _complete(self, stamp) -> bool:
         """Whether the set of ``stamp`` holds every input not lost; if so it is taken (with every older set)."""
         slot = self._pending[stamp]
         if any(n not in slot and n not in self.lost for n in self.names):
             return False
-        for s in [s for s in self._pending if s <= stamp]:
-            del self._pending[s]
-        self.last = stamp
+        self._take(stamp)
         return True
 
     def waiting(self):
@@ -62,17 +73,20 @@ class StampJoin:
         return None
 
     def expire(self, stamp) -> list:
-        """Give up on the optional inputs the set of ``stamp`` lacks (they become lost) and
-        complete it; the [(stamp, set)] completed by that, oldest first (a newer open set may
-        complete too, once those inputs are no longer awaited). KeyError for a set that is not
-        open or lacks a required input."""
+        """Give up on the optional inputs the set of ``stamp`` lacks (lost once that has happened
+        ``lost_after`` times in a row) and complete it; the [(stamp, set)] completed by that, oldest
+        first (a newer open set may complete too, once those inputs are no longer awaited).
+        KeyError for a set that is not open or lacks a required input."""
         slot = self._pending[stamp]
         missing = [n for n in self.names if n not in slot]
         required = [n for n in missing if n not in self.optional]
         if required:
             raise KeyError(f"the set of stamp {stamp} lacks required input(s) {required}")
-        self.lost.update(missing)
-        done = []
+        for n in missing:
+            self._misses[n] = self._misses.get(n, 0) + 1
+            if self._misses[n] >= self.lost_after:
+                self.lost.add(n)
+        done = [] if set(missing) <= self.lost else [(stamp, self._take(stamp))]
         for s in sorted(self._pending):
             if s >= stamp:
                 held = self._pending[s]

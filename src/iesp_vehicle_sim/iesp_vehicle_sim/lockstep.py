@@ -14,10 +14,11 @@ triggers the fail-safe for that period:
   released for the driver command.
 
 The run goes on either way; every period that hit the timeout is counted and reported. An input
-that missed a timeout is *lost* (its node killed or frozen: issue 21 item 3): the next periods do
-not wait for it (the fail-safe applies at once, as above) until a command on it arrives again
-(any sample's: a late one is still dropped), after which it is awaited again. So a lost ABS costs
-one ``timeout``, not one per period, and a restarted one rejoins. The first period awaited waits
+that missed the timeout ``lost_after`` periods in a row is *lost* (its node killed or frozen:
+issue 21 item 3; one missing command, a transient fault, is not): the next periods do not wait
+for it (the fail-safe applies at once, as above) until a command on it arrives again (any
+sample's: a late one is still dropped), after which it is awaited again. So a lost ABS costs
+``lost_after`` timeouts, not one per period, and a restarted one rejoins. The first period awaited waits
 ``first_timeout`` instead (the ECUs' start-up: their first answer may come seconds late, loading
 their compiled cores; a short ``timeout`` must not put sample 0 on the fail-safe).
 A command stamped for another sample than the one awaited (late, after a timeout) is dropped and
@@ -55,6 +56,7 @@ class LockstepGate:
     release_after: int = 100      # consecutive missing periods held before RELEASE (integer: no rounding)
     initial: dict = field(default_factory=dict)  # input -> command used for HOLD before any arrived
     first_timeout: float | None = None           # s, the first period's (None: ``timeout``)
+    lost_after: int = 2                          # timeouts in a row that make an input lost
 
     def __post_init__(self):
         if self.first_timeout is None:
@@ -64,6 +66,7 @@ class LockstepGate:
             raise ValueError(f"timeout and first_timeout must be > 0 and release_after a whole number of periods "
                              f">= 0, got {self.timeout}, {self.first_timeout}, {self.release_after}")
         self.lost: set = set()
+        self._in_row: dict = {name: 0 for name in self.required}   # timeouts in a row per input
         self.k = None
         self._published_at = None
         self._got: dict = {}
@@ -85,6 +88,7 @@ class LockstepGate:
         if name not in self.required:
             raise KeyError(f"unknown lockstep input {name!r}; expected one of {self.required}")
         self.lost.discard(name)     # its node answers again: awaited from now on
+        self._in_row[name] = 0
         if k != self.k or name in self._got:
             self.dropped += 1
             return False
@@ -103,7 +107,11 @@ class LockstepGate:
             if wall_now - self._published_at < (self.first_timeout if self.k == self._first_k else self.timeout):
                 return None
             self.timeouts += 1
-            self.lost.update(n for n in self.required if n not in self._got)
+            for n in self.required:
+                if n not in self._got and n not in self.lost:
+                    self._in_row[n] += 1
+                    if self._in_row[n] >= self.lost_after:
+                        self.lost.add(n)
         missing = tuple(n for n in self.required if n not in self._got)
         commands, failsafe = {}, FAILSAFE_HOLD if missing else FAILSAFE_NONE
         for name in self.required:
