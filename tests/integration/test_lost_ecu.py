@@ -130,12 +130,14 @@ def test_a_lost_abs_leaves_the_plant_on_its_fail_safe_and_the_run_completes(tmp_
 
 def test_a_restarted_controller_rejoins_the_running_graph(tmp_path):
     """The controller SIGKILLed at 1 s of a 20 s run and started again at once as it was: the ABS
-    takes its commands again ("is back"), so the controller is missing for only part of the run."""
+    takes its commands again, so the controller is missing for only part of the run."""
     code, text, summary = run_and_hit(tmp_path, "controller", signal.SIGKILL, duration=20.0, restart=True)
     assert code == flags.EXIT_LOST_NODE, text[-4000:]
-    lost = flag(summary, "abs", flags.node_lost("controller"))
-    assert lost is not None and KILL_AFTER_S <= lost["first_time"], summary["flags"]
-    after = (summary["summary"]["duration"] - lost["first_time"]) / 0.005
-    assert "/esp/command is back" in text or "esp/command is back" in text, text[-4000:]
-    assert lost["count"] < after - 100, (lost, after)        # answered again for 100 periods at least
+    # the periods the ABS answered without the controller: one by one (message_missing) or lost
+    # (node_lost, two in a row), depending on how soon the restarted controller answered
+    without = [r for r in summary["flags"] if r["source"] == "abs"
+               and r["name"] in (flags.node_lost("controller"), flags.wire_flag(flags.MISSING, "/esp/command"))]
+    assert without and min(r["first_time"] for r in without) >= KILL_AFTER_S, summary["flags"]
+    after = (summary["summary"]["duration"] - min(r["first_time"] for r in without)) / 0.005
+    assert sum(r["count"] for r in without) < after - 100, (without, after)   # answered again for 100 periods at least
     assert not [r for r in summary["flags"] if r["kind"] == flags.SECURITY_ALARM], summary["flags"]

@@ -113,14 +113,15 @@ def test_plant_imu_to_controller_and_abs(tmp_path):
 def test_controller_to_abs(tmp_path):
     """/esp/command: duplicates and the late copy of a reordered sample dropped by the ABS's join; a
     NaN and an infinite brake request and a 150 % torque cut flagged by the ABS (substituted,
-    saturated); the reordered, the dropped and the truncated sample: the ABS does not answer it
-    (the plant's fail-safe) and flags the controller's command missing."""
+    saturated); the reordered, the dropped and the truncated sample: the ABS answers it without the
+    controller's command after esp_command_timeout (the driver's brake alone, issue 21 item 3; so
+    no fail-safe at the plant) and flags that command missing (each alone: the controller is not
+    lost)."""
     t = "/esp/command"
     _, record, got, _ = wire_run(tmp_path, t, "duplicate:100:2", "reorder:150", "nan:200", "inf:210",
                               "out_of_range:220", "drop:260", "truncated:280")
-    assert got == {("abs", DROPPED): 3, ("abs", wire(MISSING, t)): 3, ("plant", "failsafe_hold"): 3,
-                   ("abs", "brake_delta_0_nan"): 2, ("abs", "engine_torque_cut_saturated"): 1,
-                   ("scenario", wire(MISSING, "/abs/actuators")): 3}, record["flags"]
+    assert got == {("abs", DROPPED): 3, ("abs", wire(MISSING, t)): 3,
+                   ("abs", "brake_delta_0_nan"): 2, ("abs", "engine_torque_cut_saturated"): 1}, record["flags"]
 
 
 def test_plant_ground_truth_to_driver_and_scenario(tmp_path):
