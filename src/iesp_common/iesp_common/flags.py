@@ -13,8 +13,9 @@ driving (``low_speed``, ``*_saturated`` of a fuzzy output, ``tyre_fault_{i}`` of
 detection, ``wheel_{i}_rejected``, ``brake_{i}_capped``, ...): those are its operating state, not
 flags. The flags are the names of :data:`INVALID_INPUT` (an input that was NaN or out of range and
 was substituted), the dropped duplicate / late messages of each node's lockstep join, the plant's
-refused commands and fail-safe periods, and the security alarms and lost nodes (kinds reserved
-here; issue 21 items 3 and 5 raise them).
+refused commands and fail-safe periods, the security alarms (``foreign_publisher:<topic>``: a
+receiver refused the messages of a publisher that is not the topic's, ``iesp_common.guard``; any
+source) and the lost nodes (kind reserved here; issue 21 item 3 raises it).
 """
 from __future__ import annotations
 
@@ -47,6 +48,13 @@ _PATTERNS = {src: re.compile("|".join(re.escape(n).replace(r"\{\}", r"\d+") for 
 DROPPED_MESSAGES = "duplicate_or_late_dropped"     # a lockstep join's / the plant's gate's dropped count
 COMMAND_REFUSED = "command_refused"                # the plant: a command with non-finite values
 FAILSAFE_NAMES = {1: "failsafe_hold", 2: "failsafe_release"}   # = iesp_msgs/PlantStatus FAILSAFE_*
+#: a security alarm: a receiver refused messages of a foreign publisher of the topic (iesp_common.guard)
+FOREIGN_PUBLISHER = "foreign_publisher"
+
+
+def foreign_publisher(topic: str) -> str:
+    """The security alarm's flag name for ``topic`` ("foreign_publisher:/esp/command")."""
+    return f"{FOREIGN_PUBLISHER}:{topic}"
 
 #: the exit codes of a run (``run_scenario.sh``, ``python -m iesp_tools.inprocess``); 0-3 and 130
 #: are the graph's own (README, "Exit codes"), 4 and 5 come from the run's flags
@@ -61,6 +69,8 @@ EXIT_INTERRUPTED = 130      # Ctrl-C
 
 def flag_kind(source: str, name: str) -> str | None:
     """The kind of ECU ``source``'s diagnostics flag ``name``, None when it is operating state."""
+    if name.startswith(FOREIGN_PUBLISHER + ":"):
+        return SECURITY_ALARM
     pattern = _PATTERNS.get(source)
     return INPUT_INVALID if pattern is not None and pattern.match(name) else None
 
