@@ -11,7 +11,8 @@ from pydantic import Field
 from sensor_msgs.msg import Imu
 
 from iesp_common.config import config_file, read_yaml
-from iesp_common.ros import CHAIN_QOS, LockstepEcu, declare_parameters, driver_from, esp_from, sensors_from, spin_node
+from iesp_common.ros import (CHAIN_QOS, LockstepEcu, declare_parameters, driver_from, esp_from, sensors_from, spin_node,
+                             take_alarms)
 from iesp_common.schema import StrictModel
 from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspCommand, Steering, VehicleState, WheelSpeeds
 
@@ -52,7 +53,7 @@ class AbsNode(LockstepEcu):
         out = ActuatorCommand(brake_torque=list(act.brake_torque), throttle=act.throttle,
                               engine_torque_cut=esp.engine_torque_cut,
                               abs_active=[f < 1.0 for f in self.core.diagnostics.factor],
-                              flags=list(act.flags), dropped=self.join.dropped)
+                              flags=list(act.flags) + take_alarms(self), dropped=self.join.dropped)
         out.header.stamp = stamp
         self.publish(self.pub, out)
 

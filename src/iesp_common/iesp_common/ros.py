@@ -20,6 +20,7 @@
 """
 from __future__ import annotations
 
+import ctypes
 import faulthandler
 import math
 import os
@@ -39,15 +40,18 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.utilities import timeout_sec_to_nsec
-from rclpy.waitable import NumberOfEntities
+from rclpy.waitable import NumberOfEntities, Waitable
 
 from . import limits, schema
 from .config import excerpt
 from .flags import EXIT_STARTUP_TIMEOUT   # a node that gave up waiting for its graph at start-up
+from .graph import BY_NAME
+from .guard import GUARDED_TOPICS, RETRY_S, PublisherGuard
 from .launch import watch_launcher
 from .signals import DriverInput, EspCommand, Sensors
 from .stampjoin import StampJoin
@@ -422,7 +426,7 @@ class LockstepEcu(Node):
     def add_input(self, key, msg_type, topic):
         """One more input of the join (only at construction, before any message arrives)."""
         self.join = StampJoin(self.join.names + (key,))
-        self.create_subscription(msg_type, topic, partial(self._on_input, key), CHAIN_QOS)
+        subscription(self, msg_type, topic, partial(self._on_input, key), CHAIN_QOS)   # guarded: command topics
 
     def _on_input(self, key, msg):
         full = self.join.offer(key, nanoseconds(msg.header.stamp), msg)
@@ -505,6 +509,7 @@ def teardown(executor, node) -> None:
     executor.shutdown()
     wait_for_acks(node, ACK_WAIT_S)
     restore_qos_event_handlers(node)
+    release_guarded(node)
     node.destroy_node()
     rclpy.try_shutdown()
     faulthandler.cancel_dump_traceback_later()
@@ -589,3 +594,172 @@ def spin_node(factory, args=None, name="node") -> int:
         finally:
             teardown(executor, node)
     return code
+
+
+# -- the publisher guard of the command topics (issue 21 item 5; the decisions: iesp_common.guard) --
+class _RmwGid(ctypes.Structure):
+    _fields_ = [("implementation_identifier", ctypes.c_char_p), ("data", ctypes.c_uint8 * 16)]   # RMW_GID_STORAGE_SIZE
+
+
+class _RmwMessageInfo(ctypes.Structure):   # rmw/types.h, rmw_message_info_t (Jazzy)
+    _fields_ = [("source_timestamp", ctypes.c_int64), ("received_timestamp", ctypes.c_int64),
+                ("publication_sequence_number", ctypes.c_uint64), ("reception_sequence_number", ctypes.c_uint64),
+                ("publisher_gid", _RmwGid), ("from_intra_process", ctypes.c_bool)]
+
+
+class _Allocator(ctypes.Structure):        # rcutils_allocator_t
+    _fields_ = [(f, ctypes.c_void_p) for f in ("allocate", "deallocate", "reallocate", "zero_allocate", "state")]
+
+
+class _SerializedMessage(ctypes.Structure):   # rcutils_uint8_array_t = rmw_serialized_message_t
+    _fields_ = [("buffer", ctypes.POINTER(ctypes.c_uint8)), ("buffer_length", ctypes.c_size_t),
+                ("buffer_capacity", ctypes.c_size_t), ("allocator", _Allocator)]
+
+
+_RCL_RET_SUBSCRIPTION_TAKE_FAILED = 401
+_rcl_lib = None
+
+
+def _rcl():
+    """librcl and librcutils, the very libraries rclpy loaded (found by their sonames)."""
+    global _rcl_lib
+    if _rcl_lib is None:
+        rcl, rcutils = ctypes.CDLL("librcl.so"), ctypes.CDLL("librcutils.so")
+        rcutils.rcutils_get_default_allocator.restype = _Allocator
+        rcutils.rcutils_uint8_array_init.argtypes = [ctypes.POINTER(_SerializedMessage), ctypes.c_size_t,
+                                                     ctypes.POINTER(_Allocator)]
+        rcl.rcl_take_serialized_message.argtypes = [ctypes.c_void_p, ctypes.POINTER(_SerializedMessage),
+                                                    ctypes.POINTER(_RmwMessageInfo), ctypes.c_void_p]
+        _rcl_lib = (rcl, rcutils)
+    return _rcl_lib
+
+
+class GuardedSubscription(Waitable):
+    """A subscription whose every message goes through a ``PublisherGuard`` before its callback.
+
+    rclpy's ``MessageInfo`` (Jazzy: source and received timestamps, sequence numbers) does not
+    carry the publisher's GID, which rmw's ``rmw_message_info_t`` does: the message is taken here
+    with ``rcl_take_serialized_message`` (ctypes, on the subscription's own rcl handle) and
+    deserialized with ``rclpy.serialization``, so each message comes with its publisher's GID.
+    The subscription is taken out of the node's subscriptions (no executor takes it), and this
+    waitable waits on it instead (DirectExecutor and rclpy's executors run waitables)."""
+
+    def __init__(self, node: Node, sub: Subscription, callback, guard):
+        super().__init__(sub.callback_group)
+        self.node, self.sub, self.callback, self.guard = node, sub, callback, guard
+        self.malformed = 0
+        self._buffer = _SerializedMessage()
+        rcl, rcutils = _rcl()
+        allocator = rcutils.rcutils_get_default_allocator()
+        if rcutils.rcutils_uint8_array_init(ctypes.byref(self._buffer), 0, ctypes.byref(allocator)) != 0:
+            raise RuntimeError("rcutils_uint8_array_init failed")
+        self._info = _RmwMessageInfo()
+        self._timer = None
+        self._logged: set = set()
+
+    def __enter__(self):
+        self.sub.handle.__enter__()
+
+    def __exit__(self, t, v, tb):
+        self.sub.handle.__exit__(t, v, tb)
+
+    def get_num_entities(self):
+        return NumberOfEntities(1, 0, 0, 0, 0)
+
+    def add_to_wait_set(self, wait_set):
+        wait_set.add_subscription(self.sub.handle)
+
+    def is_ready(self, wait_set) -> bool:
+        return self.sub.handle.pointer in wait_set.get_ready_entities("subscription")
+
+    def take_data(self):
+        """(serialized message, publisher GID), or None when nothing was there."""
+        rcl, _ = _rcl()
+        with self.sub.handle:
+            rc = rcl.rcl_take_serialized_message(ctypes.c_void_p(self.sub.handle.pointer), ctypes.byref(self._buffer),
+                                                 ctypes.byref(self._info), None)
+        if rc == _RCL_RET_SUBSCRIPTION_TAKE_FAILED:
+            return None
+        if rc != 0:
+            raise RuntimeError(f"{self.sub.topic_name}: rcl_take_serialized_message returned {rc}")
+        return ctypes.string_at(self._buffer.buffer, self._buffer.buffer_length), bytes(self._info.publisher_gid.data)
+
+    async def execute(self, taken):
+        if taken is None:
+            return
+        data, gid = taken
+        try:
+            msg = deserialize_message(data, self.sub.msg_type)
+        except Exception as e:   # noqa: BLE001 - a message that does not deserialize is dropped, not fatal
+            self.malformed += 1
+            self.node.get_logger().error(f"{self.sub.topic_name}: malformed message dropped ({type(e).__name__}: {e})",
+                                         throttle_duration_sec=1.0)
+            return
+        self._apply(self.guard.offer(gid, msg, time.monotonic()))
+
+    def _poll(self):
+        self._apply(self.guard.poll(time.monotonic()))
+
+    def _apply(self, messages):
+        for gid, state in self.guard.state.items():
+            if state == "foreign" and gid not in self._logged:
+                self._logged.add(gid)
+                self.node.get_logger().error(f"SECURITY ALARM: {self.guard.describe(gid)} is not the topic's "
+                                             f"publisher ({self.guard.expected[1].rstrip('/')}/{self.guard.expected[0]}): "
+                                             f"its messages are refused")
+        waiting = bool(self.guard.undecided())
+        if waiting and self._timer is None:
+            self._timer = self.node.create_timer(RETRY_S, self._poll)
+        elif not waiting and self._timer is not None:
+            self.node.destroy_timer(self._timer)
+            self._timer = None
+        for m in messages:
+            self.callback(m)
+
+
+def subscription(node: Node, msg_type, topic: str, callback, qos):
+    """``node.create_subscription`` for every subscription of the chain: on a command topic
+    (``iesp_common.guard.GUARDED_TOPICS``) a guarded one (``GuardedSubscription``: only the
+    messages of the topic's publisher, ``iesp_common.graph``, reach ``callback``; a foreign
+    publisher raises an alarm that ``take_alarms`` gives), any other a plain one. Returns the
+    rclpy Subscription (its publisher count, topic name)."""
+    sub = node.create_subscription(msg_type, topic, callback, qos)
+    name = graph_name(node, sub.topic_name)
+    if name not in GUARDED_TOPICS:
+        return sub
+    resolved = sub.topic_name
+
+    def lookup():
+        return [(bytes(e.endpoint_gid)[:16], (e.node_name, e.node_namespace))
+                for e in node.get_publishers_info_by_topic(resolved)]
+
+    guard = PublisherGuard(name, (BY_NAME[name].publisher, node.get_namespace()), lookup)
+    node._subscriptions.remove(sub)   # taken by the waitable, not by the executor
+    for handler in sub.event_handlers:
+        node.remove_waitable(handler)
+    sub.event_handlers = []
+    waitable = GuardedSubscription(node, sub, callback, guard)
+    node.add_waitable(waitable)
+    if not hasattr(node, "_guarded"):
+        node._guarded = []
+    node._guarded.append(waitable)
+    sub.guard = guard
+    return sub
+
+
+def take_alarms(node: Node) -> list:
+    """The security alarms (``foreign_publisher:<topic>``) of the node's guarded subscriptions
+    raised since the last call: a node puts them in its next diagnostics."""
+    return [a for w in getattr(node, "_guarded", ()) for a in w.guard.take_alarms()]
+
+
+def release_guarded(node: Node) -> None:
+    """Give the guarded subscriptions back to the node before it is destroyed (rclpy destroys them)."""
+    for w in getattr(node, "_guarded", ()):
+        if w in node.waitables:
+            node.remove_waitable(w)
+        if w._timer is not None:
+            node.destroy_timer(w._timer)
+            w._timer = None
+        node._subscriptions.append(w.sub)
+    node._guarded = []

@@ -16,7 +16,7 @@ from sensor_msgs.msg import Imu
 
 from iesp_common import controllers
 from iesp_common.config import read_yaml
-from iesp_common.ros import CHAIN_QOS, LockstepEcu, declare_parameters, driver_from, sensors_from, spin_node
+from iesp_common.ros import CHAIN_QOS, LockstepEcu, declare_parameters, driver_from, sensors_from, spin_node, take_alarms
 from iesp_common.schema import StrictModel, by_rule
 from iesp_msgs.msg import DriverCommand, EspCommand, EspDiagnostics, Steering, WheelSpeeds
 
@@ -64,7 +64,7 @@ class ControllerNode(LockstepEcu):
         d = EspDiagnostics(beta_est=diag.beta_est, beta_ref=diag.beta_ref, psi_dot_ref=diag.psi_dot_ref,
                            psi_dot_limit=diag.psi_dot_limit, psi_dot_target=diag.psi_dot_target, e_beta=diag.e_beta,
                            e_psi_dot=diag.e_psi_dot, limit=diag.limit, delta_m_yaw=diag.delta_m_yaw,
-                           engine_torque_cut=diag.engine_torque_cut, speed_est=diag.v_est, flags=list(diag.flags),
+                           engine_torque_cut=diag.engine_torque_cut, speed_est=diag.v_est, flags=list(diag.flags) + take_alarms(self),
                            dropped=self.join.dropped)
         d.header.stamp = stamp
         if diag.flags and "command_zeroed" in diag.flags:

@@ -29,3 +29,6 @@ uint32 command_age
 uint32 dropped
 # commands refused so far (non-finite or malformed values: treated as missing, the fail-safe applies)
 uint32 refused
+# security alarms of the period [t_k-1, t_k]: "foreign_publisher:<topic>" when the plant refused
+# commands of a publisher that is not the topic's (iesp_common.guard); empty when none
+string[] flags

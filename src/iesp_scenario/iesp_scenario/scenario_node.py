@@ -28,7 +28,7 @@ from iesp_common import flags as flags_
 from iesp_common.events import TIME
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
                              drop_qos_event_handlers, nanoseconds, parse_counts, spin_node)
-from iesp_common.ros import startup_timeout_type, unmatched
+from iesp_common.ros import startup_timeout_type, subscription, take_alarms, unmatched
 from iesp_common.schema import StrictModel, by_rule, required
 from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspDiagnostics, PlantStatus, ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
 from rclpy.node import Node
@@ -96,12 +96,13 @@ class ScenarioNode(Node):
         self.create_subscription(VehicleState, "vehicle/ground_truth", self._on_truth, CHAIN_QOS)
         # the end: once the chain's last ECU (the ABS) has answered the end sample, every message of
         # the run is published (the plant sends nothing after it): the run ends there
-        self.create_subscription(ActuatorCommand, "abs/actuators", self._on_actuators, CHAIN_QOS)
+        # (guarded, as /driver/command: a foreign publisher's messages are refused, iesp_common.guard)
+        subscription(self, ActuatorCommand, "abs/actuators", self._on_actuators, CHAIN_QOS)
         # the run's flags: the other ECUs' and the plant's reports of every period
         self.flags = flags_.FlagCollector()
         self.flag_subs = {
             "diagnostics": self.create_subscription(EspDiagnostics, "esp/diagnostics", self._on_diagnostics, CHAIN_QOS),
-            "driver": self.create_subscription(DriverCommand, "driver/command", self._on_driver, CHAIN_QOS),
+            "driver": subscription(self, DriverCommand, "driver/command", self._on_driver, CHAIN_QOS),
             "status": self.create_subscription(PlantStatus, "vehicle/status", self._on_status, CHAIN_QOS)}
         self.answered = -1          # the newest sample the ABS has answered
         self.reported = {name: -1 for name in self.flag_subs}   # ... and each flag source has reported
@@ -128,6 +129,7 @@ class ScenarioNode(Node):
         drop_qos_event_handlers(self)   # the chain runs: discovery is over
         k = self._k(gt)
         t = k * self.T
+        self._own_alarms(t)
         self.metrics.update(t, gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed, gt.beta)
         if t >= self.next_progress:
             self.get_logger().info(f"t = {t:5.1f} s of {self.scenario.duration:g} s, speed {gt.speed * 3.6:5.1f} km/h")
@@ -139,6 +141,11 @@ class ScenarioNode(Node):
 
     def _k(self, msg) -> int:
         return round(nanoseconds(msg.header.stamp) / self.period_ns)
+
+    def _own_alarms(self, t):
+        """The security alarms of the scenario node's own guarded readers, dated ``t``."""
+        for name in take_alarms(self):
+            self.flags.raise_flag("run", name, flags_.SECURITY_ALARM, t)
 
     def _ecu_report(self, source: str, msg) -> int:
         """An ECU's flags and its join's dropped count of the sample ``msg`` answers; its index."""
@@ -167,6 +174,7 @@ class ScenarioNode(Node):
         """Sample k's status: the fail-safe of the period [t_k-1, t_k] (dated t_k-1), the counts so far."""
         k = self._k(msg)
         self.flags.failsafe(max(k - 1, 0) * self.T, msg.failsafe)
+        self.flags.ecu_flags("plant", max(k - 1, 0) * self.T, msg.flags)   # its security alarms, same period
         self.flags.counter("plant", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
         self.flags.counter("plant", flags_.COMMAND_REFUSED, flags_.INPUT_INVALID, k * self.T, msg.refused)
         self._reported("status", k)
@@ -188,6 +196,7 @@ class ScenarioNode(Node):
         self._finish(self.end[1])
 
     def _finish(self, t):
+        self._own_alarms(t)
         summary = self.metrics.summary()
         record = {"scenario": self.scenario.name, "file": str(self.scenario.source),
                   "controller": self.scenario.controller,

@@ -21,7 +21,7 @@ from iesp_common.run_end import run_finished
 from iesp_common.events import TIME, events_from
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
                              drop_qos_event_handlers, parse_counts, seconds_of, spin_node, stamp_of)
-from iesp_common.ros import startup_timeout_type, unmatched
+from iesp_common.ros import startup_timeout_type, subscription, take_alarms, unmatched
 from iesp_common.schema import StrictModel, by_rule, integer, number, problem
 from iesp_msgs.msg import (ActuatorCommand, DriverCommand, PlantStatus, ScenarioEvents, Steering, VehicleState,
                            WheelSpeeds)
@@ -188,10 +188,11 @@ class PlantNode(Node):
         self.pub_steer = self.create_publisher(Steering, "vehicle/steering", CHAIN_QOS)
         self.pub_truth = self.create_publisher(VehicleState, "vehicle/ground_truth", CHAIN_QOS)
         self.pub_status = self.create_publisher(PlantStatus, "vehicle/status", CHAIN_QOS)
-        self.sub_driver = self.create_subscription(DriverCommand, "driver/command",
-                                                   lambda m: self._on_command("driver", driver_command, m), CHAIN_QOS)
-        self.sub_act = self.create_subscription(ActuatorCommand, "abs/actuators",
-                                                lambda m: self._on_command("actuators", actuator_command, m), CHAIN_QOS)
+        # guarded (iesp_common.guard): only the driver's and the ABS's own commands are applied
+        self.sub_driver = subscription(self, DriverCommand, "driver/command",
+                                       lambda m: self._on_command("driver", driver_command, m), CHAIN_QOS)
+        self.sub_act = subscription(self, ActuatorCommand, "abs/actuators",
+                                    lambda m: self._on_command("actuators", actuator_command, m), CHAIN_QOS)
         self.create_subscription(ScenarioEvents, "scenario/events", self._on_events, LATCHED_QOS)
         self.started = False
         # lockstep: poll the start conditions every 2 ms, then only the command timeout (a sample
@@ -301,6 +302,7 @@ class PlantNode(Node):
         self.status.timeouts = self.gate.timeouts
         self.status.dropped = self.gate.dropped
         self.status.refused = self.invalid_commands
+        self.status.flags = take_alarms(self)   # security alarms of the period's commands
         self._publish_sample()
         if self.max_sim_time and self.vehicle.t >= self.max_sim_time - 1e-12:
             self.get_logger().info(f"max_sim_time {self.max_sim_time:g} s reached after {self.k} periods; exiting")
