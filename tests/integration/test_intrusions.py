@@ -13,10 +13,15 @@ import re
 import time
 
 import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
 
 from conftest import HERE, python_cmd
 from iesp_common import flags, graph
 from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
+from iesp_common.ros import CHAIN_QOS, DirectExecutor, release_guarded, stamp_of, subscription, take_alarms
+from iesp_msgs.msg import EspCommand
 from iesp_scenario.scenario import load_scenario
 from iesp_tools import inprocess, run as run_mod
 from test_recording import short_scenario
@@ -33,13 +38,16 @@ def test_the_receivers_are_the_graphs():
         assert {SOURCE_OF[n] for n in graph.BY_NAME[topic].subscribers if n != "recorder"} == sources
 
 
-def graph_run_with_rogue(tmp_path, scen, topic):
-    """The graph run of ``scen`` with rogue_node.py forging ``topic``; (scenario, summary record, rogue's log)."""
+def graph_run_with_rogue(tmp_path, scen, topic, executor="direct"):
+    """The graph run of ``scen`` with rogue_node.py forging ``topic``, the nodes spinning with
+    ``executor`` (IESP_EXECUTOR); (scenario, summary record, rogue's log)."""
     sc, run_dir, params_file = run_mod.prepare(str(scen), tmp_path / "runs")
     nodes = run_mod.graph_nodes(sc, params_file)
     nodes.append("cmd(rogue): " + python_cmd(HERE / "rogue_node.py", topic, len(graph.BY_NAME[topic].subscribers)).removeprefix("cmd: "))
     lease = DomainLease()
-    g = Graph([parse_node(n) for n in nodes], graph_env(lease.domain_id), tmp_path / "logs")
+    env = graph_env(lease.domain_id)
+    env["IESP_EXECUTOR"] = executor
+    g = Graph([parse_node(n) for n in nodes], env, tmp_path / "logs")
     try:
         g.start()
         deadline = time.monotonic() + 300.0
@@ -59,10 +67,11 @@ def clean(tmp_path_factory):
     return scen, inprocess.run_scenario(load_scenario(scen), record=False)
 
 
-@pytest.mark.parametrize("topic", list(RECEIVERS))
-def test_a_forged_command_from_a_second_process_is_detected_ignored_and_reported(tmp_path, clean, topic):
+@pytest.mark.parametrize("topic, executor", [(t, "direct") for t in RECEIVERS] + [("/esp/command", "rclpy")])
+def test_a_forged_command_from_a_second_process_is_detected_ignored_and_reported(tmp_path, clean, topic, executor):
+    """(The guarded subscription is a Waitable: rclpy's executor runs it as DirectExecutor does.)"""
     scen, expected = clean
-    sc, record, rogue_log = graph_run_with_rogue(tmp_path, scen, topic)
+    sc, record, rogue_log = graph_run_with_rogue(tmp_path, scen, topic, executor)
     first = re.search(r"forged first sample (\d+)", rogue_log)
     n = re.search(r"forged (\d+)$", rogue_log, re.M)
     assert first and n and int(n.group(1)) > 100, rogue_log     # it forged through the run
@@ -82,3 +91,88 @@ def test_a_forged_command_from_a_second_process_is_detected_ignored_and_reported
     assert [r for r in record["flags"] if r["kind"] != flags.SECURITY_ALARM] == expected.flags
     assert flags.exit_code(record["flags"]) == flags.EXIT_SECURITY_ALARM == 4
     print("\n" + flags.format_flags(record["flags"]))
+
+
+# -- the guarded subscription itself, over real DDS in one process -------------------------------
+@pytest.fixture
+def context():
+    with DomainLease() as lease:
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx, domain_id=lease.domain_id)
+        yield ctx
+        ctx.try_shutdown()
+
+
+def spin_until(executor, predicate, what, timeout=60.0):
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        executor.spin_once(timeout_sec=0.05)
+
+
+def command(i: int) -> EspCommand:
+    m = EspCommand(brake_torque_request=[float(i), 0.0, 0.0, 0.0])
+    m.header.stamp = stamp_of(i * 0.005)
+    return m
+
+
+@pytest.mark.parametrize("executor", ["direct", "rclpy"])
+def test_the_guarded_subscription_applies_the_topics_publisher_and_refuses_a_second_one(context, executor):
+    receiver = Node("abs", context=context)
+    got = []
+    sub = subscription(receiver, EspCommand, "esp/command", lambda m: got.append(m.brake_torque_request[0]), CHAIN_QOS)
+    assert sub.guard.expected == ("controller", "/") and sub not in list(receiver.subscriptions)
+    real, rogue = Node("controller", context=context), Node("rogue", context=context)
+    pub_real = real.create_publisher(EspCommand, "esp/command", CHAIN_QOS)
+    pub_rogue = rogue.create_publisher(EspCommand, "esp/command", CHAIN_QOS)
+    ex = DirectExecutor(context=context) if executor == "direct" else SingleThreadedExecutor(context=context)
+    for n in (receiver, real, rogue):
+        ex.add_node(n)
+    spin_until(ex, lambda: pub_real.get_subscription_count() == 1 and pub_rogue.get_subscription_count() == 1,
+               "the receiver to match both writers")
+    for i in range(20):
+        pub_rogue.publish(command(1000 + i))   # the forged one first, every time
+        pub_real.publish(command(i))
+    spin_until(ex, lambda: len(got) == 20, "the real publisher's 20 messages")
+    spin_until(ex, lambda: sub.guard.refused == 20, "the 20 forged messages refused")
+    assert got == [float(i) for i in range(20)]                  # in order, nothing of the rogue's
+    assert take_alarms(receiver) == [flags.foreign_publisher("/esp/command")] and take_alarms(receiver) == []
+    # the controller restarted: a new publisher of that node, trusted once the old one has left
+    real.destroy_node()
+    spin_until(ex, lambda: all(e.node_name != "controller" for e in receiver.get_publishers_info_by_topic("/esp/command")),
+               "the old controller to leave the graph")
+    again = Node("controller", context=context)
+    pub_again = again.create_publisher(EspCommand, "esp/command", CHAIN_QOS)
+    ex.add_node(again)
+    spin_until(ex, lambda: pub_again.get_subscription_count() == 1, "the restarted controller to match")
+    pub_again.publish(command(20))
+    pub_rogue.publish(command(1020))
+    spin_until(ex, lambda: len(got) == 21 and sub.guard.refused == 21, "the restarted controller's message")
+    assert got[-1] == 20.0 and take_alarms(receiver) == [flags.foreign_publisher("/esp/command")]
+    ex.shutdown()
+    release_guarded(receiver)
+    for n in (receiver, rogue, again):
+        n.destroy_node()
+
+
+def test_a_sole_publisher_of_another_node_is_held_then_applied_in_order(context):
+    """A test probe or an external tool alone on the topic: applied after SOLE_WAIT_S, none lost."""
+    receiver = Node("abs", context=context)
+    got = []
+    sub = subscription(receiver, EspCommand, "esp/command", lambda m: got.append(m.brake_torque_request[0]), CHAIN_QOS)
+    probe = Node("probe", context=context)
+    pub = probe.create_publisher(EspCommand, "esp/command", CHAIN_QOS)
+    ex = DirectExecutor(context=context)
+    ex.add_node(receiver)
+    ex.add_node(probe)
+    spin_until(ex, lambda: pub.get_subscription_count() == 1, "the receiver to match the probe")
+    for i in range(5):
+        pub.publish(command(i))
+    spin_until(ex, lambda: sub.guard.undecided(), "the probe's first message to be held")
+    assert got == []
+    spin_until(ex, lambda: len(got) == 5, "the held messages after the sole wait")
+    assert got == [0.0, 1.0, 2.0, 3.0, 4.0] and sub.guard.refused == 0 and take_alarms(receiver) == []
+    ex.shutdown()
+    release_guarded(receiver)
+    receiver.destroy_node()
+    probe.destroy_node()

@@ -15,6 +15,10 @@
   (``stop_signals``; rclpy's signal handling off), a deadline on the teardown, faulthandler on.
 * ``drop_qos_event_handlers``: once the chain runs, a node takes rclpy's default QoS-event
   handlers out of its wait set (they cost a wait-set entry at every wake-up; see its doc).
+* ``subscription``: every receiver of a command topic (``iesp_common.guard.GUARDED_TOPICS``)
+  subscribes through it: each message is taken with its publisher's GID (``GuardedSubscription``)
+  and only the topic's own publisher's reach the callback; ``take_alarms`` gives the security
+  alarms (``foreign_publisher:<topic>``) for the node's next report.
 * 1:1 mappings between messages and the cores' dataclasses (``iesp_common.signals``): the node
   graph and the in-process mode see bit-identical values.
 """
