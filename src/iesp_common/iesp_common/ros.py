@@ -739,8 +739,9 @@ def subscription(node: Node, msg_type, topic: str, callback, qos):
 
     guard = PublisherGuard(name, (BY_NAME[name].publisher, node.get_namespace()), lookup)
     node._subscriptions.remove(sub)   # taken by the waitable, not by the executor
-    for handler in sub.event_handlers:
+    for handler in sub.event_handlers:   # its QoS-event handlers: not waited on any more either
         node.remove_waitable(handler)
+        handler.destroy()
     sub.event_handlers = []
     waitable = GuardedSubscription(node, sub, callback, guard)
     node.add_waitable(waitable)
