@@ -1,6 +1,6 @@
 """The publisher guard's decisions (issue 21 item 5; iesp_common.guard), with a fake graph and clock."""
 from iesp_common import flags
-from iesp_common.guard import RETRY_S, SOLE_WAIT_S, UNDECIDED_S, PublisherGuard
+from iesp_common.guard import REJOIN_SILENCE_S, RETRY_S, SOLE_WAIT_S, UNDECIDED_S, PublisherGuard
 
 CTRL, ROGUE, NEW = b"c" * 16, b"r" * 16, b"n" * 16
 EXPECTED = ("controller", "/")
@@ -84,9 +84,10 @@ def test_a_sole_forged_message_before_the_real_publisher_is_discovered_does_not_
 
 def test_a_restarted_node_is_trusted_once_its_old_publisher_has_left_the_graph():
     g, graph = guard_with((CTRL, EXPECTED))
-    assert g.offer(CTRL, "c0", 0.0) == ["c0"]
-    graph.pubs[NEW] = EXPECTED             # same node name while the old publisher is still there
+    assert g.offer(CTRL, "c0", 0.0) == ["c0"] and g.offer(CTRL, "c1", 0.995) == ["c1"]
+    graph.pubs[NEW] = EXPECTED             # same node name while the old publisher is still there, sending
     assert g.offer(NEW, "n0", 1.0) == [] and g.take_alarms() == [ALARM]
+    assert g.offer(CTRL, "c2", 1.005) == ["c2"]
     g2, graph2 = guard_with((CTRL, EXPECTED))
     g2.offer(CTRL, "c0", 0.0)
     del graph2.pubs[CTRL]                  # killed: its lease ran out
@@ -117,3 +118,15 @@ def test_the_alarm_is_a_security_alarm_flag_of_any_source_and_makes_the_run_exit
         ("plant", "security_alarm"), ("controller", "security_alarm"), ("abs", "security_alarm"),
         ("run", "security_alarm")]
     assert flags.exit_code(records) == flags.EXIT_SECURITY_ALARM == 4
+
+
+def test_a_node_restarted_at_once_takes_over_from_its_silent_old_publisher_still_in_the_graph():
+    """A SIGKILLed controller stays in the DDS graph for its lease (about 20 s): the restarted one
+    is trusted once the old one has been silent for REJOIN_SILENCE_S; the old one is retired."""
+    g, graph = guard_with((CTRL, EXPECTED))
+    assert g.offer(CTRL, "c0", 0.0) == ["c0"]
+    graph.pubs[NEW] = EXPECTED
+    assert g.offer(NEW, "n0", REJOIN_SILENCE_S + 2.0) == ["n0"] and g.take_alarms() == [] and g.refused == 0
+    assert g.offer(CTRL, "stale", REJOIN_SILENCE_S + 2.1) == [] and g.retired_refused == 1 and g.take_alarms() == []
+    graph.pubs[ROGUE] = ("rogue", "/")
+    assert g.offer(ROGUE, "r0", REJOIN_SILENCE_S + 2.2) == [] and g.take_alarms() == [ALARM]

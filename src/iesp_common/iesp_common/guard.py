@@ -17,8 +17,12 @@ namespace), what rclpy's ``get_publishers_info_by_topic`` gives):
   most ``UNDECIDED_S`` (then foreign: a DDS writer that is no ROS node of this graph). Nothing of
   an unknown publisher is ever applied;
 * a publisher of the expected node: trusted when no trusted publisher is in the graph any more
-  (the first one, or a node restarted after its old publisher left the graph, issue 21 item 3);
-  foreign while an old trusted one is still there (two writers with one name);
+  (the first one, or a node restarted after its old publisher left the graph, issue 21 item 3),
+  or when every trusted one still in the graph has sent nothing for ``REJOIN_SILENCE_S`` (a node
+  killed and restarted at once: a SIGKILLed participant stays in the DDS graph for its lease,
+  about 20 s with Fast DDS's defaults); the old one is then *retired* (a later message of it is
+  refused, without an alarm); foreign while a trusted one of the graph is sending (two writers
+  with one name);
 * a publisher of another node: foreign when the expected node has a publisher in the graph or
   one is trusted; else (nothing trusted, it is the topic's only publisher: an external
   controller, a test probe, the replay tool) trusted once it has been alone for ``SOLE_WAIT_S``
@@ -40,10 +44,12 @@ GUARDED_TOPICS = ("/driver/command", "/esp/command", "/abs/actuators")
 SOLE_WAIT_S = 2.0
 #: s a publisher whose node the graph does not show is held before it is taken for foreign
 UNDECIDED_S = 5.0
+#: s a trusted publisher still in the graph must have been silent for a new one of its node to take over
+REJOIN_SILENCE_S = 1.0
 #: s between two looks at the graph while a publisher is undecided or waiting alone
 RETRY_S = 0.002
 
-TRUSTED, FOREIGN, UNDECIDED = "trusted", "foreign", "undecided"
+TRUSTED, FOREIGN, UNDECIDED, RETIRED = "trusted", "foreign", "undecided", "retired"
 
 
 class PublisherGuard:
@@ -59,7 +65,9 @@ class PublisherGuard:
         self._held: dict = {}       # gid -> [message, ...] held while undecided, in order
         self._since: dict = {}      # gid -> when first held (undecided / waiting alone)
         self._alone: dict = {}      # gid -> since when it has been the topic's only publisher
+        self._last: dict = {}       # gid -> when its last message came (trusted publishers)
         self.refused = 0            # messages refused (foreign publishers)
+        self.retired_refused = 0    # messages refused from a retired publisher (a node's old one)
         self.alarms: list = []      # alarm names not yet taken
         self.first_alarm = None     # time of the first alarm
 
@@ -68,9 +76,13 @@ class PublisherGuard:
         """The messages to apply now (in order) after ``message`` from ``gid`` came in."""
         state = self.state.get(gid)
         if state == TRUSTED:
+            self._last[gid] = now
             return [message]
         if state == FOREIGN:
             self._refuse(1, now)
+            return []
+        if state == RETIRED:
+            self.retired_refused += 1
             return []
         self._held.setdefault(gid, []).append(message)
         self._since.setdefault(gid, now)
@@ -99,7 +111,11 @@ class PublisherGuard:
         self.nodes[gid] = node
         trusted_there = [g for g, s in self.state.items() if s == TRUSTED and g in graph]
         if node == self.expected:
-            return self._foreign(gid, now) if trusted_there else self._trust(gid)
+            if any(now - self._last.get(g, now) < REJOIN_SILENCE_S for g in trusted_there):
+                return self._foreign(gid, now)      # a second writer of the node while its first one sends
+            for g in trusted_there:                 # silent (its process gone, its lease not yet over)
+                self.state[g] = RETIRED
+            return self._trust(gid, now)
         if any(s == TRUSTED for s in self.state.values()) or self.expected in graph.values():
             return self._foreign(gid, now)
         others = [g for g in graph if g != gid and self.state.get(g) != FOREIGN]
@@ -107,10 +123,11 @@ class PublisherGuard:
             self._alone.pop(gid, None)
             return self._foreign(gid, now) if now - self._since[gid] >= UNDECIDED_S else []
         alone = self._alone.setdefault(gid, now)
-        return self._trust(gid) if now - alone >= SOLE_WAIT_S else []
+        return self._trust(gid, now) if now - alone >= SOLE_WAIT_S else []
 
-    def _trust(self, gid) -> list:
+    def _trust(self, gid, now) -> list:
         self.state[gid] = TRUSTED
+        self._last[gid] = now
         self._since.pop(gid, None)
         self._alone.pop(gid, None)
         return self._held.pop(gid, [])

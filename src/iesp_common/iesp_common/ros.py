@@ -711,6 +711,10 @@ class GuardedSubscription(Waitable):
                 self.node.get_logger().error(f"SECURITY ALARM: {self.guard.describe(gid)} is not the topic's "
                                              f"publisher ({self.guard.expected[1].rstrip('/')}/{self.guard.expected[0]}): "
                                              f"its messages are refused")
+            elif state == "retired" and gid not in self._logged:
+                self._logged.add(gid)
+                self.node.get_logger().warning(f"{self.guard.describe(gid)}: silent, replaced by a new publisher of "
+                                               f"its node (restarted); a later message of it is refused")
         waiting = bool(self.guard.undecided())
         if waiting and self._timer is None:
             self._timer = self.node.create_timer(RETRY_S, self._poll)
