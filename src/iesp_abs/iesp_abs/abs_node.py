@@ -21,7 +21,8 @@ from iesp_common import flags as flags_
 from iesp_common import limits
 from iesp_common.config import config_file, read_yaml
 from iesp_common.graph import BY_NAME
-from iesp_common.ros import CHAIN_QOS, LockstepEcu, declare_parameters, driver_from, esp_from, sensors_from, spin_node
+from iesp_common.ros import (CHAIN_QOS, LockstepEcu, declare_parameters, driver_from, esp_from, sensors_from, spin_node,
+                             take_alarms)
 from iesp_common.schema import StrictModel, number
 from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspCommand, Steering, VehicleState, WheelSpeeds
 
@@ -78,7 +79,7 @@ class AbsNode(LockstepEcu):
         out = ActuatorCommand(brake_torque=list(act.brake_torque), throttle=act.throttle,
                               engine_torque_cut=esp.engine_torque_cut,
                               abs_active=[f < 1.0 for f in self.core.diagnostics.factor],
-                              flags=list(dict.fromkeys(list(act.flags) + self.wire_flags() + state)),
+                              flags=list(dict.fromkeys(list(act.flags) + self.wire_flags() + state + take_alarms(self))),
                               dropped=self.join.dropped)
         out.header.stamp = stamp
         self.publish(self.pub, out)

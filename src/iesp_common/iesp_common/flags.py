@@ -17,7 +17,8 @@ refused commands and fail-safe periods, the wire's faults as a receiver sees the
 a message missing from a topic's sequence of samples, a duplicate or late one, a malformed one),
 the lost nodes (``node_lost:<node>``: a node going on without another's input, issue 21 item 3;
 ``node_exited:<node>``: the harness saw the process end before the run) and the security alarms
-(kind reserved here; issue 21 item 5 raises them).
+(``foreign_publisher:<topic>``: a receiver refused the messages of a publisher that is not the
+topic's, ``iesp_common.guard``; any source).
 """
 from __future__ import annotations
 
@@ -67,6 +68,13 @@ def wire_flag(name: str, topic: str) -> str:
     if name not in WIRE_FLAGS:
         raise ValueError(f"unknown wire flag {name!r}; expected one of {WIRE_FLAGS}")
     return f"{name}:{topic}"
+#: a security alarm: a receiver refused messages of a foreign publisher of the topic (iesp_common.guard)
+FOREIGN_PUBLISHER = "foreign_publisher"
+
+
+def foreign_publisher(topic: str) -> str:
+    """The security alarm's flag name for ``topic`` ("foreign_publisher:/esp/command")."""
+    return f"{FOREIGN_PUBLISHER}:{topic}"
 
 #: the exit codes of a run (``run_scenario.sh``, ``python -m iesp_tools.inprocess``); 0-3 and 130
 #: are the graph's own (README, "Exit codes"), 4 and 5 come from the run's flags
@@ -94,6 +102,8 @@ def node_lost(node: str) -> str:
 
 def flag_kind(source: str, name: str) -> str | None:
     """The kind of ECU ``source``'s diagnostics flag ``name``, None when it is operating state."""
+    if name.startswith(FOREIGN_PUBLISHER + ":"):
+        return SECURITY_ALARM
     if name.startswith(NODE_LOST.format("")):
         return LOST_NODE
     if _WIRE.match(name):

@@ -37,7 +37,7 @@ from iesp_common.graph import BY_NAME
 from iesp_common.ros import (CHAIN_QOS, LATCHED_QOS, STARTUP_TIMEOUT_DEFAULT, StartupWait, declare_parameters,
                              drop_qos_event_handlers, graph_name, nanoseconds, on_malformed, parse_counts, spin_node)
 from iesp_common.wire import SampleOrder
-from iesp_common.ros import startup_timeout_type, unmatched
+from iesp_common.ros import startup_timeout_type, subscription, take_alarms, unmatched
 from iesp_common.schema import StrictModel, by_rule, required
 from iesp_msgs.msg import ActuatorCommand, DriverCommand, EspDiagnostics, PlantStatus, ScenarioEvent, ScenarioEvents, Trajectory, TrajectorySegment, VehicleState
 from rclpy.node import Node
@@ -108,11 +108,12 @@ class ScenarioNode(Node):
         sub_truth = self.create_subscription(VehicleState, "vehicle/ground_truth", self._on_truth, CHAIN_QOS)
         # the end: once the chain's last ECU (the ABS) has answered the end sample, every message of
         # the run is published (the plant sends nothing after it): the run ends there
-        sub_act = self.create_subscription(ActuatorCommand, "abs/actuators", self._on_actuators, CHAIN_QOS)
+        # (guarded, as /driver/command: a foreign publisher's messages are refused, iesp_common.guard)
+        sub_act = subscription(self, ActuatorCommand, "abs/actuators", self._on_actuators, CHAIN_QOS)
         # the run's flags: the other ECUs' and the plant's reports of every period
         self.flag_subs = {
             "diagnostics": self.create_subscription(EspDiagnostics, "esp/diagnostics", self._on_diagnostics, CHAIN_QOS),
-            "driver": self.create_subscription(DriverCommand, "driver/command", self._on_driver, CHAIN_QOS),
+            "driver": subscription(self, DriverCommand, "driver/command", self._on_driver, CHAIN_QOS),
             "status": self.create_subscription(PlantStatus, "vehicle/status", self._on_status, CHAIN_QOS)}
         self.wire_topics = {}         # subscription's topic name -> its graph name
         for sub in (sub_truth, sub_act, *self.flag_subs.values()):
@@ -161,6 +162,7 @@ class ScenarioNode(Node):
         if k is None:
             return
         t = self.t_newest = k * self.T
+        self._own_alarms(t)
         scored = (gt.pose.position.x, gt.pose.position.y, gt.yaw, gt.yaw_rate, gt.speed, gt.beta)
         if all(math.isfinite(v) for v in scored):
             self.metrics.update(t, *scored)
@@ -178,6 +180,11 @@ class ScenarioNode(Node):
 
     def _k(self, msg) -> int:
         return round(nanoseconds(msg.header.stamp) / self.period_ns)
+
+    def _own_alarms(self, t):
+        """The security alarms of the scenario node's own guarded readers, dated ``t``."""
+        for name in take_alarms(self):
+            self.flags.raise_flag("scenario", name, flags_.SECURITY_ALARM, t)
 
     def _ecu_report(self, source: str, msg) -> int:
         """An ECU's flags and its join's dropped count of the sample ``msg`` answers; its index."""
@@ -215,6 +222,7 @@ class ScenarioNode(Node):
         if k is None:
             return
         self.flags.failsafe(max(k - 1, 0) * self.T, msg.failsafe)
+        self.flags.ecu_flags("plant", max(k - 1, 0) * self.T, msg.flags)   # its security alarms, same period
         self.flags.counter("plant", flags_.DROPPED_MESSAGES, flags_.DROPPED, k * self.T, msg.dropped)
         self.flags.counter("plant", flags_.COMMAND_REFUSED, flags_.INPUT_INVALID, k * self.T, msg.refused)
         for topic in msg.lost:    # the plant went on without that node's command in the period
@@ -239,6 +247,7 @@ class ScenarioNode(Node):
         self._finish(self.end[1])
 
     def _finish(self, t):
+        self._own_alarms(t)
         for topic in self.wire_topics.values():   # the samples to the end that never came
             if topic in self.order.newest:        # (a topic without a publisher: none expected)
                 lost = self.order.missing(topic, self.end[0])
