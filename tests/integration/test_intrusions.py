@@ -63,7 +63,7 @@ def graph_run_with_rogue(tmp_path, scen, topic, executor="direct"):
 
 @pytest.fixture(scope="module")
 def clean(tmp_path_factory):
-    scen = short_scenario(tmp_path_factory.mktemp("clean"), 2.0, burst_time=1.0)
+    scen = short_scenario(tmp_path_factory.mktemp("clean"), 6.0, burst_time=1.0)   # the rogue forges after 1 s of wall time
     return scen, inprocess.run_scenario(load_scenario(scen), record=False)
 
 

@@ -83,14 +83,16 @@ MISSING, DUP, LATE = flags.MISSING, flags.DUPLICATE, flags.LATE
 def test_abs_to_plant_and_scenario(tmp_path):
     """/abs/actuators: NaN, inf and -500 N m refused by the plant (each a fail-safe period);
     duplicates and the late copy of a reordered sample dropped by the plant's gate and by the
-    scenario node; a dropped and a truncated message (discarded by the DDS layer) missing: a
-    fail-safe period each, and a sample missing at the scenario node."""
+    scenario node; a dropped and a truncated message missing: a fail-safe period each, and a sample
+    missing at the scenario node; the truncated one reaches the guarded readers (their own
+    serialized take, iesp_common.guard), which find it malformed: refused by the plant (counted),
+    dropped_malformed at the scenario node."""
     t = "/abs/actuators"
     _, record, got, _ = wire_run(tmp_path, t, "nan:100", "inf:120", "out_of_range:140", "duplicate:160:2",
                               "reorder:200", "drop:220", "truncated:240")
-    assert got == {("plant", REFUSED): 3, ("plant", "failsafe_hold"): 6, ("plant", DROPPED): 3,
+    assert got == {("plant", REFUSED): 4, ("plant", "failsafe_hold"): 6, ("plant", DROPPED): 3,
                    ("scenario", wire(DUP, t)): 2, ("scenario", wire(LATE, t)): 1,
-                   ("scenario", wire(MISSING, t)): 2}, record["flags"]
+                   ("scenario", wire(MISSING, t)): 2, ("scenario", wire(flags.MALFORMED, t)): 1}, record["flags"]
 
 
 def test_plant_imu_to_controller_and_abs(tmp_path):
@@ -116,11 +118,12 @@ def test_controller_to_abs(tmp_path):
     saturated); the reordered, the dropped and the truncated sample: the ABS answers it without the
     controller's command after esp_command_timeout (the driver's brake alone, issue 21 item 3; so
     no fail-safe at the plant) and flags that command missing (each alone: the controller is not
-    lost)."""
+    lost); the truncated one reaches the ABS's guarded reader (its own serialized take), which
+    finds it malformed (dropped_malformed)."""
     t = "/esp/command"
     _, record, got, _ = wire_run(tmp_path, t, "duplicate:100:2", "reorder:150", "nan:200", "inf:210",
                               "out_of_range:220", "drop:260", "truncated:280")
-    assert got == {("abs", DROPPED): 3, ("abs", wire(MISSING, t)): 3,
+    assert got == {("abs", DROPPED): 3, ("abs", wire(MISSING, t)): 3, ("abs", wire(flags.MALFORMED, t)): 1,
                    ("abs", "brake_delta_0_nan"): 2, ("abs", "engine_torque_cut_saturated"): 1}, record["flags"]
 
 
