@@ -30,6 +30,26 @@ RELIABLE = QoSProfile(history=QoSHistoryPolicy.KEEP_ALL, reliability=QoSReliabil
 DISCOVERY_TIMEOUT = float(os.environ.get("IESP_TEST_DISCOVERY_TIMEOUT", "30"))
 
 
+def run_until_scenario_ends(nodes: list[str], log_dir: Path, env: dict | None = None, limit: float = 300.0,
+                            what: str = "the run"):
+    """Start the node specs ``nodes`` on a leased domain (``env`` added to its environment) and
+    wait until a node exits (the scenario node, at the run's end), at most ``limit`` s; stop the
+    graph head first (``iesp_tools.run.CHAIN_HEAD``). (results by node name, the graph)."""
+    from iesp_tools.run import CHAIN_HEAD
+    lease = DomainLease()
+    g = Graph([parse_node(n) for n in nodes], {**graph_env(lease.domain_id), **(env or {})}, log_dir)
+    try:
+        g.start()
+        deadline = time.monotonic() + limit
+        while not g.wait(timeout=0.1):     # until a node exits: the scenario node, at the end
+            assert time.monotonic() < deadline, f"{what} did not end:\n" + "\n".join(
+                p.spec.name + ": " + "\n".join(p.lines[-10:]) for p in g.procs)
+    finally:
+        results = {r.name: r for r in g.stop(first=CHAIN_HEAD)}
+        lease.release()
+    return results, g
+
+
 def python_cmd(script: Path | str, *args) -> str:
     """Node spec that runs a Python script of the tests with this interpreter."""
     return "cmd: " + " ".join([sys.executable, str(script), *map(str, args)])

@@ -17,9 +17,9 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from conftest import HERE, python_cmd
+from conftest import HERE, python_cmd, run_until_scenario_ends
 from iesp_common import flags, graph
-from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
+from iesp_common.launch import DomainLease
 from iesp_common.ros import CHAIN_QOS, DirectExecutor, release_guarded, stamp_of, subscription, take_alarms
 from iesp_msgs.msg import EspCommand
 from iesp_scenario.scenario import load_scenario
@@ -44,19 +44,7 @@ def graph_run_with_rogue(tmp_path, scen, topic, executor="direct"):
     sc, run_dir, params_file = run_mod.prepare(str(scen), tmp_path / "runs")
     nodes = run_mod.graph_nodes(sc, params_file)
     nodes.append("cmd(rogue): " + python_cmd(HERE / "rogue_node.py", topic, len(graph.BY_NAME[topic].subscribers)).removeprefix("cmd: "))
-    lease = DomainLease()
-    env = graph_env(lease.domain_id)
-    env["IESP_EXECUTOR"] = executor
-    g = Graph([parse_node(n) for n in nodes], env, tmp_path / "logs")
-    try:
-        g.start()
-        deadline = time.monotonic() + 300.0
-        while not g.wait(timeout=0.1):     # until a node exits: the scenario node, at the end
-            assert time.monotonic() < deadline, "the run did not end:\n" + "\n".join(
-                p.spec.name + ": " + "\n".join(p.lines[-10:]) for p in g.procs)
-    finally:
-        results = {r.name: r for r in g.stop(first=run_mod.CHAIN_HEAD)}
-        lease.release()
+    results, g = run_until_scenario_ends(nodes, tmp_path / "logs", {"IESP_EXECUTOR": executor})
     assert results["scenario"].returncode == 0 and results["scenario"].exited_by_itself, results
     return sc, json.loads((run_dir / "summary.json").read_text()), g.output("rogue")
 

@@ -4,9 +4,8 @@ publishes no sample after it), so two runs of one scenario hold the same message
 from __future__ import annotations
 
 import json
-import time
 
-from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
+from conftest import run_until_scenario_ends
 from iesp_tools import run as run_mod
 from iesp_tools.bag import open_bag
 from test_recording import PERIOD_NS, short_scenario
@@ -24,17 +23,8 @@ RERUN = ["iesp_tools recorder --ros-args --params-file {d}/params.yaml -p bag_pa
 def by_hand(run_dir, out, log_dir, timeout=300.0) -> dict:
     """The six nodes started one by one from ``run_dir``'s params.yaml until the scenario node ends
     the run; the graph's results by node name."""
-    lease = DomainLease()
-    g = Graph([parse_node(c.format(d=run_dir, out=out)) for c in RERUN], graph_env(lease.domain_id), log_dir)
-    try:
-        g.start()
-        deadline = time.monotonic() + timeout
-        while not g.wait(timeout=0.1):     # until a node exits: the scenario node, at the end
-            assert time.monotonic() < deadline, "the rerun did not end:\n" + "\n".join(
-                p.spec.name + ": " + "\n".join(p.lines[-10:]) for p in g.procs)
-    finally:
-        results = {r.name: r for r in g.stop(first=run_mod.CHAIN_HEAD)}
-        lease.release()
+    results, _ = run_until_scenario_ends([c.format(d=run_dir, out=out) for c in RERUN], log_dir, limit=timeout,
+                                         what="the rerun")
     return results
 
 

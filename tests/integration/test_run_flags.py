@@ -6,11 +6,9 @@ from __future__ import annotations
 
 import json
 import math
-import time
 
-from conftest import HERE, python_cmd
+from conftest import HERE, python_cmd, run_until_scenario_ends
 from iesp_common import flags
-from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
 from iesp_scenario.scenario import load_scenario
 from iesp_tools import inprocess, run as run_mod
 from nan_sensor import nan_yaw_rate_model
@@ -37,17 +35,7 @@ def graph_run_with_relay(tmp_path, scen, *dup):
     nodes = [n + " -r vehicle/imu:=vehicle/imu_raw" if n.startswith("iesp_vehicle_sim plant") else n
              for n in run_mod.graph_nodes(sc, params_file)]
     nodes.append(python_cmd(HERE / "nan_imu_relay.py", NAN_FROM, NAN_N, 3, round(sc.control_period * 1e9), *dup))
-    lease = DomainLease()
-    g = Graph([parse_node(n) for n in nodes], graph_env(lease.domain_id), tmp_path / "logs")
-    try:
-        g.start()
-        deadline = time.monotonic() + 300.0
-        while not g.wait(timeout=0.1):     # until a node exits: the scenario node, at the end
-            assert time.monotonic() < deadline, "the run did not end:\n" + "\n".join(
-                p.spec.name + ": " + "\n".join(p.lines[-10:]) for p in g.procs)
-    finally:
-        results = {r.name: r for r in g.stop(first=run_mod.CHAIN_HEAD)}
-        lease.release()
+    results, _ = run_until_scenario_ends(nodes, tmp_path / "logs")
     assert results["scenario"].returncode == 0 and results["scenario"].exited_by_itself, results
     return sc, json.loads((run_dir / "summary.json").read_text())
 

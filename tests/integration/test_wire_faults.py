@@ -14,11 +14,9 @@ from __future__ import annotations
 
 import json
 import math
-import time
 
-from conftest import HERE, python_cmd
+from conftest import HERE, python_cmd, run_until_scenario_ends
 from iesp_common import flags, graph
-from iesp_common.launch import DomainLease, Graph, graph_env, parse_node
 from iesp_scenario.scenario import load_scenario
 from iesp_tools import inprocess, run as run_mod
 from test_recording import short_scenario
@@ -48,17 +46,8 @@ def wire_run(tmp_path, topic: str, *faults: str, duration: float = 2.0):
     readers = len(graph.BY_NAME[topic].subscribers)
     injector = python_cmd(HERE / "wire_fault_node.py", topic, readers, round(sc.control_period * 1e9), *faults)
     nodes.append(injector.replace("cmd:", "cmd(wire_fault):", 1))
-    lease = DomainLease()
-    g = Graph([parse_node(n) for n in nodes], graph_env(lease.domain_id), tmp_path / "logs")
-    try:
-        g.start()
-        deadline = time.monotonic() + RUN_LIMIT_S
-        while not g.wait(timeout=0.1):     # until a node exits: the scenario node, at the end
-            assert time.monotonic() < deadline, "the run did not end:\n" + "\n".join(
-                p.spec.name + ": " + "\n".join(p.lines[-10:]) for p in g.procs)
-    finally:
-        results = g.stop(first=run_mod.CHAIN_HEAD)
-        lease.release()
+    by_name, g = run_until_scenario_ends(nodes, tmp_path / "logs", limit=RUN_LIMIT_S)
+    results = list(by_name.values())
     logs = {p.spec.name: "\n".join(p.lines) for p in g.procs}
     # nothing crashed: the scenario node ended the run, every other node was stopped cleanly
     by_name = {r.name: r for r in results}
