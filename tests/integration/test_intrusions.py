@@ -26,6 +26,9 @@ from iesp_scenario.scenario import load_scenario
 from iesp_tools import inprocess, run as run_mod
 from test_recording import short_scenario
 
+#: [periods] the most simulated time from the first forged stamp to its alarm accepted here (the
+#: forger's own wall-clock lag behind the chain; measured 0 to 2 periods)
+LAG_PERIODS = 10
 #: the sources whose guard raises the alarm of each topic: its receivers (the scenario node's
 #: own readers report as "scenario"; the recorder records, it applies nothing)
 RECEIVERS = {"/esp/command": {"abs"}, "/abs/actuators": {"plant", "scenario"},
@@ -69,8 +72,11 @@ def test_a_forged_command_from_a_second_process_is_detected_ignored_and_reported
     assert {r["source"] for r in alarms} == RECEIVERS[topic], record["flags"]
     for r in alarms:
         assert r["name"] == flags.foreign_publisher(topic), r
-        # detected within one control period of the first forged message
-        assert t_forged - 1e-9 <= r["first_time"] <= t_forged + T + 1e-9, (r, t_forged)
+        # detected in the receiver's first output after the first forged message arrived: one
+        # period after its stamp when the forger keeps up with the lockstep chain (which runs
+        # faster than real time: a forger a few ms of wall time late is some periods late in
+        # simulated time, as a fresh-clone CI showed, 2 periods); bounded here at LAG_PERIODS
+        assert t_forged - 1e-9 <= r["first_time"] <= t_forged + LAG_PERIODS * T + 1e-9, (r, t_forged)
         print(f"{topic}: {r['source']} alarm at {r['first_time']:.3f} s, first forged message {t_forged:.3f} s, "
               f"{r['count']} periods")
     # ignored: the clean run's metrics to the last bit and its flags (none but the alarms)
