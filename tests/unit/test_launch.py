@@ -220,7 +220,7 @@ def test_a_run_whose_graph_never_ends_stops_at_its_default_wall_clock_limit(tmp_
         def start(self):
             pass
 
-        def wait(self, timeout=None):
+        def wait(self, timeout=None, ignore=()):
             time_mod.sleep(0.01)
             return False
 
