@@ -50,6 +50,16 @@ def run_until_scenario_ends(nodes: list[str], log_dir: Path, env: dict | None = 
     return results, g
 
 
+@pytest.fixture
+def context():
+    """An rclpy context of its own on a leased domain (a test's nodes in this process)."""
+    with DomainLease() as lease:
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx, domain_id=lease.domain_id)
+        yield ctx
+        ctx.try_shutdown()
+
+
 def python_cmd(script: Path | str, *args) -> str:
     """Node spec that runs a Python script of the tests with this interpreter."""
     return "cmd: " + " ".join([sys.executable, str(script), *map(str, args)])

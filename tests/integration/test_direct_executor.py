@@ -9,7 +9,6 @@ import threading
 import time
 
 import pytest
-import rclpy
 from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -21,15 +20,6 @@ from iesp_common.ros import (DirectExecutor, drop_qos_event_handlers, executor_c
                              restore_qos_event_handlers, spin_node, wait_for_acks)
 from iesp_msgs.msg import EspCommand, WheelSpeeds
 from test_ecu_nodes import inputs, start_abs
-
-
-@pytest.fixture
-def context():
-    with DomainLease() as lease:
-        ctx = rclpy.Context()
-        rclpy.init(context=ctx, domain_id=lease.domain_id)
-        yield ctx
-        ctx.try_shutdown()
 
 
 def spin_until(executor, predicate, timeout=60.0):

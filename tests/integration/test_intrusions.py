@@ -13,13 +13,11 @@ import re
 import time
 
 import pytest
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from conftest import HERE, python_cmd, run_until_scenario_ends
 from iesp_common import flags, graph
-from iesp_common.launch import DomainLease
 from iesp_common.ros import CHAIN_QOS, DirectExecutor, release_guarded, stamp_of, subscription, take_alarms
 from iesp_msgs.msg import EspCommand
 from iesp_scenario.scenario import load_scenario
@@ -88,15 +86,6 @@ def test_a_forged_command_from_a_second_process_is_detected_ignored_and_reported
 
 
 # -- the guarded subscription itself, over real DDS in one process -------------------------------
-@pytest.fixture
-def context():
-    with DomainLease() as lease:
-        ctx = rclpy.Context()
-        rclpy.init(context=ctx, domain_id=lease.domain_id)
-        yield ctx
-        ctx.try_shutdown()
-
-
 def spin_until(executor, predicate, what, timeout=60.0):
     deadline = time.monotonic() + timeout
     while not predicate():
